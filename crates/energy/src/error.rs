@@ -1,0 +1,28 @@
+/// Errors of the energy crate: a parameter outside the range where the model is defined.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum EnergyError {
+    #[error("{field} = {value} is out of range: allowed {allowed}")]
+    OutOfRange {
+        field: &'static str,
+        value: f64,
+        allowed: &'static str,
+    },
+}
+
+/// Returns `Ok(value)` when `ok` holds, otherwise an [`EnergyError::OutOfRange`] naming `field`.
+pub(crate) fn require(
+    field: &'static str,
+    value: f64,
+    ok: bool,
+    allowed: &'static str,
+) -> Result<f64, EnergyError> {
+    if ok && value.is_finite() {
+        Ok(value)
+    } else {
+        Err(EnergyError::OutOfRange {
+            field,
+            value,
+            allowed,
+        })
+    }
+}

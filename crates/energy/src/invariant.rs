@@ -1,0 +1,314 @@
+//! Isotropic densities written in the 2D invariants I1 = tr(FᵀF) = λ1² + λ2² and J = det F = λ1λ2.
+
+use crate::error::{EnergyError, require};
+use crate::fibre::{EvenPolynomial, FibreLaw, MAX_EVEN_DEGREE};
+
+/// f and its first and second partial derivatives in (I1, J).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct InvariantDerivatives {
+    pub value: f64,
+    pub d_i1: f64,
+    pub d_j: f64,
+    pub d_i1_i1: f64,
+    pub d_i1_j: f64,
+    pub d_j_j: f64,
+}
+
+impl std::ops::Add for InvariantDerivatives {
+    type Output = Self;
+    fn add(self, o: Self) -> Self {
+        Self {
+            value: self.value + o.value,
+            d_i1: self.d_i1 + o.d_i1,
+            d_j: self.d_j + o.d_j,
+            d_i1_i1: self.d_i1_i1 + o.d_i1_i1,
+            d_i1_j: self.d_i1_j + o.d_i1_j,
+            d_j_j: self.d_j_j + o.d_j_j,
+        }
+    }
+}
+
+/// An energy density f(I1, J). `value` may be +∞ (a barrier, for example J ≤ 0).
+pub trait InvariantEnergy: Send + Sync {
+    fn value(&self, i1: f64, j: f64) -> f64;
+    /// (f, ∂f/∂I1, ∂f/∂J).
+    fn first(&self, i1: f64, j: f64) -> (f64, f64, f64);
+    fn second(&self, i1: f64, j: f64) -> InvariantDerivatives;
+}
+
+/// Highest power p of I1 in a closed-form average.
+const MAX_P: usize = MAX_EVEN_DEGREE;
+/// Highest power q of J² in a closed-form average.
+const MAX_Q: usize = MAX_EVEN_DEGREE / 2;
+
+/// The exact orientation average of an even-polynomial fibre law,
+/// Ŵ(F) = (1/2π) ∫₀^{2π} w(|F e(θ)|) dθ, as a polynomial Σ d_pq I1^p J^{2q}.
+///
+/// With λ(θ)² = A + B cos 2θ, A = I1/2 and B² = A² − J², the average of λ^{2n} is
+/// Σ_k C(n, 2k) (2k)!/(4^k k!²) A^{n−2k} B^{2k}, a polynomial in I1 and J². For the paper's law
+/// this is eq. 5.2 of the paper minus a/4: Ŵ(I) = w(1) = 0 here, where the printed W̃(I) = a/4.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ClosedFormAverage {
+    /// d[p][q]: coefficient of I1^p J^{2q}.
+    coefficients: [[f64; MAX_Q + 1]; MAX_P + 1],
+}
+
+fn binomial(n: usize, k: usize) -> f64 {
+    (0..k).fold(1.0, |acc, i| acc * (n - i) as f64 / (i + 1) as f64)
+}
+
+impl ClosedFormAverage {
+    pub fn new(law: &EvenPolynomial) -> Self {
+        let mut d = [[0.0; MAX_Q + 1]; MAX_P + 1];
+        for (n, &c) in law.coefficients.iter().enumerate() {
+            for k in 0..=n / 2 {
+                // Mean of cos^{2k} over a period.
+                let gamma = binomial(2 * k, k) / 4f64.powi(k as i32);
+                let outer = c * binomial(n, 2 * k) * gamma;
+                // A^{n−2k} (A² − J²)^k = Σ_j C(k, j) (−1)^j A^{n−2j} J^{2j}, A = I1/2.
+                for j in 0..=k {
+                    let sign = if j % 2 == 0 { 1.0 } else { -1.0 };
+                    let p = n - 2 * j;
+                    d[p][j] += outer * binomial(k, j) * sign / 2f64.powi(p as i32);
+                }
+            }
+        }
+        Self { coefficients: d }
+    }
+
+    /// The closed form for a law that has one, `None` otherwise.
+    pub fn of(law: &dyn FibreLaw) -> Option<Self> {
+        law.even_polynomial().map(|p| Self::new(&p))
+    }
+
+    /// d_pq, the coefficient of I1^p J^{2q}.
+    pub fn coefficient(&self, p: usize, q: usize) -> f64 {
+        self.coefficients[p][q]
+    }
+}
+
+impl InvariantEnergy for ClosedFormAverage {
+    fn value(&self, i1: f64, j: f64) -> f64 {
+        let j2 = j * j;
+        self.coefficients.iter().rev().fold(0.0, |acc, row| {
+            acc * i1 + row.iter().rev().fold(0.0, |a, &d| a * j2 + d)
+        })
+    }
+
+    fn first(&self, i1: f64, j: f64) -> (f64, f64, f64) {
+        let d = self.second(i1, j);
+        (d.value, d.d_i1, d.d_j)
+    }
+
+    fn second(&self, i1: f64, j: f64) -> InvariantDerivatives {
+        // Powers I1^p and J^{2q} with their derivatives, p ≤ 4, q ≤ 2.
+        let mut ip = [1.0; MAX_P + 1];
+        for p in 1..=MAX_P {
+            ip[p] = ip[p - 1] * i1;
+        }
+        let j2 = j * j;
+        let jq = [1.0, j2, j2 * j2];
+        let mut out = InvariantDerivatives::default();
+        for (p, row) in self.coefficients.iter().enumerate() {
+            for (q, &d) in row.iter().enumerate() {
+                if d == 0.0 {
+                    continue;
+                }
+                let (pf, qf) = (p as f64, q as f64);
+                let i_p = ip[p];
+                let i_p1 = if p >= 1 { pf * ip[p - 1] } else { 0.0 };
+                let i_p2 = if p >= 2 { pf * (pf - 1.0) * ip[p - 2] } else { 0.0 };
+                // d/dJ J^{2q} = 2q J^{2q−1}; d²/dJ² = 2q(2q−1) J^{2q−2}.
+                let (j_q1, j_q2) = if q >= 1 {
+                    let jq1 = jq[q - 1];
+                    (2.0 * qf * jq1 * j, 2.0 * qf * (2.0 * qf - 1.0) * jq1)
+                } else {
+                    (0.0, 0.0)
+                };
+                out.value += d * i_p * jq[q];
+                out.d_i1 += d * i_p1 * jq[q];
+                out.d_j += d * i_p * j_q1;
+                out.d_i1_i1 += d * i_p2 * jq[q];
+                out.d_i1_j += d * i_p1 * j_q1;
+                out.d_j_j += d * i_p * j_q2;
+            }
+        }
+        out
+    }
+}
+
+/// The fibre-volume (crushing) penalty Φ(J) = exp(A(b − J)) of the paper's eq. 5.3; Φ = +∞ for
+/// J ≤ 0, the barrier against inverted elements.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct VolumePenalty {
+    a: f64,
+    b: f64,
+}
+
+impl VolumePenalty {
+    /// `a` (the paper's A) > 0 sets the steepness, 0 < `b` < 1 the volume ratio where it rises.
+    pub fn new(a: f64, b: f64) -> Result<Self, EnergyError> {
+        let a = require("penalty A", a, a > 0.0, "A > 0")?;
+        let b = require("penalty b", b, b > 0.0 && b < 1.0, "0 < b < 1")?;
+        Ok(Self { a, b })
+    }
+    pub fn steepness(&self) -> f64 {
+        self.a
+    }
+    pub fn onset(&self) -> f64 {
+        self.b
+    }
+    /// (Φ, Φ', Φ'') at J; all +∞ for J ≤ 0.
+    pub fn derivatives(&self, j: f64) -> (f64, f64, f64) {
+        if j <= 0.0 {
+            return (f64::INFINITY, f64::INFINITY, f64::INFINITY);
+        }
+        let phi = (self.a * (self.b - j)).exp();
+        (phi, -self.a * phi, self.a * self.a * phi)
+    }
+}
+
+impl InvariantEnergy for VolumePenalty {
+    fn value(&self, _i1: f64, j: f64) -> f64 {
+        self.derivatives(j).0
+    }
+    fn first(&self, _i1: f64, j: f64) -> (f64, f64, f64) {
+        let (v, d, _) = self.derivatives(j);
+        (v, 0.0, d)
+    }
+    fn second(&self, _i1: f64, j: f64) -> InvariantDerivatives {
+        let (value, d_j, d_j_j) = self.derivatives(j);
+        InvariantDerivatives {
+            value,
+            d_j,
+            d_j_j,
+            ..Default::default()
+        }
+    }
+}
+
+/// f(I1, J) + Φ(J): a bulk density with the volume penalty added.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Penalised<E> {
+    pub bulk: E,
+    pub penalty: VolumePenalty,
+}
+
+impl<E: InvariantEnergy> InvariantEnergy for Penalised<E> {
+    fn value(&self, i1: f64, j: f64) -> f64 {
+        self.bulk.value(i1, j) + self.penalty.value(i1, j)
+    }
+    fn first(&self, i1: f64, j: f64) -> (f64, f64, f64) {
+        let (v, di, dj) = self.bulk.first(i1, j);
+        let (p, _, pj) = self.penalty.first(i1, j);
+        (v + p, di, dj + pj)
+    }
+    fn second(&self, i1: f64, j: f64) -> InvariantDerivatives {
+        self.bulk.second(i1, j) + self.penalty.second(i1, j)
+    }
+}
+
+/// The polyconvex density the authors use for the initial guess (MODEL.md §5):
+/// f = ½(I1 − 2) + 2/J + J + 2·10⁻⁴ (J − 1)² − 3, with f(I) = 0, stress-free at I and +∞ for J ≤ 0.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct PolyconvexGuess;
+
+const GUESS_VOLUME: f64 = 2e-4;
+
+impl InvariantEnergy for PolyconvexGuess {
+    fn value(&self, i1: f64, j: f64) -> f64 {
+        if j <= 0.0 {
+            return f64::INFINITY;
+        }
+        0.5 * (i1 - 2.0) + 2.0 / j + j + GUESS_VOLUME * (j - 1.0).powi(2) - 3.0
+    }
+    fn first(&self, i1: f64, j: f64) -> (f64, f64, f64) {
+        let v = self.value(i1, j);
+        (v, 0.5, -2.0 / (j * j) + 1.0 + 2.0 * GUESS_VOLUME * (j - 1.0))
+    }
+    fn second(&self, i1: f64, j: f64) -> InvariantDerivatives {
+        let (value, d_i1, d_j) = self.first(i1, j);
+        InvariantDerivatives {
+            value,
+            d_i1,
+            d_j,
+            d_i1_i1: 0.0,
+            d_i1_j: 0.0,
+            d_j_j: 4.0 / (j * j * j) + 2.0 * GUESS_VOLUME,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fibre::PaperLaw;
+
+    /// The paper's eq. 5.2 exactly as printed.
+    fn printed_w_tilde(a: f64, i1: f64, j: f64) -> f64 {
+        (5.0 * i1.powi(3) - 12.0 * i1 * j * j - (1.0 + a) * (9.0 * i1 * i1 - 12.0 * j * j)
+            + 24.0 * a * i1
+            + 8.0)
+            / 96.0
+    }
+
+    #[test]
+    fn closed_form_is_the_printed_equation_minus_a_quarter() {
+        for &a in &[0.0, 0.4696, 0.9] {
+            let w = ClosedFormAverage::of(&PaperLaw::new(a).unwrap()).unwrap();
+            for &(i1, j) in &[(2.0, 1.0), (1.2, 0.3), (3.5, 1.7), (0.5, 0.1)] {
+                let diff = w.value(i1, j) - (printed_w_tilde(a, i1, j) - a / 4.0);
+                assert!(diff.abs() < 1e-14, "a={a} I1={i1} J={j}: {diff}");
+            }
+        }
+    }
+
+    #[test]
+    fn invariant_derivatives_match_finite_differences() {
+        let law = PaperLaw::new(0.4696).unwrap();
+        let e = Penalised {
+            bulk: ClosedFormAverage::of(&law).unwrap(),
+            penalty: VolumePenalty::new(80.0, 0.11).unwrap(),
+        };
+        let energies: [&dyn InvariantEnergy; 2] = [&e, &PolyconvexGuess];
+        let h = 1e-6;
+        for e in energies {
+            for &(i1, j) in &[(2.0, 1.0), (1.2, 0.3), (2.5, 0.9)] {
+                let d = e.second(i1, j);
+                let fd = |f: &dyn Fn(f64, f64) -> f64, di: f64, dj: f64| {
+                    (f(i1 + di, j + dj) - f(i1 - di, j - dj)) / (2.0 * h)
+                };
+                let v = |a, b| e.value(a, b);
+                let vi = |a, b| e.second(a, b).d_i1;
+                let vj = |a, b| e.second(a, b).d_j;
+                let tol = 1e-6 * (1.0 + d.value.abs() + d.d_j_j.abs());
+                assert!((fd(&v, h, 0.0) - d.d_i1).abs() < tol);
+                assert!((fd(&v, 0.0, h) - d.d_j).abs() < tol);
+                assert!((fd(&vi, h, 0.0) - d.d_i1_i1).abs() < tol);
+                assert!((fd(&vi, 0.0, h) - d.d_i1_j).abs() < tol);
+                assert!((fd(&vj, 0.0, h) - d.d_j_j).abs() < tol);
+                let (v0, di, dj) = e.first(i1, j);
+                assert_eq!((v0, di, dj), (d.value, d.d_i1, d.d_j));
+            }
+        }
+    }
+
+    #[test]
+    fn penalty_is_a_barrier_at_non_positive_volume() {
+        let p = VolumePenalty::new(80.0, 0.22).unwrap();
+        assert_eq!(p.derivatives(0.0).0, f64::INFINITY);
+        assert_eq!(p.derivatives(-0.5).0, f64::INFINITY);
+        assert!((p.derivatives(0.22).0 - 1.0).abs() < 1e-15);
+        assert!(VolumePenalty::new(0.0, 0.1).is_err());
+        assert!(VolumePenalty::new(80.0, 1.0).is_err());
+        assert_eq!(PolyconvexGuess.value(2.0, -1e-3), f64::INFINITY);
+    }
+
+    #[test]
+    fn polyconvex_guess_is_unloaded_and_stress_free_at_identity() {
+        let (v, di, dj) = PolyconvexGuess.first(2.0, 1.0);
+        assert_eq!(v, 0.0);
+        // P(I) = 2 f_I I + f_J cof I = (2 f_I + f_J) I.
+        assert!((2.0 * di + dj).abs() < 1e-15);
+    }
+}
