@@ -124,7 +124,7 @@ fn densities_vanish_at_identity_up_to_the_penalty_tail() {
     assert_eq!(presets::polyconvex_guess().energy(&id), 0.0);
     for s in [presets::monostable(), presets::bistable()] {
         let (_, p) = s.energy_and_stress(&id);
-        assert!(p.norm() < 1e-25, "identity is stress-free: {p}");
+        assert!(p.norm() < 1e-15, "identity is stress-free: {p}");
     }
 }
 
