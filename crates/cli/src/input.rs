@@ -1,0 +1,86 @@
+//! Input errors (exit code 2) and reading the stretches CSV.
+
+use std::path::Path;
+
+/// Bad input from the user: a parameter out of range, a malformed file. Exit code 2.
+#[derive(Debug)]
+pub struct InputError(pub String);
+
+impl std::fmt::Display for InputError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for InputError {}
+
+pub fn input_error(msg: impl Into<String>) -> anyhow::Error {
+    InputError(msg.into()).into()
+}
+
+/// Reads a CSV with header `l1,l2` and one pair of positive principal stretches per line.
+pub fn read_stretches(path: &Path) -> anyhow::Result<Vec<(f64, f64)>> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| input_error(format!("cannot read stretches file {}: {e}", path.display())))?;
+    parse_stretches(&text).map_err(|msg| input_error(format!("{}: {msg}", path.display())))
+}
+
+fn parse_stretches(text: &str) -> Result<Vec<(f64, f64)>, String> {
+    let mut lines = text
+        .lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty());
+    let (_, header) = lines.next().ok_or("empty file: expected a header line `l1,l2`")?;
+    let cols: Vec<&str> = header.split(',').map(str::trim).collect();
+    if cols != ["l1", "l2"] {
+        return Err(format!("line 1: header must be `l1,l2`, found `{}`", header.trim()));
+    }
+    let mut out = Vec::new();
+    for (k, line) in lines {
+        let fields: Vec<&str> = line.split(',').map(str::trim).collect();
+        if fields.len() != 2 {
+            return Err(format!(
+                "line {}: expected 2 comma-separated values, found {}",
+                k + 1,
+                fields.len()
+            ));
+        }
+        let mut v = [0.0; 2];
+        for (slot, (name, field)) in v.iter_mut().zip(["l1", "l2"].iter().zip(&fields)) {
+            let x: f64 = field
+                .parse()
+                .map_err(|_| format!("line {}: {name} = `{field}` is not a number", k + 1))?;
+            if !(x.is_finite() && x > 0.0) {
+                return Err(format!(
+                    "line {}: {name} = {x} is out of range: allowed a finite stretch > 0",
+                    k + 1
+                ));
+            }
+            *slot = x;
+        }
+        out.push((v[0], v[1]));
+    }
+    if out.is_empty() {
+        return Err("no data lines after the header".into());
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::parse_stretches;
+
+    #[test]
+    fn parses_pairs_and_names_bad_fields() {
+        assert_eq!(
+            parse_stretches("l1,l2\n0.2,1.06\n 1 , 1 \n").unwrap(),
+            vec![(0.2, 1.06), (1.0, 1.0)]
+        );
+        assert!(parse_stretches("a,b\n1,1").unwrap_err().contains("header"));
+        assert!(parse_stretches("l1,l2\n1").unwrap_err().contains("line 2"));
+        assert!(parse_stretches("l1,l2\n1,x").unwrap_err().contains("l2 = `x`"));
+        assert!(parse_stretches("l1,l2\n-1,1").unwrap_err().contains("l1 = -1"));
+        assert!(parse_stretches("l1,l2\n").unwrap_err().contains("no data"));
+        assert!(parse_stretches("").unwrap_err().contains("empty"));
+    }
+}
