@@ -87,7 +87,10 @@ pub struct Parameters {
     pub average_points: Option<usize>,
 }
 
-fn closed_form_density(law: &EvenPolynomial, penalty: Option<VolumePenalty>) -> Box<dyn StrainEnergy> {
+fn closed_form_density(
+    law: &EvenPolynomial,
+    penalty: Option<VolumePenalty>,
+) -> Box<dyn StrainEnergy> {
     let bulk = ClosedFormAverage::new(law);
     match penalty {
         Some(penalty) => Box::new(InvariantDensity(Penalised { bulk, penalty })),
@@ -143,7 +146,8 @@ pub fn build_density(args: &EnergyArgs) -> anyhow::Result<Density> {
         ),
         FibreLawArg::Cubic => {
             let n = args.average_points;
-            let s = NumericalAverage::new(CubicLaw::new(1.0).map_err(bad)?, n, penalty).map_err(bad)?;
+            let s =
+                NumericalAverage::new(CubicLaw::new(1.0).map_err(bad)?, n, penalty).map_err(bad)?;
             points_used = Some(n);
             (
                 Box::new(s),
@@ -153,7 +157,10 @@ pub fn build_density(args: &EnergyArgs) -> anyhow::Result<Density> {
     };
     Ok(Density {
         energy,
-        description: format!("{} preset; fibre law {law_text}; {penalty_text}", preset.name()),
+        description: format!(
+            "{} preset; fibre law {law_text}; {penalty_text}",
+            preset.name()
+        ),
         parameters: Parameters {
             preset: preset.name(),
             fiber_law: args.fiber_law,
@@ -191,7 +198,9 @@ pub struct Landscape {
 
 fn ellipticity_at(s: &dyn StrainEnergy, l1: f64, l2: f64) -> anyhow::Result<EllipticityPoint> {
     let ks: KnowlesSternberg = knowles_sternberg(s, l1, l2).ok_or_else(|| {
-        input_error(format!("stretches ({l1}, {l2}): the energy is infinite there"))
+        input_error(format!(
+            "stretches ({l1}, {l2}): the energy is infinite there"
+        ))
     })?;
     // The direct check runs on a rotated F with the same stretches, so the two are independent.
     let f = rotation(0.37) * nalgebra::Matrix2::new(l1, 0.0, 0.0, l2) * rotation(-1.21);
@@ -208,7 +217,11 @@ fn ellipticity_at(s: &dyn StrainEnergy, l1: f64, l2: f64) -> anyhow::Result<Elli
 pub fn landscape(density: &Density, stretches: Option<&[(f64, f64)]>) -> anyhow::Result<Landscape> {
     let s = density.energy.as_ref();
     let ellipticity = stretches
-        .map(|pts| pts.iter().map(|&(l1, l2)| ellipticity_at(s, l1, l2)).collect())
+        .map(|pts| {
+            pts.iter()
+                .map(|&(l1, l2)| ellipticity_at(s, l1, l2))
+                .collect()
+        })
         .transpose()?;
     Ok(Landscape {
         description: density.description.clone(),
@@ -223,20 +236,28 @@ pub fn landscape(density: &Density, stretches: Option<&[(f64, f64)]>) -> anyhow:
 fn print_report(l: &Landscape, s: &dyn StrainEnergy) {
     let search = WellSearch::default();
     println!("Energy landscape: {}", l.description);
-    println!("Small-strain shear modulus μ = {:.4}", l.small_strain_shear_modulus);
+    println!(
+        "Small-strain shear modulus μ = {:.4}",
+        l.small_strain_shear_modulus
+    );
     println!();
     println!(
         "Wells (strict local minima of W(λ1, λ2), {} ≤ λ ≤ {}):",
         search.lo, search.hi
     );
-    println!("  {:>8} {:>8} {:>12} {:>8}  {:<10} rank-one connection to I", "λ1", "λ2", "W", "ρ/ρ0", "compatible");
+    println!(
+        "  {:>8} {:>8} {:>12} {:>8}  {:<10} rank-one connection to I",
+        "λ1", "λ2", "W", "ρ/ρ0", "compatible"
+    );
     for w in &l.wells {
-        let conn = w.rank_one.map_or("none (λ1 ≤ 1 ≤ λ2 fails)".to_string(), |c| {
-            format!(
-                "a = ({:+.4}, {:+.4}), n = ({:+.4}, {:+.4})",
-                c.a[0], c.a[1], c.n[0], c.n[1]
-            )
-        });
+        let conn = w
+            .rank_one
+            .map_or("none (λ1 ≤ 1 ≤ λ2 fails)".to_string(), |c| {
+                format!(
+                    "a = ({:+.4}, {:+.4}), n = ({:+.4}, {:+.4})",
+                    c.a[0], c.a[1], c.n[0], c.n[1]
+                )
+            });
         println!(
             "  {:>8.4} {:>8.4} {:>12.4e} {:>8.3}  {:<10} {conn}",
             w.lambda1,
@@ -270,12 +291,17 @@ fn print_report(l: &Landscape, s: &dyn StrainEnergy) {
             "  Maxwell stress S0 = {:.5}: phases λd = {:.4} and λu = {:.4} coexist",
             m.stress, m.lambda_d, m.lambda_u
         ),
-        None => println!("  no Maxwell construction (no unstable interval between two stable branches)"),
+        None => {
+            println!("  no Maxwell construction (no unstable interval between two stable branches)")
+        }
     }
     if let Some(points) = &l.ellipticity {
         println!();
         println!("Strong ellipticity (Knowles–Sternberg; acoustic-tensor minimum as a check):");
-        println!("  {:>8} {:>8} {:>9} {:>12} {:>12}", "λ1", "λ2", "elliptic", "KS margin", "min eig Q");
+        println!(
+            "  {:>8} {:>8} {:>9} {:>12} {:>12}",
+            "λ1", "λ2", "elliptic", "KS margin", "min eig Q"
+        );
         for p in points {
             println!(
                 "  {:>8.4} {:>8.4} {:>9} {:>12.4e} {:>12.4e}",

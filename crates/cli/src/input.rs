@@ -20,8 +20,12 @@ pub fn input_error(msg: impl Into<String>) -> anyhow::Error {
 
 /// Reads a CSV with header `l1,l2` and one pair of positive principal stretches per line.
 pub fn read_stretches(path: &Path) -> anyhow::Result<Vec<(f64, f64)>> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| input_error(format!("cannot read stretches file {}: {e}", path.display())))?;
+    let text = std::fs::read_to_string(path).map_err(|e| {
+        input_error(format!(
+            "cannot read stretches file {}: {e}",
+            path.display()
+        ))
+    })?;
     parse_stretches(&text).map_err(|msg| input_error(format!("{}: {msg}", path.display())))
 }
 
@@ -30,10 +34,15 @@ fn parse_stretches(text: &str) -> Result<Vec<(f64, f64)>, String> {
         .lines()
         .enumerate()
         .filter(|(_, l)| !l.trim().is_empty());
-    let (_, header) = lines.next().ok_or("empty file: expected a header line `l1,l2`")?;
+    let (_, header) = lines
+        .next()
+        .ok_or("empty file: expected a header line `l1,l2`")?;
     let cols: Vec<&str> = header.split(',').map(str::trim).collect();
     if cols != ["l1", "l2"] {
-        return Err(format!("line 1: header must be `l1,l2`, found `{}`", header.trim()));
+        return Err(format!(
+            "line 1: header must be `l1,l2`, found `{}`",
+            header.trim()
+        ));
     }
     let mut out = Vec::new();
     for (k, line) in lines {
@@ -78,8 +87,16 @@ mod tests {
         );
         assert!(parse_stretches("a,b\n1,1").unwrap_err().contains("header"));
         assert!(parse_stretches("l1,l2\n1").unwrap_err().contains("line 2"));
-        assert!(parse_stretches("l1,l2\n1,x").unwrap_err().contains("l2 = `x`"));
-        assert!(parse_stretches("l1,l2\n-1,1").unwrap_err().contains("l1 = -1"));
+        assert!(
+            parse_stretches("l1,l2\n1,x")
+                .unwrap_err()
+                .contains("l2 = `x`")
+        );
+        assert!(
+            parse_stretches("l1,l2\n-1,1")
+                .unwrap_err()
+                .contains("l1 = -1")
+        );
         assert!(parse_stretches("l1,l2\n").unwrap_err().contains("no data"));
         assert!(parse_stretches("").unwrap_err().contains("empty"));
     }

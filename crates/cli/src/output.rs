@@ -8,7 +8,10 @@ use anyhow::Context;
 /// The temporary sibling of `path`: hidden, same extension (plotting backends pick the format
 /// from it).
 pub fn temporary_path(path: &Path) -> PathBuf {
-    let name = path.file_name().map(|n| n.to_string_lossy()).unwrap_or_default();
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy())
+        .unwrap_or_default();
     path.with_file_name(format!(".tmp-{}-{name}", std::process::id()))
 }
 

@@ -28,7 +28,8 @@ pub fn landscape_plots(
 ) -> anyhow::Result<Vec<PathBuf>> {
     std::fs::create_dir_all(dir)
         .with_context(|| format!("cannot create plot directory {}", dir.display()))?;
-    let jobs: [(&str, &dyn Fn(&Path) -> anyhow::Result<()>); 4] = [
+    type Job<'a> = &'a dyn Fn(&Path) -> anyhow::Result<()>;
+    let jobs: [(&str, Job); 4] = [
         ("uniaxial_stress.png", &|p| uniaxial_stress(p, s, l)),
         ("uniaxial_energy.png", &|p| uniaxial_energy(p, s, l)),
         ("level_sets.png", &|p| level_sets(p, s, l)),
@@ -113,7 +114,7 @@ fn uniaxial_stress(path: &Path, s: &dyn StrainEnergy, l: &Landscape) -> anyhow::
     let root = BitMapBackend::new(path, SIZE).into_drawing_area();
     root.fill(&WHITE).map_err(plot_err)?;
     let mut chart = ChartBuilder::on(&root)
-        .caption(format!("Uniaxial stress S1(λ1) = ∂W(λ1, 1)/∂λ1"), (FONT, 24))
+        .caption("Uniaxial stress S1(λ1) = ∂W(λ1, 1)/∂λ1", (FONT, 24))
         .margin(15)
         .x_label_area_size(45)
         .y_label_area_size(70)
@@ -135,12 +136,22 @@ fn uniaxial_stress(path: &Path, s: &dyn StrainEnergy, l: &Landscape) -> anyhow::
         let series = chart
             .draw_series(LineSeries::new(run, colour.stroke_width(3)))
             .map_err(plot_err)?;
-        let label = if unstable { &mut unstable_labelled } else { &mut stable_labelled };
+        let label = if unstable {
+            &mut unstable_labelled
+        } else {
+            &mut stable_labelled
+        };
         if !*label {
             *label = true;
             series
-                .label(if unstable { "unstable branch, dS1/dλ1 < 0" } else { "stable" })
-                .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], colour.stroke_width(3)));
+                .label(if unstable {
+                    "unstable branch, dS1/dλ1 < 0"
+                } else {
+                    "stable"
+                })
+                .legend(move |(x, y)| {
+                    PathElement::new([(x, y), (x + 20, y)], colour.stroke_width(3))
+                });
         }
     }
     if let Some(m) = &l.uniaxial.maxwell {
@@ -156,14 +167,17 @@ fn uniaxial_stress(path: &Path, s: &dyn StrainEnergy, l: &Landscape) -> anyhow::
             .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], GREEN.stroke_width(2)));
         chart
             .draw_series(
-                [m.lambda_d, m.lambda_u]
-                    .map(|x| Circle::new((x, m.stress), 6, GREEN.filled())),
+                [m.lambda_d, m.lambda_u].map(|x| Circle::new((x, m.stress), 6, GREEN.filled())),
             )
             .map_err(plot_err)?;
     }
     chart
         .draw_series(l.uniaxial.zero_stress.iter().map(|&z| {
-            let c = if uniaxial_point(s, z).slope > 0.0 { RED } else { BLUE };
+            let c = if uniaxial_point(s, z).slope > 0.0 {
+                RED
+            } else {
+                BLUE
+            };
             Circle::new((z, 0.0), 6, c.filled())
         }))
         .map_err(plot_err)?;
@@ -220,9 +234,10 @@ fn uniaxial_energy(path: &Path, s: &dyn StrainEnergy, l: &Landscape) -> anyhow::
             .label("common tangent (Maxwell)")
             .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], GREEN.stroke_width(2)));
         chart
-            .draw_series([m.lambda_d, m.lambda_u].map(|x| {
-                Circle::new((x, uniaxial_point(s, x).energy), 6, GREEN.filled())
-            }))
+            .draw_series(
+                [m.lambda_d, m.lambda_u]
+                    .map(|x| Circle::new((x, uniaxial_point(s, x).energy), 6, GREEN.filled())),
+            )
             .map_err(plot_err)?;
         chart
             .configure_series_labels()
@@ -271,7 +286,8 @@ fn contour_segments(
     segs
 }
 
-type PlaneChart<'a, 'b> = ChartContext<'a, BitMapBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+type PlaneChart<'a, 'b> =
+    ChartContext<'a, BitMapBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
 
 fn plane_chart<'a, 'b>(
     root: &'a DrawingArea<BitMapBackend<'b>, plotters::coord::Shift>,
@@ -302,18 +318,27 @@ fn level_sets(path: &Path, s: &dyn StrainEnergy, l: &Landscape) -> anyhow::Resul
     let w: Vec<f64> = (0..n * n)
         .map(|k| principal_energy(s, at(k / n), at(k % n)))
         .collect();
-    let w_min = w.iter().copied().filter(|v| v.is_finite()).fold(f64::INFINITY, f64::min);
+    let w_min = w
+        .iter()
+        .copied()
+        .filter(|v| v.is_finite())
+        .fold(f64::INFINITY, f64::min);
     // log scale above the lowest value, so that shallow wells and the steep penalty both show.
     let shift = 1e-5;
     let g: Vec<f64> = w.iter().map(|&v| (v - w_min + shift).log10()).collect();
     let (g_lo, g_hi) = g
         .iter()
         .filter(|v| v.is_finite())
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+            (a.min(v), b.max(v))
+        });
     let g_hi = g_hi.min(g_lo + 8.0);
     let root = BitMapBackend::new(path, (820, 760)).into_drawing_area();
     root.fill(&WHITE).map_err(plot_err)?;
-    let mut chart = plane_chart(&root, "Level sets of W(λ1, λ2) (colour: log10(W − min W + 1e-5)); wells in red")?;
+    let mut chart = plane_chart(
+        &root,
+        "Level sets of W(λ1, λ2) (colour: log10(W − min W + 1e-5)); wells in red",
+    )?;
     chart
         .draw_series((0..n - 1).flat_map(|i| {
             let g = &g;
@@ -328,7 +353,10 @@ fn level_sets(path: &Path, s: &dyn StrainEnergy, l: &Landscape) -> anyhow::Resul
         let c = g_lo + (g_hi - g_lo) * k as f64 / 16.0;
         let segs = contour_segments(&g, n, &at, c);
         chart
-            .draw_series(segs.into_iter().map(|s| PathElement::new(s, BLACK.mix(0.7))))
+            .draw_series(
+                segs.into_iter()
+                    .map(|s| PathElement::new(s, BLACK.mix(0.7))),
+            )
             .map_err(plot_err)?;
     }
     chart

@@ -17,6 +17,7 @@ use crate::density::{StrainEnergy, Tangent, flat};
 /// 1. W_11 > 0, 2. W_22 > 0, 3. α > 0,
 /// 4. √(W_11 W_22) + W_12 + (W_1 − W_2)/(λ1 − λ2) > 0,
 /// 5. √(W_11 W_22) − W_12 + (W_1 + W_2)/(λ1 + λ2) > 0.
+///
 /// α and β are read from the tangent, which has no 0/0 at λ1 = λ2.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct KnowlesSternberg {

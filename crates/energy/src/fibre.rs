@@ -31,7 +31,10 @@ pub struct EvenPolynomial {
 impl FibreLaw for EvenPolynomial {
     fn energy(&self, stretch: f64) -> f64 {
         let s2 = stretch * stretch;
-        self.coefficients.iter().rev().fold(0.0, |acc, &c| acc * s2 + c)
+        self.coefficients
+            .iter()
+            .rev()
+            .fold(0.0, |acc, &c| acc * s2 + c)
     }
     fn force(&self, stretch: f64) -> f64 {
         let s2 = stretch * stretch;

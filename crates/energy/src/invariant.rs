@@ -40,6 +40,7 @@ pub trait InvariantEnergy: Send + Sync {
 const MAX_P: usize = MAX_EVEN_DEGREE;
 /// Highest power q of J² in a closed-form average.
 const MAX_Q: usize = MAX_EVEN_DEGREE / 2;
+const _: () = assert!(MAX_Q == 2, "`first` unrolls the J² polynomial to degree 2");
 
 /// The exact orientation average of an even-polynomial fibre law,
 /// Ŵ(F) = (1/2π) ∫₀^{2π} w(|F e(θ)|) dθ, as a polynomial Σ d_pq I1^p J^{2q}.
@@ -66,6 +67,7 @@ impl ClosedFormAverage {
                 let gamma = binomial(2 * k, k) / 4f64.powi(k as i32);
                 let outer = c * binomial(n, 2 * k) * gamma;
                 // A^{n−2k} (A² − J²)^k = Σ_j C(k, j) (−1)^j A^{n−2j} J^{2j}, A = I1/2.
+                #[allow(clippy::needless_range_loop)] // j is a power of J², not just an index
                 for j in 0..=k {
                     let sign = if j % 2 == 0 { 1.0 } else { -1.0 };
                     let p = n - 2 * j;
@@ -96,8 +98,18 @@ impl InvariantEnergy for ClosedFormAverage {
     }
 
     fn first(&self, i1: f64, j: f64) -> (f64, f64, f64) {
-        let d = self.second(i1, j);
-        (d.value, d.d_i1, d.d_j)
+        // Horner in I1 over rows that are themselves polynomials in J²: the hot path of
+        // energy + gradient assembly, so no second derivatives here.
+        let j2 = j * j;
+        let (mut v, mut vi, mut vj) = (0.0, 0.0, 0.0);
+        for row in self.coefficients.iter().rev() {
+            let r = row[0] + j2 * (row[1] + j2 * row[2]);
+            let dr = 2.0 * j * (row[1] + 2.0 * j2 * row[2]);
+            vi = vi * i1 + v;
+            v = v * i1 + r;
+            vj = vj * i1 + dr;
+        }
+        (v, vi, vj)
     }
 
     fn second(&self, i1: f64, j: f64) -> InvariantDerivatives {
@@ -117,7 +129,11 @@ impl InvariantEnergy for ClosedFormAverage {
                 let (pf, qf) = (p as f64, q as f64);
                 let i_p = ip[p];
                 let i_p1 = if p >= 1 { pf * ip[p - 1] } else { 0.0 };
-                let i_p2 = if p >= 2 { pf * (pf - 1.0) * ip[p - 2] } else { 0.0 };
+                let i_p2 = if p >= 2 {
+                    pf * (pf - 1.0) * ip[p - 2]
+                } else {
+                    0.0
+                };
                 // d/dJ J^{2q} = 2q J^{2q−1}; d²/dJ² = 2q(2q−1) J^{2q−2}.
                 let (j_q1, j_q2) = if q >= 1 {
                     let jq1 = jq[q - 1];
@@ -224,7 +240,11 @@ impl InvariantEnergy for PolyconvexGuess {
     }
     fn first(&self, i1: f64, j: f64) -> (f64, f64, f64) {
         let v = self.value(i1, j);
-        (v, 0.5, -2.0 / (j * j) + 1.0 + 2.0 * GUESS_VOLUME * (j - 1.0))
+        (
+            v,
+            0.5,
+            -2.0 / (j * j) + 1.0 + 2.0 * GUESS_VOLUME * (j - 1.0),
+        )
     }
     fn second(&self, i1: f64, j: f64) -> InvariantDerivatives {
         let (value, d_i1, d_j) = self.first(i1, j);
@@ -288,7 +308,9 @@ mod tests {
                 assert!((fd(&vi, 0.0, h) - d.d_i1_j).abs() < tol);
                 assert!((fd(&vj, 0.0, h) - d.d_j_j).abs() < tol);
                 let (v0, di, dj) = e.first(i1, j);
-                assert_eq!((v0, di, dj), (d.value, d.d_i1, d.d_j));
+                let round_off = 1e-13 * (1.0 + d.value.abs() + d.d_j.abs());
+                assert!((v0 - d.value).abs() < round_off);
+                assert!((di - d.d_i1).abs() < round_off && (dj - d.d_j).abs() < round_off);
             }
         }
     }

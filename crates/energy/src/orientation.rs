@@ -52,10 +52,15 @@ mod tests {
             hist[((phi / (2.0 * PI)) * bins as f64) as usize % bins] += 1.0;
         }
         for (b, &count) in hist.iter().enumerate() {
-            let (a, c) = (2.0 * PI * b as f64 / bins as f64, 2.0 * PI * (b + 1) as f64 / bins as f64);
+            let (a, c) = (
+                2.0 * PI * b as f64 / bins as f64,
+                2.0 * PI * (b + 1) as f64 / bins as f64,
+            );
             let m = 200;
             let expected: f64 = (0..m)
-                .map(|i| fibre_orientation_density(l1, l2, a + (c - a) * (i as f64 + 0.5) / m as f64))
+                .map(|i| {
+                    fibre_orientation_density(l1, l2, a + (c - a) * (i as f64 + 0.5) / m as f64)
+                })
                 .sum::<f64>()
                 * (c - a)
                 / m as f64;

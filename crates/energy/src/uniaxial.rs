@@ -137,7 +137,7 @@ fn maxwell<S: StrainEnergy + ?Sized>(
 ) -> Option<Maxwell> {
     let p = |l: f64| uniaxial_point(s, l);
     let (s_top, s_bottom) = (p(top).stress, p(bottom).stress);
-    if !(s_bottom < s_top) || p(lo).stress > s_bottom || p(hi).stress < s_top {
+    if s_bottom >= s_top || s_bottom.is_nan() || p(lo).stress > s_bottom || p(hi).stress < s_top {
         return None;
     }
     let branches = |s0: f64| {

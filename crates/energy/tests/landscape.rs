@@ -86,7 +86,10 @@ fn bistable_uniaxial_curve_has_two_stable_stress_free_states() {
         .iter()
         .map(|&l| uniaxial_point(&s, l).slope)
         .collect();
-    assert!(slopes[0] > 0.0 && slopes[1] < 0.0 && slopes[2] > 0.0, "{slopes:?}");
+    assert!(
+        slopes[0] > 0.0 && slopes[1] < 0.0 && slopes[2] > 0.0,
+        "{slopes:?}"
+    );
     assert!((u.zero_stress[2] - 1.0).abs() < 1e-9);
     assert!(u.zero_stress[0] < 0.3);
 }
@@ -99,7 +102,10 @@ fn monostable_uniaxial_curve_has_a_maxwell_stress_in_compression() {
     assert_eq!(u.zero_stress.len(), 1);
     let m = u.maxwell.expect("a Maxwell construction");
     assert!(m.stress < 0.0);
-    let (d, up) = (uniaxial_point(&s, m.lambda_d), uniaxial_point(&s, m.lambda_u));
+    let (d, up) = (
+        uniaxial_point(&s, m.lambda_d),
+        uniaxial_point(&s, m.lambda_u),
+    );
     assert!((d.stress - m.stress).abs() < 1e-10 && (up.stress - m.stress).abs() < 1e-10);
     // Equal areas: W(λu) − W(λd) = S0 (λu − λd), checked against a quadrature of S1.
     let n = 20_000;
@@ -133,12 +139,19 @@ fn knowles_sternberg_agrees_with_the_acoustic_tensor_scan() {
                 if ks.min_margin().abs() > 1e-9 && m.abs() > 1e-9 {
                     assert_eq!(ks.is_elliptic(), m > 0.0, "{name} at ({l1}, {l2})");
                 }
-                if ks.is_elliptic() { holds += 1 } else { fails += 1 }
+                if ks.is_elliptic() {
+                    holds += 1
+                } else {
+                    fails += 1
+                }
             }
         }
         // Supplementary Fig. S2d,e: ellipticity fails on a region, holds on another.
         assert!(fails > 0 && holds > 0, "{name}: {fails} fail, {holds} hold");
-        assert!(knowles_sternberg(s, 1.0, 1.0).unwrap().is_elliptic(), "{name} at I");
+        assert!(
+            knowles_sternberg(s, 1.0, 1.0).unwrap().is_elliptic(),
+            "{name} at I"
+        );
     }
 }
 
