@@ -1,0 +1,299 @@
+//! Stopping rules, results, observers: what every method shares.
+
+use std::ops::ControlFlow;
+use std::time::{Duration, Instant};
+
+use crate::error::{OptimError, check};
+use crate::vecops::norm_inf;
+
+/// When to stop. A run stops at the first rule that fires.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Stopping {
+    /// Stop when max_i |∇f_i| / w_i < this (w = 1 unless `gradient_weights` is set). The authors
+    /// use 10⁻⁵ unweighted.
+    pub gradient_tolerance: f64,
+    /// Per-component weights w_i > 0, for example nodal areas, so that a tolerance means the same
+    /// on every mesh: a finite-element gradient component scales with the area it integrates.
+    pub gradient_weights: Option<Vec<f64>>,
+    /// Stop when f_{k−1} − f_k ≤ this · max(|f_k|, |f_{k−1}|, 1); 0 disables.
+    pub relative_decrease: f64,
+    pub max_iterations: usize,
+    pub max_evaluations: usize,
+    pub wall_time: Option<Duration>,
+}
+
+impl Default for Stopping {
+    fn default() -> Self {
+        Self {
+            gradient_tolerance: 1e-5,
+            gradient_weights: None,
+            relative_decrease: 0.0,
+            max_iterations: usize::MAX,
+            max_evaluations: usize::MAX,
+            wall_time: None,
+        }
+    }
+}
+
+impl Stopping {
+    pub(crate) fn validate(&self, dim: usize) -> Result<(), OptimError> {
+        check(
+            "gradient_tolerance",
+            self.gradient_tolerance,
+            self.gradient_tolerance >= 0.0,
+            ">= 0",
+        )?;
+        check(
+            "relative_decrease",
+            self.relative_decrease,
+            self.relative_decrease >= 0.0,
+            ">= 0",
+        )?;
+        if let Some(w) = &self.gradient_weights {
+            if w.len() != dim {
+                return Err(OptimError::DimensionMismatch {
+                    expected: dim,
+                    got: w.len(),
+                });
+            }
+            if let Some(&bad) = w.iter().find(|&&v| !(v > 0.0 && v.is_finite())) {
+                check("gradient_weights[i]", bad, false, "finite and > 0")?;
+            }
+        }
+        Ok(())
+    }
+
+    /// The gradient measure the tolerance applies to.
+    pub fn gradient_measure(&self, g: &[f64]) -> f64 {
+        match &self.gradient_weights {
+            None => norm_inf(g),
+            Some(w) => g
+                .iter()
+                .zip(w)
+                .fold(0.0, |m, (gi, wi)| m.max(gi.abs() / wi)),
+        }
+    }
+}
+
+/// Why a run ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TerminationReason {
+    /// The (weighted) max-norm of the gradient fell below the tolerance: converged.
+    GradientTolerance,
+    /// The relative energy decrease of one iteration fell below its tolerance.
+    EnergyDecrease,
+    MaxIterations,
+    MaxEvaluations,
+    WallTime,
+    /// No step along the search direction (and then along steepest descent) decreased f.
+    LineSearchFailed,
+    /// The trust region shrank below round-off of x without an accepted step.
+    TrustRegionCollapsed,
+    StoppedByObserver,
+}
+
+impl TerminationReason {
+    pub fn converged(self) -> bool {
+        matches!(self, Self::GradientTolerance | Self::EnergyDecrease)
+    }
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::GradientTolerance => "gradient tolerance",
+            Self::EnergyDecrease => "energy decrease",
+            Self::MaxIterations => "max iterations",
+            Self::MaxEvaluations => "max evaluations",
+            Self::WallTime => "wall time",
+            Self::LineSearchFailed => "line search failed",
+            Self::TrustRegionCollapsed => "trust region collapsed",
+            Self::StoppedByObserver => "stopped by observer",
+        }
+    }
+}
+
+/// The outcome of a run: the final point with its value and gradient (never recomputed), the
+/// reason, and the counters.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Minimum {
+    pub x: Vec<f64>,
+    pub value: f64,
+    pub gradient: Vec<f64>,
+    pub termination: TerminationReason,
+    pub iterations: usize,
+    /// Calls of `value_and_gradient`.
+    pub evaluations: usize,
+    /// Hessian operator applications.
+    pub hessian_products: usize,
+    /// Line searches that ended without meeting their conditions.
+    pub line_search_failures: usize,
+    /// max_i |∇f_i| at x.
+    pub grad_inf_norm: f64,
+    /// The measure the gradient tolerance was applied to (weighted if weights were given).
+    pub grad_measure: f64,
+    pub elapsed: Duration,
+}
+
+/// What an observer sees after an iteration.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct IterationState {
+    pub iteration: usize,
+    pub evaluations: usize,
+    pub value: f64,
+    pub grad_inf_norm: f64,
+    /// Length of the last step.
+    pub step_norm: f64,
+    pub elapsed: Duration,
+}
+
+/// Called every `every()` iterations (and once at the end); `Break` stops the run.
+pub trait Observer {
+    fn every(&self) -> usize {
+        1
+    }
+    fn observe(&mut self, state: &IterationState) -> ControlFlow<()>;
+}
+
+/// Records every observed state: the energy/gradient history a run writes out.
+#[derive(Debug, Clone, Default)]
+pub struct History {
+    pub every: usize,
+    pub states: Vec<IterationState>,
+}
+
+impl History {
+    pub fn every(n: usize) -> Self {
+        Self {
+            every: n.max(1),
+            states: Vec::new(),
+        }
+    }
+}
+
+impl Observer for History {
+    fn every(&self) -> usize {
+        self.every.max(1)
+    }
+    fn observe(&mut self, state: &IterationState) -> ControlFlow<()> {
+        self.states.push(*state);
+        ControlFlow::Continue(())
+    }
+}
+
+/// Counters and the checks every method runs after each iteration.
+pub(crate) struct Progress<'a, 'o> {
+    pub stopping: &'a Stopping,
+    pub observers: &'a mut [&'o mut dyn Observer],
+    pub start: Instant,
+    pub iterations: usize,
+    pub evaluations: usize,
+    pub hessian_products: usize,
+    pub line_search_failures: usize,
+}
+
+impl<'a, 'o> Progress<'a, 'o> {
+    pub fn new(stopping: &'a Stopping, observers: &'a mut [&'o mut dyn Observer]) -> Self {
+        Self {
+            stopping,
+            observers,
+            start: Instant::now(),
+            iterations: 0,
+            evaluations: 0,
+            hessian_products: 0,
+            line_search_failures: 0,
+        }
+    }
+
+    /// Checks that do not need a new iteration: the gradient, budgets, time.
+    pub fn check_point(&self, g: &[f64]) -> Option<TerminationReason> {
+        if self.stopping.gradient_measure(g) < self.stopping.gradient_tolerance {
+            return Some(TerminationReason::GradientTolerance);
+        }
+        self.check_budget()
+    }
+
+    pub fn check_budget(&self) -> Option<TerminationReason> {
+        if self.iterations >= self.stopping.max_iterations {
+            return Some(TerminationReason::MaxIterations);
+        }
+        if self.evaluations >= self.stopping.max_evaluations {
+            return Some(TerminationReason::MaxEvaluations);
+        }
+        if let Some(t) = self.stopping.wall_time {
+            if self.start.elapsed() >= t {
+                return Some(TerminationReason::WallTime);
+            }
+        }
+        None
+    }
+
+    /// After an accepted step from `f_old` to `f_new`: observers, then every stopping rule.
+    pub fn after_iteration(
+        &mut self,
+        f_old: f64,
+        f_new: f64,
+        g: &[f64],
+        step_norm: f64,
+    ) -> Option<TerminationReason> {
+        self.iterations += 1;
+        let state = IterationState {
+            iteration: self.iterations,
+            evaluations: self.evaluations,
+            value: f_new,
+            grad_inf_norm: norm_inf(g),
+            step_norm,
+            elapsed: self.start.elapsed(),
+        };
+        let mut stop = false;
+        for o in self.observers.iter_mut() {
+            if self.iterations % o.every().max(1) == 0 {
+                stop |= o.observe(&state).is_break();
+            }
+        }
+        if let Some(r) = self.check_point(g) {
+            return Some(r);
+        }
+        let rd = self.stopping.relative_decrease;
+        if rd > 0.0 && f_old - f_new <= rd * f_new.abs().max(f_old.abs()).max(1.0) {
+            return Some(TerminationReason::EnergyDecrease);
+        }
+        stop.then_some(TerminationReason::StoppedByObserver)
+    }
+
+    pub fn finish(
+        self,
+        x: Vec<f64>,
+        value: f64,
+        gradient: Vec<f64>,
+        termination: TerminationReason,
+    ) -> Minimum {
+        let elapsed = self.start.elapsed();
+        let grad_inf_norm = norm_inf(&gradient);
+        let grad_measure = self.stopping.gradient_measure(&gradient);
+        // The last state for observers that sample every n iterations.
+        let state = IterationState {
+            iteration: self.iterations,
+            evaluations: self.evaluations,
+            value,
+            grad_inf_norm,
+            step_norm: 0.0,
+            elapsed,
+        };
+        for o in self.observers.iter_mut() {
+            if self.iterations % o.every().max(1) != 0 || self.iterations == 0 {
+                let _ = o.observe(&state);
+            }
+        }
+        Minimum {
+            x,
+            value,
+            gradient,
+            termination,
+            iterations: self.iterations,
+            evaluations: self.evaluations,
+            hessian_products: self.hessian_products,
+            line_search_failures: self.line_search_failures,
+            grad_inf_norm,
+            grad_measure,
+            elapsed,
+        }
+    }
+}

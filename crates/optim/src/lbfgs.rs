@@ -1,0 +1,190 @@
+//! Limited-memory BFGS.
+
+use crate::control::{Minimum, Observer, Progress, Stopping, TerminationReason};
+use crate::error::{OptimError, check};
+use crate::linesearch::{LineSearch, MoreThuente};
+use crate::objective::{Objective, Preconditioner};
+use crate::stepper::{LineStepper, start};
+use crate::vecops::{axpy, dot, norm_inf, norm2};
+
+/// L-BFGS with `memory` pairs, the two-loop recursion and H₀ = γ M⁻¹,
+/// γ = sᵀy / yᵀM⁻¹y of the newest pair. Pairs with sᵀy ≤ 10⁻¹² ‖s‖‖y‖ (curvature the energy
+/// does not have where it is nonconvex) are skipped, so H stays positive definite.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Lbfgs {
+    pub memory: usize,
+    pub line_search: LineSearch,
+    /// First trial step of the first iteration; by default 1/‖g₀‖∞. Later iterations try 1.
+    pub initial_step: Option<f64>,
+}
+
+impl Default for Lbfgs {
+    fn default() -> Self {
+        Self {
+            memory: 10,
+            line_search: LineSearch::MoreThuente(MoreThuente {
+                c2: 0.9,
+                ..Default::default()
+            }),
+            initial_step: None,
+        }
+    }
+}
+
+struct Pairs {
+    s: Vec<Vec<f64>>,
+    y: Vec<Vec<f64>>,
+    rho: Vec<f64>,
+    /// Index of the newest pair; pairs are stored in a ring.
+    newest: usize,
+    len: usize,
+}
+
+impl Lbfgs {
+    pub fn with_memory(memory: usize) -> Self {
+        Self {
+            memory,
+            ..Default::default()
+        }
+    }
+
+    pub fn minimize(
+        &self,
+        obj: &dyn Objective,
+        x0: Vec<f64>,
+        stopping: &Stopping,
+        preconditioner: Option<&dyn Preconditioner>,
+        observers: &mut [&mut dyn Observer],
+    ) -> Result<Minimum, OptimError> {
+        check("memory", self.memory as f64, self.memory >= 1, ">= 1")?;
+        self.line_search.validate()?;
+        let mut progress = Progress::new(stopping, observers);
+        let mut it = start(obj, x0, &mut progress)?;
+        let n = it.x.len();
+        if let Some(r) = progress.check_point(&it.g) {
+            return Ok(progress.finish(it.x, it.f, it.g, r));
+        }
+        let m = self.memory;
+        let mut pairs = Pairs {
+            s: vec![vec![0.0; n]; m],
+            y: vec![vec![0.0; n]; m],
+            rho: vec![0.0; m],
+            newest: m - 1,
+            len: 0,
+        };
+        let mut d = vec![0.0; n];
+        let mut alpha_tmp = vec![0.0; m];
+        let mut x_old = vec![0.0; n];
+        let mut g_old = vec![0.0; n];
+        let mut stepper = LineStepper::new(n);
+        let mut first = true;
+        let mut reset = false;
+        loop {
+            self.direction(&pairs, &it.g, preconditioner, &mut alpha_tmp, &mut d);
+            let mut slope = dot(&it.g, &d);
+            if !(slope < 0.0) {
+                pairs.len = 0;
+                self.direction(&pairs, &it.g, preconditioner, &mut alpha_tmp, &mut d);
+                slope = dot(&it.g, &d);
+                reset = true;
+            }
+            let alpha0 = if first || reset && pairs.len == 0 {
+                self.initial_step.unwrap_or(1.0 / norm_inf(&d))
+            } else {
+                1.0
+            };
+            x_old.copy_from_slice(&it.x);
+            g_old.copy_from_slice(&it.g);
+            let f_old = it.f;
+            let step = stepper.step(
+                obj,
+                &self.line_search,
+                &mut it,
+                &d,
+                slope,
+                alpha0,
+                &mut progress,
+            );
+            if !step.accepted {
+                if pairs.len == 0 {
+                    return Ok(progress.finish(
+                        it.x,
+                        it.f,
+                        it.g,
+                        TerminationReason::LineSearchFailed,
+                    ));
+                }
+                // Forget the curvature pairs and retry along −M⁻¹g.
+                pairs.len = 0;
+                reset = true;
+                if let Some(r) = progress.check_budget() {
+                    return Ok(progress.finish(it.x, it.f, it.g, r));
+                }
+                continue;
+            }
+            first = false;
+            reset = false;
+            let k = (pairs.newest + 1) % m;
+            for i in 0..n {
+                pairs.s[k][i] = it.x[i] - x_old[i];
+                pairs.y[k][i] = it.g[i] - g_old[i];
+            }
+            let sy = dot(&pairs.s[k], &pairs.y[k]);
+            if sy > 1e-12 * norm2(&pairs.s[k]) * norm2(&pairs.y[k]) {
+                pairs.rho[k] = 1.0 / sy;
+                pairs.newest = k;
+                pairs.len = (pairs.len + 1).min(m);
+            }
+            let step_norm = step.alpha * norm2(&d);
+            if let Some(r) = progress.after_iteration(f_old, it.f, &it.g, step_norm) {
+                return Ok(progress.finish(it.x, it.f, it.g, r));
+            }
+        }
+    }
+
+    /// d = −H g by the two-loop recursion.
+    fn direction(
+        &self,
+        pairs: &Pairs,
+        g: &[f64],
+        preconditioner: Option<&dyn Preconditioner>,
+        alpha: &mut [f64],
+        d: &mut [f64],
+    ) {
+        let m = self.memory;
+        let mut q = g.to_vec();
+        for j in 0..pairs.len {
+            let k = (pairs.newest + m - j) % m;
+            alpha[k] = pairs.rho[k] * dot(&pairs.s[k], &q);
+            axpy(-alpha[k], &pairs.y[k], &mut q);
+        }
+        match preconditioner {
+            Some(p) => p.apply(&q, d),
+            None => d.copy_from_slice(&q),
+        }
+        if pairs.len > 0 {
+            let k = pairs.newest;
+            let y = &pairs.y[k];
+            let yhy = match preconditioner {
+                Some(p) => {
+                    let mut hy = vec![0.0; y.len()];
+                    p.apply(y, &mut hy);
+                    dot(y, &hy)
+                }
+                None => dot(y, y),
+            };
+            let gamma = 1.0 / (pairs.rho[k] * yhy);
+            for v in d.iter_mut() {
+                *v *= gamma;
+            }
+        }
+        for j in (0..pairs.len).rev() {
+            let k = (pairs.newest + m - j) % m;
+            let b = pairs.rho[k] * dot(&pairs.y[k], d);
+            axpy(alpha[k] - b, &pairs.s[k], d);
+        }
+        for v in d.iter_mut() {
+            *v = -*v;
+        }
+    }
+}

@@ -1,0 +1,97 @@
+//! Preconditioners for finite-element energies: Jacobi and a sparse Cholesky factorisation
+//! (faer) of a stiffness-like matrix, shifted until it is positive definite, factored once.
+
+use faer::linalg::solvers::Solve;
+use faer::sparse::{SparseColMat, Triplet};
+use faer::{MatMut, Side};
+
+use crate::error::{OptimError, check};
+use crate::objective::Preconditioner;
+
+/// M = diag(m_i), m_i > 0.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DiagonalPreconditioner {
+    inverse: Vec<f64>,
+}
+
+impl DiagonalPreconditioner {
+    pub fn new(diagonal: &[f64]) -> Result<Self, OptimError> {
+        if let Some(&bad) = diagonal.iter().find(|&&v| !(v > 0.0 && v.is_finite())) {
+            check("diagonal[i]", bad, false, "finite and > 0")?;
+        }
+        Ok(Self {
+            inverse: diagonal.iter().map(|v| 1.0 / v).collect(),
+        })
+    }
+}
+
+impl Preconditioner for DiagonalPreconditioner {
+    fn apply(&self, r: &[f64], z: &mut [f64]) {
+        for ((zi, ri), mi) in z.iter_mut().zip(r).zip(&self.inverse) {
+            *zi = ri * mi;
+        }
+    }
+}
+
+/// M = A + σI = LLᵀ for a symmetric matrix A given by triplets (duplicates summed; only the
+/// lower triangle is read). σ = 0 when A is positive definite; otherwise the smallest of
+/// 10⁻⁸, 10⁻⁷, ... times max|A_ii| that makes the factorisation succeed (the Hessian "made
+/// positive definite").
+pub struct SparseCholeskyPreconditioner {
+    n: usize,
+    llt: faer::sparse::linalg::solvers::Llt<usize, f64>,
+    shift: f64,
+}
+
+impl SparseCholeskyPreconditioner {
+    pub fn new(n: usize, triplets: &[(usize, usize, f64)]) -> Result<Self, OptimError> {
+        let lower: Vec<Triplet<usize, usize, f64>> = triplets
+            .iter()
+            .filter(|(i, j, _)| i >= j)
+            .map(|&(i, j, v)| Triplet::new(i, j, v))
+            .collect();
+        let mut diag_max = 0.0f64;
+        let mut diag = vec![0.0; n];
+        for t in &lower {
+            if t.row == t.col {
+                diag[t.row] += t.val;
+            }
+        }
+        for v in &diag {
+            diag_max = diag_max.max(v.abs());
+        }
+        let diag_max = if diag_max > 0.0 { diag_max } else { 1.0 };
+        let mut shift = 0.0;
+        for attempt in 0..17 {
+            let mut entries = lower.clone();
+            if shift > 0.0 {
+                entries.extend((0..n).map(|i| Triplet::new(i, i, shift)));
+            }
+            let a = SparseColMat::<usize, f64>::try_new_from_triplets(n, n, &entries)
+                .map_err(|e| OptimError::Factorisation(format!("{e:?}")))?;
+            if let Ok(llt) = a.sp_cholesky(Side::Lower) {
+                return Ok(Self { n, llt, shift });
+            }
+            shift = diag_max * 10f64.powi(attempt - 8);
+        }
+        Err(OptimError::Factorisation(
+            "not positive definite even with a shift of 10⁸ max|A_ii|".into(),
+        ))
+    }
+
+    /// The σ that was added to the diagonal.
+    pub fn shift(&self) -> f64 {
+        self.shift
+    }
+}
+
+impl Preconditioner for SparseCholeskyPreconditioner {
+    fn apply(&self, r: &[f64], z: &mut [f64]) {
+        z.copy_from_slice(r);
+        self.llt
+            .solve_in_place(MatMut::from_column_major_slice_mut(z, self.n, 1));
+    }
+}
+
+// faer's factorisation is plain data behind an Arc.
+unsafe impl Sync for SparseCholeskyPreconditioner {}

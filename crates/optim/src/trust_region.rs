@@ -1,0 +1,222 @@
+//! Trust-region Newton with a truncated (Steihaug–Toint) conjugate-gradient inner solve.
+
+use crate::control::{Minimum, Observer, Progress, Stopping, TerminationReason};
+use crate::error::{OptimError, check};
+use crate::objective::{IdentityPreconditioner, LinearOperator, Objective, Preconditioner};
+use crate::stepper::start;
+use crate::vecops::{axpy, dot, norm_inf, norm2, offset};
+
+/// Trust-region Newton–CG. The model m(p) = g·p + ½ p·Hp is minimised over ‖p‖_M ≤ Δ by
+/// preconditioned CG that stops at the boundary, at negative curvature (following the
+/// direction to the boundary: how an indefinite Hessian is used rather than feared), or at the
+/// forcing tolerance ‖r‖ ≤ min(0.5, √‖g‖∞) ‖g‖. Steps with actual/predicted decrease ρ > η
+/// are accepted; Δ shrinks to ‖p‖/4 when ρ < 1/4 and doubles when ρ > 3/4 at the boundary.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TrustRegionNewtonCg {
+    /// Initial radius in the M-norm.
+    pub initial_radius: f64,
+    pub max_radius: f64,
+    /// Acceptance threshold η on ρ.
+    pub eta: f64,
+    /// Cap on inner CG iterations per outer step (None: the dimension).
+    pub max_cg_iterations: Option<usize>,
+}
+
+impl Default for TrustRegionNewtonCg {
+    fn default() -> Self {
+        Self {
+            initial_radius: 1.0,
+            max_radius: 1e10,
+            eta: 1e-4,
+            max_cg_iterations: None,
+        }
+    }
+}
+
+/// The inner solve's result.
+struct ModelStep {
+    /// m(p).
+    predicted: f64,
+    /// ‖p‖_M.
+    norm: f64,
+    on_boundary: bool,
+    products: usize,
+}
+
+impl TrustRegionNewtonCg {
+    pub fn minimize(
+        &self,
+        obj: &dyn Objective,
+        x0: Vec<f64>,
+        stopping: &Stopping,
+        preconditioner: Option<&dyn Preconditioner>,
+        observers: &mut [&mut dyn Observer],
+    ) -> Result<Minimum, OptimError> {
+        check(
+            "initial_radius",
+            self.initial_radius,
+            self.initial_radius > 0.0 && self.initial_radius <= self.max_radius,
+            "0 < initial_radius <= max_radius",
+        )?;
+        check(
+            "eta",
+            self.eta,
+            self.eta >= 0.0 && self.eta < 0.25,
+            "0 <= eta < 0.25",
+        )?;
+        let m: &dyn Preconditioner = preconditioner.unwrap_or(&IdentityPreconditioner);
+        let mut progress = Progress::new(stopping, observers);
+        let mut it = start(obj, x0, &mut progress)?;
+        let n = it.x.len();
+        if let Some(r) = progress.check_point(&it.g) {
+            return Ok(progress.finish(it.x, it.f, it.g, r));
+        }
+        let mut radius = self.initial_radius;
+        let mut p = vec![0.0; n];
+        let mut trial_x = vec![0.0; n];
+        let mut trial_g = vec![0.0; n];
+        let mut work = CgWork::new(n);
+        let mut hessian = obj.hessian(&it.x).ok_or(OptimError::HessianUnavailable)?;
+        loop {
+            let model = self.steihaug(hessian.as_ref(), m, &it.g, radius, &mut p, &mut work);
+            progress.hessian_products += model.products;
+            offset(&it.x, 1.0, &p, &mut trial_x);
+            let f_new = obj.value_and_gradient(&trial_x, &mut trial_g);
+            progress.evaluations += 1;
+            let actual = it.f - f_new;
+            let rho = if f_new.is_finite() && model.predicted < 0.0 {
+                actual / -model.predicted
+            } else {
+                f64::NEG_INFINITY
+            };
+            if rho < 0.25 {
+                radius = 0.25 * model.norm.min(radius);
+            } else if rho > 0.75 && model.on_boundary {
+                radius = (2.0 * radius).min(self.max_radius);
+            }
+            if rho > self.eta && actual > 0.0 {
+                let f_old = it.f;
+                std::mem::swap(&mut it.x, &mut trial_x);
+                std::mem::swap(&mut it.g, &mut trial_g);
+                it.f = f_new;
+                if let Some(r) = progress.after_iteration(f_old, it.f, &it.g, norm2(&p)) {
+                    return Ok(progress.finish(it.x, it.f, it.g, r));
+                }
+                hessian = obj.hessian(&it.x).ok_or(OptimError::HessianUnavailable)?;
+            } else {
+                if radius <= 1e-15 * (1.0 + norm_inf(&it.x)) {
+                    return Ok(progress.finish(
+                        it.x,
+                        it.f,
+                        it.g,
+                        TerminationReason::TrustRegionCollapsed,
+                    ));
+                }
+                if let Some(r) = progress.check_budget() {
+                    return Ok(progress.finish(it.x, it.f, it.g, r));
+                }
+            }
+        }
+    }
+
+    /// Steihaug–Toint CG on the model, in the M-norm, writing the step into `p`.
+    fn steihaug(
+        &self,
+        h: &dyn LinearOperator,
+        m: &dyn Preconditioner,
+        g: &[f64],
+        radius: f64,
+        p: &mut [f64],
+        w: &mut CgWork,
+    ) -> ModelStep {
+        let n = g.len();
+        p.fill(0.0);
+        w.r.copy_from_slice(g);
+        m.apply(&w.r, &mut w.z);
+        for (di, zi) in w.d.iter_mut().zip(&w.z) {
+            *di = -zi;
+        }
+        let mut rz = dot(&w.r, &w.z);
+        let tol = 0.5f64.min(norm_inf(g).sqrt()) * norm2(g);
+        // ‖p‖²_M, pᵀMd, dᵀMd by the recurrences of Conn, Gould & Toint (Alg. 7.5.1).
+        let (mut pp, mut pd, mut dd) = (0.0, 0.0, rz);
+        let mut model = 0.0;
+        let max_it = self.max_cg_iterations.unwrap_or(n).max(1);
+        let mut products = 0;
+        let to_boundary = |pp: f64, pd: f64, dd: f64| {
+            // τ ≥ 0 with ‖p + τd‖_M = Δ.
+            (-pd + (pd * pd + dd * (radius * radius - pp)).max(0.0).sqrt()) / dd
+        };
+        for _ in 0..max_it {
+            h.apply(&w.d, &mut w.hd);
+            products += 1;
+            let kappa = dot(&w.d, &w.hd);
+            let dr = dot(&w.d, &w.r);
+            if !(kappa > 0.0) {
+                // Negative (or zero) curvature: go to the boundary along d.
+                let tau = to_boundary(pp, pd, dd);
+                axpy(tau, &w.d, p);
+                model += tau * dr + 0.5 * tau * tau * kappa;
+                return ModelStep {
+                    predicted: model,
+                    norm: radius,
+                    on_boundary: true,
+                    products,
+                };
+            }
+            let alpha = rz / kappa;
+            let pp_next = pp + 2.0 * alpha * pd + alpha * alpha * dd;
+            if pp_next >= radius * radius {
+                let tau = to_boundary(pp, pd, dd);
+                axpy(tau, &w.d, p);
+                model += tau * dr + 0.5 * tau * tau * kappa;
+                return ModelStep {
+                    predicted: model,
+                    norm: radius,
+                    on_boundary: true,
+                    products,
+                };
+            }
+            axpy(alpha, &w.d, p);
+            model += alpha * dr + 0.5 * alpha * alpha * kappa;
+            pp = pp_next;
+            axpy(alpha, &w.hd, &mut w.r);
+            if norm2(&w.r) <= tol {
+                break;
+            }
+            m.apply(&w.r, &mut w.z);
+            let rz_next = dot(&w.r, &w.z);
+            let beta = rz_next / rz;
+            rz = rz_next;
+            for (di, zi) in w.d.iter_mut().zip(&w.z) {
+                *di = beta * *di - zi;
+            }
+            pd = beta * (pd + alpha * dd);
+            dd = rz + beta * beta * dd;
+        }
+        ModelStep {
+            predicted: model,
+            norm: pp.sqrt(),
+            on_boundary: false,
+            products,
+        }
+    }
+}
+
+struct CgWork {
+    r: Vec<f64>,
+    z: Vec<f64>,
+    d: Vec<f64>,
+    hd: Vec<f64>,
+}
+
+impl CgWork {
+    fn new(n: usize) -> Self {
+        Self {
+            r: vec![0.0; n],
+            z: vec![0.0; n],
+            d: vec![0.0; n],
+            hd: vec![0.0; n],
+        }
+    }
+}

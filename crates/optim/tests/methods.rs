@@ -1,0 +1,376 @@
+//! Every method on problems with known minimisers.
+
+mod common;
+
+use std::ops::ControlFlow;
+
+use common::{Barrier, Quadratic, Rosenbrock, TwoWellChain};
+use optim::{
+    BetaRule, History, IterationState, Lbfgs, LineSearch, Method, MoreThuente, NonlinearCg,
+    Objective, Observer, OptimError, SparseCholeskyPreconditioner, Stopping, TerminationReason,
+    TrustRegionNewtonCg,
+};
+
+fn methods() -> Vec<(&'static str, Method)> {
+    let mut v = vec![
+        (
+            "PR+ CG",
+            Method::NonlinearCg(NonlinearCg::polak_ribiere_plus()),
+        ),
+        ("HZ CG", Method::NonlinearCg(NonlinearCg::hager_zhang())),
+        ("L-BFGS m=10", Method::Lbfgs(Lbfgs::default())),
+        (
+            "TR Newton-CG",
+            Method::TrustRegion(TrustRegionNewtonCg::default()),
+        ),
+    ];
+    for beta in [
+        BetaRule::FletcherReeves,
+        BetaRule::HestenesStiefel,
+        BetaRule::DaiYuan,
+    ] {
+        let mut m = NonlinearCg::polak_ribiere_plus();
+        m.beta = beta;
+        m.line_search = LineSearch::MoreThuente(MoreThuente {
+            c2: 0.1,
+            ..Default::default()
+        });
+        m.restart_every = Some(50);
+        v.push(("other beta", Method::NonlinearCg(m)));
+    }
+    v
+}
+
+fn tol(t: f64) -> Stopping {
+    Stopping {
+        gradient_tolerance: t,
+        max_evaluations: 200_000,
+        ..Default::default()
+    }
+}
+
+#[test]
+fn every_method_minimises_rosenbrock_in_2_and_1000_dimensions() {
+    for n in [2, 1000] {
+        let p = Rosenbrock { n };
+        for (name, m) in methods() {
+            let r = m
+                .minimize(&p, p.start(), &tol(1e-7), None, &mut [])
+                .unwrap();
+            assert_eq!(
+                r.termination,
+                TerminationReason::GradientTolerance,
+                "{name} n={n}: {} iterations, |g| = {}",
+                r.iterations,
+                r.grad_inf_norm
+            );
+            let err = r.x.iter().map(|v| (v - 1.0).abs()).fold(0.0, f64::max);
+            assert!(err < 1e-5, "{name} n={n}: |x − 1|∞ = {err}");
+            assert!(r.value < 1e-10);
+            assert!(r.grad_inf_norm < 1e-7);
+        }
+    }
+}
+
+#[test]
+fn cg_with_exact_line_searches_terminates_in_as_many_steps_as_distinct_eigenvalues() {
+    // 5 distinct eigenvalues spanning a condition number of 10⁴.
+    let q = Quadratic::new(100, 5, 1e4);
+    for beta in [
+        BetaRule::PolakRibierePlus,
+        BetaRule::FletcherReeves,
+        BetaRule::HagerZhang,
+    ] {
+        let mut m = NonlinearCg::polak_ribiere_plus();
+        m.beta = beta;
+        // A tight c2 makes the Moré–Thuente search exact on a quadratic (cubic interpolation).
+        m.line_search = LineSearch::MoreThuente(MoreThuente {
+            c1: 1e-12,
+            c2: 1e-8,
+            ..Default::default()
+        });
+        // |∇f₀|∞ = 1; below ~10⁻⁷ the energy differences of a step drown in round-off of f ≈ −2.
+        let r = m
+            .minimize(&q, vec![0.0; 100], &tol(1e-6), None, &mut [])
+            .unwrap();
+        assert_eq!(
+            r.termination,
+            TerminationReason::GradientTolerance,
+            "{beta:?}: {} iterations, |g| = {}",
+            r.iterations,
+            r.grad_inf_norm
+        );
+        assert!(r.iterations <= 6, "{beta:?}: {} iterations", r.iterations);
+        let err =
+            r.x.iter()
+                .zip(q.minimiser())
+                .map(|(a, b)| (a - b).abs())
+                .fold(0.0, f64::max);
+        assert!(err < 1e-6, "{beta:?}: {err}");
+    }
+    // Newton: one outer step; its inner CG needs a few products more than the 5 of exact
+    // arithmetic, as orthogonality decays at condition 10⁴.
+    let tr = TrustRegionNewtonCg {
+        initial_radius: 1e3,
+        ..Default::default()
+    };
+    let r = tr
+        .minimize(&q, vec![0.0; 100], &tol(1e-9), None, &mut [])
+        .unwrap();
+    assert!(
+        r.iterations <= 2 && r.hessian_products <= 20,
+        "{} iterations, {} products",
+        r.iterations,
+        r.hessian_products
+    );
+}
+
+#[test]
+fn exact_preconditioner_solves_a_quadratic_in_one_step() {
+    let q = Quadratic::new(50, 7, 1e6);
+    let m = SparseCholeskyPreconditioner::new(50, &q.triplets()).unwrap();
+    assert_eq!(m.shift(), 0.0);
+    let mut cg = NonlinearCg::polak_ribiere_plus();
+    cg.initial_step = Some(1.0);
+    let r = cg
+        .minimize(&q, vec![0.0; 50], &tol(1e-10), Some(&m), &mut [])
+        .unwrap();
+    assert!(r.iterations <= 1, "{r:?}");
+    let r = Lbfgs::default()
+        .minimize(&q, vec![0.0; 50], &tol(1e-10), Some(&m), &mut [])
+        .unwrap();
+    assert!(r.iterations <= 2, "{r:?}");
+}
+
+#[test]
+fn indefinite_matrix_is_shifted_before_factorisation() {
+    let t = vec![(0, 0, 2.0), (1, 1, -1.0), (1, 0, 0.5), (0, 1, 0.5)];
+    let m = SparseCholeskyPreconditioner::new(2, &t).unwrap();
+    assert!(m.shift() > 1.0, "needs σ > 1 to lift the −1: {}", m.shift());
+}
+
+/// Maxwell data of the bistable uniaxial density.
+fn maxwell() -> energy::Maxwell {
+    energy::analyse_uniaxial(&energy::presets::bistable(), 0.05, 1.5, 2000)
+        .maxwell
+        .unwrap()
+}
+
+#[test]
+fn two_well_chain_splits_into_phases_on_the_stable_branches() {
+    let chain = TwoWellChain::new(100, 0.6);
+    let mx = maxwell();
+    let s = energy::presets::bistable();
+    // Lower bound by the convex hull of W (common tangent): Σ h W(λ_e) ≥ W**(λ̄).
+    let w_d = energy::uniaxial_point(&s, mx.lambda_d).energy;
+    let bound = w_d + mx.stress * (chain.mean_stretch - mx.lambda_d);
+    let homogeneous = chain.w(chain.mean_stretch).0;
+    for (name, m) in methods().into_iter().take(4) {
+        let r = m
+            .minimize(&chain, chain.start(), &tol(1e-7), None, &mut [])
+            .unwrap();
+        assert!(
+            r.termination.converged(),
+            "{name}: {:?} at |g| = {}",
+            r.termination,
+            r.grad_inf_norm
+        );
+        assert!(
+            r.value >= bound - 1e-12,
+            "{name}: {} below the hull bound {bound}",
+            r.value
+        );
+        assert!(
+            r.value < homogeneous - 1e-3,
+            "{name}: {} vs homogeneous {homogeneous}",
+            r.value
+        );
+        let stretches = chain.stretches(&r.x);
+        let slopes: Vec<f64> = stretches.iter().map(|&l| chain.w(l).2).collect();
+        assert!(
+            slopes.iter().all(|&k| k > 0.0),
+            "{name}: an element stayed in the spinodal region"
+        );
+        let densified = stretches.iter().filter(|&&l| l < 0.4).count();
+        assert!(
+            densified > 0 && densified < chain.elements,
+            "{name}: not a mixture"
+        );
+        // Equilibrium: one stress along the bar (g_i is a difference of neighbouring stresses, so
+        // the spread is at most elements × tolerance).
+        let stress: Vec<f64> = stretches.iter().map(|&l| chain.w(l).1).collect();
+        let spread = stress
+            .iter()
+            .fold(0.0f64, |m, &v| m.max((v - stress[0]).abs()));
+        assert!(
+            spread < chain.elements as f64 * 1e-7,
+            "{name}: stress spread {spread}"
+        );
+    }
+}
+
+#[test]
+fn infinite_energy_shortens_the_step_for_every_method() {
+    let p = Barrier { n: 8 };
+    for (name, m) in methods() {
+        let m = match m {
+            Method::TrustRegion(t) => Method::TrustRegion(TrustRegionNewtonCg {
+                initial_radius: 10.0,
+                ..t
+            }),
+            other => other,
+        };
+        let r = m
+            .minimize(&p, vec![0.0; 8], &tol(1e-9), None, &mut [])
+            .unwrap();
+        assert_eq!(
+            r.termination,
+            TerminationReason::GradientTolerance,
+            "{name}: |g| = {}",
+            r.grad_inf_norm
+        );
+        assert!(r.x.iter().all(|&v| (v - 0.5).abs() < 1e-8), "{name}");
+    }
+}
+
+/// Evaluations to reach ‖∇f‖∞ < 1e-7 on 2D Rosenbrock from (−1.2, 1), as measured when the
+/// methods were written; a change that needs 20 % more fails here.
+#[test]
+fn evaluation_counts_do_not_regress() {
+    let recorded = [
+        ("PR+ CG", RECORDED_PRP),
+        ("HZ CG", RECORDED_HZ),
+        ("L-BFGS m=10", RECORDED_LBFGS),
+        ("TR Newton-CG", RECORDED_TR),
+    ];
+    let p = Rosenbrock { n: 2 };
+    for ((name, m), (rname, limit)) in methods().into_iter().zip(recorded) {
+        assert_eq!(name, rname);
+        let r = m
+            .minimize(&p, p.start(), &tol(1e-7), None, &mut [])
+            .unwrap();
+        println!(
+            "{name}: {} evaluations, {} iterations",
+            r.evaluations, r.iterations
+        );
+        assert!(
+            r.evaluations as f64 <= 1.2 * limit as f64,
+            "{name}: {} > {limit}",
+            r.evaluations
+        );
+    }
+}
+const RECORDED_PRP: usize = 64;
+const RECORDED_HZ: usize = 132;
+const RECORDED_LBFGS: usize = 45;
+const RECORDED_TR: usize = 31;
+
+#[test]
+fn history_samples_every_n_iterations_and_an_observer_can_stop_the_run() {
+    let p = Rosenbrock { n: 2 };
+    let mut h = History::every(5);
+    let r = Lbfgs::default()
+        .minimize(&p, p.start(), &tol(1e-7), None, &mut [&mut h])
+        .unwrap();
+    assert!(h.states.len() >= r.iterations / 5);
+    assert!(h.states.windows(2).all(|w| w[1].iteration > w[0].iteration));
+    assert_eq!(h.states.last().unwrap().value, r.value);
+
+    struct StopAt(usize);
+    impl Observer for StopAt {
+        fn observe(&mut self, s: &IterationState) -> ControlFlow<()> {
+            if s.iteration >= self.0 {
+                ControlFlow::Break(())
+            } else {
+                ControlFlow::Continue(())
+            }
+        }
+    }
+    let r = Lbfgs::default()
+        .minimize(&p, p.start(), &tol(1e-12), None, &mut [&mut StopAt(3)])
+        .unwrap();
+    assert_eq!(
+        (r.termination, r.iterations),
+        (TerminationReason::StoppedByObserver, 3)
+    );
+}
+
+#[test]
+fn stopping_rules_fire() {
+    let p = Rosenbrock { n: 2 };
+    let m = Method::NonlinearCg(NonlinearCg::polak_ribiere_plus());
+    let limit = |s: Stopping| m.minimize(&p, p.start(), &s, None, &mut []).unwrap();
+    let r = limit(Stopping {
+        max_iterations: 4,
+        ..tol(1e-12)
+    });
+    assert_eq!(
+        (r.termination, r.iterations),
+        (TerminationReason::MaxIterations, 4)
+    );
+    let r = limit(Stopping {
+        max_evaluations: 10,
+        ..tol(1e-12)
+    });
+    assert_eq!(r.termination, TerminationReason::MaxEvaluations);
+    let r = limit(Stopping {
+        relative_decrease: 1e-3,
+        ..tol(1e-12)
+    });
+    assert_eq!(r.termination, TerminationReason::EnergyDecrease);
+    let r = limit(Stopping {
+        wall_time: Some(std::time::Duration::ZERO),
+        ..tol(1e-12)
+    });
+    assert_eq!(r.termination, TerminationReason::WallTime);
+    // Weights: a tolerance on |g_i|/w_i. Weights of 10⁻³ make it 1000 times stricter.
+    let strict = limit(Stopping {
+        gradient_weights: Some(vec![1e-3; 2]),
+        ..tol(1e-4)
+    });
+    assert!(strict.grad_inf_norm < 1e-7 && strict.grad_measure < 1e-4);
+}
+
+#[test]
+fn bad_starts_and_parameters_are_errors() {
+    let p = Barrier { n: 2 };
+    let m = Lbfgs::default();
+    assert!(matches!(
+        m.minimize(&p, vec![2.0, 0.0], &tol(1e-6), None, &mut []),
+        Err(OptimError::NonFiniteStart { .. })
+    ));
+    assert!(matches!(
+        m.minimize(&p, vec![0.0], &tol(1e-6), None, &mut []),
+        Err(OptimError::DimensionMismatch {
+            expected: 2,
+            got: 1
+        })
+    ));
+    let bad = Stopping {
+        gradient_weights: Some(vec![1.0, 0.0]),
+        ..tol(1e-6)
+    };
+    assert!(matches!(
+        m.minimize(&p, vec![0.0; 2], &bad, None, &mut []),
+        Err(OptimError::InvalidParameter { .. })
+    ));
+    assert!(
+        Lbfgs::with_memory(0)
+            .minimize(&p, vec![0.0; 2], &tol(1e-6), None, &mut [])
+            .is_err()
+    );
+
+    struct NoHessian;
+    impl Objective for NoHessian {
+        fn dim(&self) -> usize {
+            1
+        }
+        fn value_and_gradient(&self, x: &[f64], g: &mut [f64]) -> f64 {
+            g[0] = 2.0 * x[0];
+            x[0] * x[0]
+        }
+    }
+    let r =
+        TrustRegionNewtonCg::default().minimize(&NoHessian, vec![1.0], &tol(1e-6), None, &mut []);
+    assert_eq!(r.unwrap_err(), OptimError::HessianUnavailable);
+}
