@@ -1,1 +1,111 @@
-fn main() {}
+//! Time and evaluations to the same tolerance on the two-well chain, for every method.
+//! The counts are printed once per method before its timing.
+
+#[path = "../crates/optim/tests/common/mod.rs"]
+mod common;
+
+use common::TwoWellChain;
+use criterion::{Criterion, criterion_group, criterion_main};
+use optim::{
+    Lbfgs, Method, NonlinearCg, Objective, Preconditioner, SparseCholeskyPreconditioner, Stopping,
+    TrustRegionNewtonCg,
+};
+
+const ELEMENTS: usize = 1000;
+
+fn stopping() -> Stopping {
+    Stopping {
+        gradient_tolerance: 1e-7,
+        max_evaluations: 1_000_000,
+        ..Default::default()
+    }
+}
+
+/// Sparse Cholesky of the stiffness of the undeformed bar, W''(1)/h on the tridiagonal.
+fn reference_stiffness(chain: &TwoWellChain) -> SparseCholeskyPreconditioner {
+    let n = chain.dim();
+    let k = chain.w(1.0).2 / chain.h();
+    let mut t = Vec::new();
+    for i in 0..n {
+        t.push((i, i, 2.0 * k));
+        if i > 0 {
+            t.push((i, i - 1, -k));
+        }
+    }
+    SparseCholeskyPreconditioner::new(n, &t).unwrap()
+}
+
+fn methods() -> Vec<(&'static str, Method, bool)> {
+    vec![
+        (
+            "PR+ CG (authors)",
+            Method::NonlinearCg(NonlinearCg::polak_ribiere_plus()),
+            false,
+        ),
+        (
+            "HZ CG",
+            Method::NonlinearCg(NonlinearCg::hager_zhang()),
+            false,
+        ),
+        ("L-BFGS m=10", Method::Lbfgs(Lbfgs::default()), false),
+        ("L-BFGS m=20", Method::Lbfgs(Lbfgs::with_memory(20)), false),
+        (
+            "TR Newton-CG",
+            Method::TrustRegion(TrustRegionNewtonCg::default()),
+            false,
+        ),
+        (
+            "PR+ CG, Cholesky-preconditioned",
+            Method::NonlinearCg(NonlinearCg::polak_ribiere_plus()),
+            true,
+        ),
+        (
+            "HZ CG, Cholesky-preconditioned",
+            Method::NonlinearCg(NonlinearCg::hager_zhang()),
+            true,
+        ),
+        (
+            "L-BFGS m=10, Cholesky-preconditioned",
+            Method::Lbfgs(Lbfgs::default()),
+            true,
+        ),
+        (
+            "TR Newton-CG, Cholesky-preconditioned",
+            Method::TrustRegion(TrustRegionNewtonCg::default()),
+            true,
+        ),
+    ]
+}
+
+fn chain_benches(c: &mut Criterion) {
+    let chain = TwoWellChain::new(ELEMENTS, 0.6);
+    let m_ref = reference_stiffness(&chain);
+    let mut g = c.benchmark_group("two-well chain, 1000 elements, |g| < 1e-7");
+    g.sample_size(10);
+    for (name, method, pre) in methods() {
+        let p: Option<&dyn Preconditioner> = if pre { Some(&m_ref) } else { None };
+        let r = method
+            .minimize(&chain, chain.start(), &stopping(), p, &mut [])
+            .unwrap();
+        eprintln!(
+            "| {name} | {} | {} | {} | {:.10e} | {:.1e} | {} |",
+            r.evaluations,
+            r.iterations,
+            r.hessian_products,
+            r.value,
+            r.grad_inf_norm,
+            r.termination.name()
+        );
+        g.bench_function(name, |b| {
+            b.iter(|| {
+                method
+                    .minimize(&chain, chain.start(), &stopping(), p, &mut [])
+                    .unwrap()
+            })
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, chain_benches);
+criterion_main!(benches);

@@ -6,6 +6,31 @@
 //! optionally a Hessian operator and a [`Preconditioner`]. +∞ is a legal value (an inverted
 //! element): line searches and trust regions shorten the step. Every accepted point keeps the
 //! gradient computed with it, so no evaluation is repeated.
+//!
+//! # Which method
+//!
+//! Measured with `cargo run --release -p optim --example compare_methods`: 12 two-well chains
+//! (the paper's bistable uniaxial density, 1000 elements, fixed ends at mean stretches 0.45,
+//! 0.55, 0.65, 0.75 inside the spinodal region, 3 starting wiggles each), all to
+//! ‖∇f‖∞ < 10⁻⁷; "Cholesky" is [`SparseCholeskyPreconditioner`] of the stiffness of the
+//! undeformed bar, factored once. Totals over the 12 runs (one core of this 2-core machine):
+//!
+//! | method | evaluations | Hessian products | time (s) | E ≤ E(PR+) | mean (E − E(PR+))/E(PR+) |
+//! |---|---|---|---|---|---|
+//! | PR+ CG (authors) | 210 576 | 0 | 4.905 | 12/12 | +0.000 |
+//! | HZ CG | 121 021 | 0 | 3.185 | 7/12 | −0.018 |
+//! | L-BFGS m=10 | 44 452 | 0 | 1.649 | 9/12 | −0.014 |
+//! | TR Newton-CG | 1 097 | 39 951 | 0.248 | 8/12 | +0.046 |
+//! | PR+ CG + Cholesky | 1 362 | 0 | 0.036 | 7/12 | −0.248 |
+//! | HZ CG + Cholesky | 1 300 | 0 | 0.039 | 8/12 | −0.203 |
+//! | L-BFGS m=10 + Cholesky | 1 262 | 0 | 0.054 | 7/12 | −0.231 |
+//! | TR Newton-CG + Cholesky | 632 | 1 369 | 0.063 | 10/12 | −0.298 |
+//!
+//! Every run converged. The energy is nonconvex, so methods stop in different metastable phase
+//! mixtures; preconditioned methods reach markedly lower energies on average. The default,
+//! [`Method::default`], is PR+ CG: with the reference-stiffness preconditioner it is the
+//! fastest method whose mean energy is no higher than unpreconditioned PR+ CG's (155× fewer
+//! evaluations, 136× less time); pass that preconditioner whenever the problem can supply it.
 
 // `!(x < 0.0)` is deliberate throughout: it is also true for NaN, which must take the safe branch.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
@@ -38,6 +63,14 @@ pub enum Method {
     NonlinearCg(NonlinearCg),
     Lbfgs(Lbfgs),
     TrustRegion(TrustRegionNewtonCg),
+}
+
+impl Default for Method {
+    /// PR+ nonlinear CG with a Moré–Thuente search (c2 = 0.4): see the crate docs for the
+    /// measurements behind the choice.
+    fn default() -> Self {
+        Method::NonlinearCg(NonlinearCg::polak_ribiere_plus())
+    }
 }
 
 impl Method {

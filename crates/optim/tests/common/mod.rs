@@ -129,10 +129,15 @@ impl TwoWellChain {
     /// The homogeneous state, perturbed by a small deterministic wiggle so that it is not the
     /// (unstable) equilibrium itself.
     pub fn start(&self) -> Vec<f64> {
+        self.start_with(0)
+    }
+    /// Another deterministic wiggle for each `seed`.
+    pub fn start_with(&self, seed: usize) -> Vec<f64> {
         let h = self.h();
+        let (a, b) = (2.3 + 0.37 * seed as f64, 7.1 + 1.13 * seed as f64);
         (1..self.elements)
             .map(|i| {
-                let wiggle = 0.05 * h * ((i as f64 * 2.3).sin() + 0.5 * (i as f64 * 7.1).cos());
+                let wiggle = 0.05 * h * ((i as f64 * a).sin() + 0.5 * (i as f64 * b).cos());
                 i as f64 * h * self.mean_stretch + wiggle
             })
             .collect()
