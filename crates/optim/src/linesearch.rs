@@ -628,6 +628,42 @@ mod tests {
         }
     }
 
+    proptest::proptest! {
+        /// φ(α) = a α⁴ + b α² − c α (bounded below, φ'(0) = −c < 0), any first trial.
+        #[test]
+        fn wolfe_conditions_hold_on_random_quartics(
+            a in 1e-3..10.0f64, b in 0.0..10.0f64, c in 1e-3..10.0f64, alpha0 in -6.0..6.0f64,
+        ) {
+            let mut phi = |alpha: f64| LinePoint {
+                alpha,
+                value: a * alpha.powi(4) + b * alpha * alpha - c * alpha,
+                slope: 4.0 * a * alpha.powi(3) + 2.0 * b * alpha - c,
+            };
+            let p0 = phi(0.0);
+            for ls in searches() {
+                let out = ls.search(&mut phi, p0, 10f64.powf(alpha0));
+                proptest::prop_assert!(out.converged, "{ls:?}");
+                let p = out.point;
+                match ls {
+                    LineSearch::MoreThuente(m) => {
+                        proptest::prop_assert!(p.value <= p0.value + m.c1 * p.alpha * p0.slope);
+                        proptest::prop_assert!(p.slope.abs() <= m.c2 * p0.slope.abs());
+                    }
+                    LineSearch::HagerZhang(h) => {
+                        let wolfe = p.value <= p0.value + h.delta * p.alpha * p0.slope;
+                        let approx = (2.0 * h.delta - 1.0) * p0.slope >= p.slope
+                            && p.value <= p0.value + h.epsilon * p0.value.abs();
+                        proptest::prop_assert!(wolfe || approx);
+                        proptest::prop_assert!(p.slope >= h.sigma * p0.slope);
+                    }
+                    LineSearch::Backtracking(b) => {
+                        proptest::prop_assert!(p.value <= p0.value + b.c1 * p.alpha * p0.slope);
+                    }
+                }
+            }
+        }
+    }
+
     #[test]
     fn infinite_values_shorten_the_step() {
         // A barrier at α = 0.5: φ = +∞ beyond it; the minimiser of the finite part is past it.
