@@ -1,5 +1,15 @@
 //! Finite-element discretisation of the matrix energy Π[y, z] (MODEL.md §3–4).
 //!
-//! Will own: geometry and meshing of the paper's domains, P1/P2 vector Lagrange spaces, quadrature,
-//! the bulk, particle-spring and DG ε-terms with fused value and gradient, and XDMF/HDF5 output.
-//! Pointwise densities come from the `energy` crate. Nothing here is implemented yet (issue 3).
+//! Owns geometry ([`Geometry`]), meshing ([`mesh_geometry`]), meshes and their refinement
+//! ([`Mesh`]), and (in progress) P1/P2 spaces, quadrature, assembly and XDMF/HDF5 output.
+//! Pointwise densities come from the `energy` crate.
+
+mod error;
+mod geometry;
+mod mesh;
+mod meshing;
+
+pub use error::FemError;
+pub use geometry::{Circle, Cut, Geometry, Outer, Point};
+pub use mesh::{BoundaryEdge, BoundaryTag, Edges, Mesh, QualityReport};
+pub use meshing::{LocalSize, MeshSizing, mesh_geometry};

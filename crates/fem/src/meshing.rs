@@ -1,0 +1,585 @@
+//! Boundary-conforming triangulation of a [`Geometry`] with a global size and local sizing,
+//! by constrained Delaunay refinement (the `spade` crate: Ruppert-style refinement with an
+//! angle bound and holes excluded by winding number).
+//!
+//! Local sizing works through the boundary spacing and seed lattices: curves are split at the
+//! local size, and every region asking for a finer size is seeded with a triangular lattice at
+//! that spacing; Delaunay refinement with a 25° angle bound then grades the mesh between them.
+
+use std::collections::{HashMap, HashSet};
+
+use serde::{Deserialize, Serialize};
+use spade::{
+    AngleLimit, ConstrainedDelaunayTriangulation, Point2, RefinementParameters, Triangulation,
+};
+
+use crate::error::{FemError, positive};
+use crate::geometry::{Geometry, Outer, Point, dist, segment_distance};
+use crate::mesh::{BoundaryEdge, BoundaryTag, Mesh, signed_area};
+
+/// A region that asks for a finer mesh.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum LocalSize {
+    /// Within `distance` of any hole boundary.
+    NearHoles { h: f64, distance: f64 },
+    /// A band of half-width `half_width` along the segment joining the centres of holes a and b.
+    BetweenHoles {
+        a: usize,
+        b: usize,
+        h: f64,
+        half_width: f64,
+    },
+    /// Within `distance` of a cut tip.
+    NearCutTips { h: f64, distance: f64 },
+    /// An axis-aligned box.
+    Box { min: Point, max: Point, h: f64 },
+}
+
+/// Target edge length `h` everywhere, finer where a [`LocalSize`] asks.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MeshSizing {
+    pub h: f64,
+    #[serde(default)]
+    pub local: Vec<LocalSize>,
+}
+
+impl MeshSizing {
+    pub fn uniform(h: f64) -> Self {
+        Self {
+            h,
+            local: Vec::new(),
+        }
+    }
+
+    fn validate(&self, g: &Geometry) -> Result<(), FemError> {
+        positive("mesh h", self.h)?;
+        for (k, l) in self.local.iter().enumerate() {
+            match *l {
+                LocalSize::NearHoles { h, distance } | LocalSize::NearCutTips { h, distance } => {
+                    positive(&format!("local[{k}].h"), h)?;
+                    positive(&format!("local[{k}].distance"), distance)?;
+                }
+                LocalSize::BetweenHoles {
+                    a,
+                    b,
+                    h,
+                    half_width,
+                } => {
+                    positive(&format!("local[{k}].h"), h)?;
+                    positive(&format!("local[{k}].half_width"), half_width)?;
+                    if a >= g.holes.len() || b >= g.holes.len() || a == b {
+                        return Err(FemError::Geometry(format!(
+                            "local[{k}]: holes {a} and {b} must be two distinct holes of the {} given",
+                            g.holes.len()
+                        )));
+                    }
+                }
+                LocalSize::Box { min, max, h } => {
+                    positive(&format!("local[{k}].h"), h)?;
+                    positive(&format!("local[{k}] box width"), max[0] - min[0])?;
+                    positive(&format!("local[{k}] box height"), max[1] - min[1])?;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The target size at p.
+    pub fn size_at(&self, g: &Geometry, p: Point) -> f64 {
+        let mut h = self.h;
+        for l in &self.local {
+            if let Some(hl) = local_size(l, g, p) {
+                h = h.min(hl);
+            }
+        }
+        h
+    }
+}
+
+fn local_size(l: &LocalSize, g: &Geometry, p: Point) -> Option<f64> {
+    match *l {
+        LocalSize::NearHoles { h, distance } => g
+            .holes
+            .iter()
+            .any(|c| (dist(p, c.centre) - c.radius).abs() <= distance)
+            .then_some(h),
+        LocalSize::BetweenHoles {
+            a,
+            b,
+            h,
+            half_width,
+        } => (segment_distance(p, g.holes[a].centre, g.holes[b].centre) <= half_width).then_some(h),
+        LocalSize::NearCutTips { h, distance } => g
+            .cuts
+            .iter()
+            .any(|c| dist(p, c.a) <= distance || dist(p, c.b) <= distance)
+            .then_some(h),
+        LocalSize::Box { min, max, h } => {
+            (p[0] >= min[0] && p[0] <= max[0] && p[1] >= min[1] && p[1] <= max[1]).then_some(h)
+        }
+    }
+}
+
+/// Points of a closed circle at the local size (at least 12).
+fn circle_points(g: &Geometry, s: &MeshSizing, centre: Point, r: f64) -> Vec<Point> {
+    let probe = 256;
+    let h = (0..probe)
+        .map(|k| {
+            let t = std::f64::consts::TAU * k as f64 / probe as f64;
+            s.size_at(g, [centre[0] + r * t.cos(), centre[1] + r * t.sin()])
+        })
+        .fold(f64::INFINITY, f64::min);
+    let n = ((std::f64::consts::TAU * r / h).ceil() as usize).max(12);
+    (0..n)
+        .map(|k| {
+            let t = std::f64::consts::TAU * k as f64 / n as f64;
+            [centre[0] + r * t.cos(), centre[1] + r * t.sin()]
+        })
+        .collect()
+}
+
+/// Points from a to b (both included) at the smallest local size along the segment.
+fn segment_points(g: &Geometry, s: &MeshSizing, a: Point, b: Point) -> Vec<Point> {
+    let probe = 128;
+    let h = (0..=probe)
+        .map(|k| {
+            let t = k as f64 / probe as f64;
+            s.size_at(g, [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])])
+        })
+        .fold(f64::INFINITY, f64::min);
+    let n = ((dist(a, b) / h).ceil() as usize).max(1);
+    (0..=n)
+        .map(|k| {
+            let t = k as f64 / n as f64;
+            [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])]
+        })
+        .collect()
+}
+
+/// Distance from p to the nearest boundary curve or cut.
+fn boundary_clearance(g: &Geometry, p: Point) -> f64 {
+    let mut c = g.outer.clearance(p);
+    for h in &g.holes {
+        c = c.min(dist(p, h.centre) - h.radius);
+    }
+    for cut in &g.cuts {
+        c = c.min(segment_distance(p, cut.a, cut.b));
+    }
+    c
+}
+
+/// Bounding box of the outer boundary.
+fn bounding_box(g: &Geometry) -> (Point, Point) {
+    match g.outer {
+        Outer::Disk { centre, radius } => (
+            [centre[0] - radius, centre[1] - radius],
+            [centre[0] + radius, centre[1] + radius],
+        ),
+        Outer::Rectangle { min, max } => (min, max),
+    }
+}
+
+fn region_box(l: &LocalSize, g: &Geometry) -> (Point, Point) {
+    let (lo, hi) = bounding_box(g);
+    match *l {
+        LocalSize::Box { min, max, .. } => (min, max),
+        LocalSize::BetweenHoles {
+            a, b, half_width, ..
+        } => {
+            let (p, q) = (g.holes[a].centre, g.holes[b].centre);
+            (
+                [p[0].min(q[0]) - half_width, p[1].min(q[1]) - half_width],
+                [p[0].max(q[0]) + half_width, p[1].max(q[1]) + half_width],
+            )
+        }
+        _ => (lo, hi),
+    }
+}
+
+/// Meshes `geometry` at `sizing`.
+pub fn mesh_geometry(geometry: &Geometry, sizing: &MeshSizing) -> Result<Mesh, FemError> {
+    geometry.validate()?;
+    sizing.validate(geometry)?;
+    let g = geometry;
+    let area = g.area();
+    let h_min = sizing
+        .local
+        .iter()
+        .map(|l| match *l {
+            LocalSize::NearHoles { h, .. }
+            | LocalSize::NearCutTips { h, .. }
+            | LocalSize::BetweenHoles { h, .. }
+            | LocalSize::Box { h, .. } => h,
+        })
+        .fold(sizing.h, f64::min);
+    let estimate = 2.5 * area / (h_min * h_min);
+    if estimate > 5e7 {
+        return Err(FemError::Meshing(format!(
+            "about {estimate:.1e} triangles requested (h = {h_min}): more than 5·10⁷"
+        )));
+    }
+    let mut cdt: ConstrainedDelaunayTriangulation<Point2<f64>> =
+        ConstrainedDelaunayTriangulation::new();
+    let insert = |cdt: &mut ConstrainedDelaunayTriangulation<Point2<f64>>, p: Point| {
+        cdt.insert(Point2::new(p[0], p[1]))
+            .map_err(|e| FemError::Meshing(format!("cannot insert {p:?}: {e:?}")))
+    };
+    let mut closed_loops: Vec<Vec<Point>> = Vec::new();
+    match g.outer {
+        Outer::Disk { centre, radius } => {
+            closed_loops.push(circle_points(g, sizing, centre, radius))
+        }
+        Outer::Rectangle { min, max } => {
+            let corners = [min, [max[0], min[1]], max, [min[0], max[1]]];
+            let mut pts = Vec::new();
+            for k in 0..4 {
+                let seg = segment_points(g, sizing, corners[k], corners[(k + 1) % 4]);
+                pts.extend_from_slice(&seg[..seg.len() - 1]);
+            }
+            closed_loops.push(pts);
+        }
+    }
+    for h in &g.holes {
+        closed_loops.push(circle_points(g, sizing, h.centre, h.radius));
+    }
+    for lp in &closed_loops {
+        let handles: Vec<_> = lp
+            .iter()
+            .map(|&p| insert(&mut cdt, p))
+            .collect::<Result<_, _>>()?;
+        for k in 0..handles.len() {
+            cdt.add_constraint(handles[k], handles[(k + 1) % handles.len()]);
+        }
+    }
+    for cut in &g.cuts {
+        let pts = segment_points(g, sizing, cut.a, cut.b);
+        let handles: Vec<_> = pts
+            .iter()
+            .map(|&p| insert(&mut cdt, p))
+            .collect::<Result<_, _>>()?;
+        for w in handles.windows(2) {
+            cdt.add_constraint(w[0], w[1]);
+        }
+    }
+    // Seed lattices for the regions that ask for a finer size.
+    for l in &sizing.local {
+        let hl = match *l {
+            LocalSize::NearHoles { h, .. }
+            | LocalSize::NearCutTips { h, .. }
+            | LocalSize::BetweenHoles { h, .. }
+            | LocalSize::Box { h, .. } => h,
+        };
+        if hl >= sizing.h {
+            continue;
+        }
+        let (lo, hi) = region_box(l, g);
+        let dy = hl * 3f64.sqrt() / 2.0;
+        let rows = ((hi[1] - lo[1]) / dy).ceil() as usize + 1;
+        let cols = ((hi[0] - lo[0]) / hl).ceil() as usize + 2;
+        for r in 0..rows {
+            let y = lo[1] + r as f64 * dy;
+            let shift = if r % 2 == 0 { 0.0 } else { 0.5 * hl };
+            for c in 0..cols {
+                let p = [lo[0] + shift + c as f64 * hl, y];
+                if local_size(l, g, p).is_some()
+                    && g.contains(p)
+                    && boundary_clearance(g, p) > 0.6 * hl
+                {
+                    insert(&mut cdt, p)?;
+                }
+            }
+        }
+    }
+    let max_area = 3f64.sqrt() / 4.0 * sizing.h * sizing.h;
+    let params = RefinementParameters::<f64>::new()
+        .exclude_outer_faces(true)
+        // Boundary vertices stay where the curve sampling put them: exactly on the circles.
+        .keep_constraint_edges()
+        .with_angle_limit(AngleLimit::from_deg(25.0))
+        .with_max_allowed_area(max_area)
+        .with_min_required_area(0.02 * 3f64.sqrt() / 4.0 * h_min * h_min)
+        .with_max_additional_vertices((4.0 * estimate) as usize + 10_000);
+    let result = cdt.refine(params);
+    if !result.refinement_complete {
+        return Err(FemError::Meshing(
+            "Delaunay refinement did not complete".into(),
+        ));
+    }
+    let mut index: HashMap<usize, usize> = HashMap::new();
+    let mut vertices: Vec<Point> = Vec::new();
+    let mut triangles: Vec<[usize; 3]> = Vec::new();
+    for face in cdt.inner_faces() {
+        let vs = face.vertices();
+        let p: [Point; 3] = vs.map(|v| [v.position().x, v.position().y]);
+        let centroid = [
+            (p[0][0] + p[1][0] + p[2][0]) / 3.0,
+            (p[0][1] + p[1][1] + p[2][1]) / 3.0,
+        ];
+        if !g.contains(centroid) {
+            continue;
+        }
+        let mut tri = [0usize; 3];
+        for (k, v) in vs.iter().enumerate() {
+            let key = v.fix().index();
+            tri[k] = *index.entry(key).or_insert_with(|| {
+                vertices.push(p[k]);
+                vertices.len() - 1
+            });
+        }
+        if signed_area(p) < 0.0 {
+            tri.swap(1, 2);
+        }
+        triangles.push(tri);
+    }
+    let (vertices, triangles) = split_along_cuts(g, vertices, triangles);
+    let boundary = tag_boundary(g, &vertices, &triangles);
+    let mesh = Mesh {
+        vertices,
+        triangles,
+        boundary,
+    };
+    mesh.check().map_err(FemError::Meshing)?;
+    Ok(mesh)
+}
+
+fn cross(a: Point, b: Point, p: Point) -> f64 {
+    (b[0] - a[0]) * (p[1] - a[1]) - (b[1] - a[1]) * (p[0] - a[0])
+}
+
+/// Duplicates the vertices strictly inside each cut for the triangles on its right side, so the
+/// two faces of the slit are separate boundaries.
+fn split_along_cuts(
+    g: &Geometry,
+    mut vertices: Vec<Point>,
+    mut triangles: Vec<[usize; 3]>,
+) -> (Vec<Point>, Vec<[usize; 3]>) {
+    for cut in &g.cuts {
+        let len = dist(cut.a, cut.b);
+        let on_cut: HashSet<usize> = (0..vertices.len())
+            .filter(|&v| {
+                let p = vertices[v];
+                segment_distance(p, cut.a, cut.b) < 1e-9 * len
+                    && dist(p, cut.a) > 1e-9 * len
+                    && dist(p, cut.b) > 1e-9 * len
+            })
+            .collect();
+        let mut twin: HashMap<usize, usize> = HashMap::new();
+        for tri in triangles.iter_mut() {
+            if !tri.iter().any(|v| on_cut.contains(v)) {
+                continue;
+            }
+            let p = tri.map(|v| vertices[v]);
+            let centroid = [
+                (p[0][0] + p[1][0] + p[2][0]) / 3.0,
+                (p[0][1] + p[1][1] + p[2][1]) / 3.0,
+            ];
+            if cross(cut.a, cut.b, centroid) < 0.0 {
+                for v in tri.iter_mut() {
+                    if on_cut.contains(v) {
+                        *v = *twin.entry(*v).or_insert_with(|| {
+                            vertices.push(vertices[*v]);
+                            vertices.len() - 1
+                        });
+                    }
+                }
+            }
+        }
+    }
+    (vertices, triangles)
+}
+
+/// Tags every edge with one triangle: hole i, cut face, or outer boundary.
+fn tag_boundary(g: &Geometry, vertices: &[Point], triangles: &[[usize; 3]]) -> Vec<BoundaryEdge> {
+    let mut count: HashMap<[usize; 2], u8> = HashMap::new();
+    for tri in triangles {
+        for k in 0..3 {
+            let (a, b) = (tri[k], tri[(k + 1) % 3]);
+            *count.entry([a.min(b), a.max(b)]).or_default() += 1;
+        }
+    }
+    let mut out = Vec::new();
+    for (t, tri) in triangles.iter().enumerate() {
+        for k in 0..3 {
+            let (a, b) = (tri[k], tri[(k + 1) % 3]);
+            if count[&[a.min(b), a.max(b)]] != 1 {
+                continue;
+            }
+            let (pa, pb) = (vertices[a], vertices[b]);
+            let m = [0.5 * (pa[0] + pb[0]), 0.5 * (pa[1] + pb[1])];
+            let p = tri.map(|v| vertices[v]);
+            let centroid = [
+                (p[0][0] + p[1][0] + p[2][0]) / 3.0,
+                (p[0][1] + p[1][1] + p[2][1]) / 3.0,
+            ];
+            let hole = g
+                .holes
+                .iter()
+                .enumerate()
+                .map(|(i, h)| (i, (dist(m, h.centre) - h.radius).abs() / h.radius))
+                .min_by(|x, y| x.1.total_cmp(&y.1));
+            let cut = g
+                .cuts
+                .iter()
+                .enumerate()
+                .find(|(_, c)| segment_distance(m, c.a, c.b) < 1e-9 * dist(c.a, c.b));
+            let tag = if let Some((c, cutg)) = cut {
+                let side = if cross(cutg.a, cutg.b, centroid) > 0.0 {
+                    1
+                } else {
+                    -1
+                };
+                BoundaryTag::Cut { cut: c, side }
+            } else if let Some((i, rel)) = hole.filter(|&(_, rel)| rel < 0.1) {
+                let _ = rel;
+                BoundaryTag::Hole(i)
+            } else {
+                BoundaryTag::Outer
+            };
+            out.push(BoundaryEdge {
+                vertices: [a, b],
+                triangle: t,
+                tag,
+            });
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::{Circle, Cut};
+
+    fn pair() -> Geometry {
+        Geometry::disk_with_holes(
+            15.0,
+            vec![
+                Circle {
+                    centre: [-4.0, 0.0],
+                    radius: 2.0,
+                },
+                Circle {
+                    centre: [4.0, 0.0],
+                    radius: 2.0,
+                },
+            ],
+        )
+    }
+
+    #[test]
+    fn reference_pair_mesh_is_valid_tagged_and_near_uniform() {
+        let m = mesh_geometry(&pair(), &MeshSizing::uniform(0.5)).unwrap();
+        let q = m.quality();
+        assert!(q.min_angle_deg > 20.0, "{q:?}");
+        assert!(q.h_max < 0.5 * 1.6, "{q:?}");
+        let exact = pair().area();
+        assert!(
+            (q.area - exact).abs() / exact < 0.01,
+            "{} vs {exact}",
+            q.area
+        );
+        for i in 0..2 {
+            let vs = m.boundary_vertices(BoundaryTag::Hole(i));
+            assert!(vs.len() >= 25);
+            for v in vs {
+                assert!((dist(m.vertices[v], pair().holes[i].centre) - 2.0).abs() < 1e-9);
+            }
+        }
+        for v in m.boundary_vertices(BoundaryTag::Outer) {
+            assert!((dist(m.vertices[v], [0.0, 0.0]) - 15.0).abs() < 1e-9);
+        }
+    }
+
+    #[test]
+    fn local_sizing_refines_between_the_holes() {
+        let sizing = MeshSizing {
+            h: 1.0,
+            local: vec![LocalSize::BetweenHoles {
+                a: 0,
+                b: 1,
+                h: 0.2,
+                half_width: 1.5,
+            }],
+        };
+        let m = mesh_geometry(&pair(), &sizing).unwrap();
+        let coarse = mesh_geometry(&pair(), &MeshSizing::uniform(1.0)).unwrap();
+        assert!(
+            m.triangles.len() > coarse.triangles.len() + 1000,
+            "{} vs {}",
+            m.triangles.len(),
+            coarse.triangles.len()
+        );
+        // Mean edge length near the origin is close to 0.2.
+        let mut near = Vec::new();
+        for t in 0..m.triangles.len() {
+            let p = m.corners(t);
+            let c = [
+                (p[0][0] + p[1][0] + p[2][0]) / 3.0,
+                (p[0][1] + p[1][1] + p[2][1]) / 3.0,
+            ];
+            if c[0].abs() < 1.0 && c[1].abs() < 0.5 {
+                near.push(dist(p[0], p[1]));
+            }
+        }
+        let mean = near.iter().sum::<f64>() / near.len() as f64;
+        assert!((mean - 0.2).abs() < 0.06, "{mean}");
+        assert!(m.quality().min_angle_deg > 20.0);
+    }
+
+    #[test]
+    fn a_cut_becomes_two_tagged_faces() {
+        let mut g = pair();
+        g.cuts.push(Cut {
+            a: [0.0, -1.5],
+            b: [0.0, 1.5],
+        });
+        let m = mesh_geometry(&g, &MeshSizing::uniform(0.4)).unwrap();
+        let left: f64 = m
+            .boundary_with(BoundaryTag::Cut { cut: 0, side: 1 })
+            .map(|e| dist(m.vertices[e.vertices[0]], m.vertices[e.vertices[1]]))
+            .sum();
+        let right: f64 = m
+            .boundary_with(BoundaryTag::Cut { cut: 0, side: -1 })
+            .map(|e| dist(m.vertices[e.vertices[0]], m.vertices[e.vertices[1]]))
+            .sum();
+        assert!(
+            (left - 3.0).abs() < 1e-9 && (right - 3.0).abs() < 1e-9,
+            "{left} {right}"
+        );
+    }
+
+    #[test]
+    fn rectangles_and_bad_sizes() {
+        let g = Geometry {
+            outer: Outer::Rectangle {
+                min: [-12.0, -10.0],
+                max: [12.0, 10.0],
+            },
+            holes: vec![Circle {
+                centre: [0.0, 0.0],
+                radius: 2.0,
+            }],
+            cuts: vec![],
+        };
+        let m = mesh_geometry(&g, &MeshSizing::uniform(1.0)).unwrap();
+        assert!((m.quality().area - g.area()).abs() / g.area() < 0.01);
+        assert!(
+            mesh_geometry(&g, &MeshSizing::uniform(-1.0))
+                .unwrap_err()
+                .to_string()
+                .contains("mesh h")
+        );
+        let s = MeshSizing {
+            h: 1.0,
+            local: vec![LocalSize::BetweenHoles {
+                a: 0,
+                b: 3,
+                h: 0.1,
+                half_width: 1.0,
+            }],
+        };
+        assert!(mesh_geometry(&g, &s).is_err());
+    }
+}
