@@ -4,12 +4,17 @@
 //! ([`Mesh`]), and (in progress) P1/P2 spaces, quadrature, assembly and XDMF/HDF5 output.
 //! Pointwise densities come from the `energy` crate.
 
+mod assembly;
 mod error;
 mod geometry;
 mod mesh;
 mod meshing;
+pub mod quadrature;
+mod space;
 
+pub use assembly::{EnergyFunctional, EnergyParts, Particle, SpringModel, Springs};
 pub use error::FemError;
 pub use geometry::{Circle, Cut, Geometry, Outer, Point};
 pub use mesh::{BoundaryEdge, BoundaryTag, Edges, Mesh, QualityReport};
 pub use meshing::{LocalSize, MeshSizing, mesh_geometry};
+pub use space::{Degree, DofMap, Space};

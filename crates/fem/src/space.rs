@@ -1,0 +1,305 @@
+//! Vector Lagrange spaces P1 and P2 on a triangle mesh: node numbering, dof maps, fixed dofs.
+//!
+//! Local node numbering of the quadratic triangle (`Tri6`), vertices counter-clockwise, node
+//! 3 + k at the midpoint of local edge k, which joins vertices k and (k + 1) mod 3:
+//!
+//! ```text
+//!   2
+//!   |\
+//!   5  4
+//!   |    \
+//!   0--3--1
+//! ```
+//!
+//! Global nodes: the mesh vertices first (node v is vertex v), then for P2 one node per mesh edge
+//! (node n_vertices + e). Displacement dofs are interleaved: dof 2·node + component.
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::FemError;
+use crate::geometry::Point;
+use crate::mesh::{BoundaryTag, Edges, Mesh};
+
+/// Polynomial degree of the Lagrange space.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Degree {
+    P1,
+    P2,
+}
+
+impl Degree {
+    pub fn nodes_per_cell(self) -> usize {
+        match self {
+            Degree::P1 => 3,
+            Degree::P2 => 6,
+        }
+    }
+    pub fn nodes_per_edge(self) -> usize {
+        match self {
+            Degree::P1 => 2,
+            Degree::P2 => 3,
+        }
+    }
+    /// Reference shape functions at (ξ, η).
+    pub fn shape(self, p: [f64; 2]) -> [f64; 6] {
+        let (l1, l2) = (p[0], p[1]);
+        let l0 = 1.0 - l1 - l2;
+        match self {
+            Degree::P1 => [l0, l1, l2, 0.0, 0.0, 0.0],
+            Degree::P2 => [
+                l0 * (2.0 * l0 - 1.0),
+                l1 * (2.0 * l1 - 1.0),
+                l2 * (2.0 * l2 - 1.0),
+                4.0 * l0 * l1,
+                4.0 * l1 * l2,
+                4.0 * l2 * l0,
+            ],
+        }
+    }
+    /// Reference gradients (∂/∂ξ, ∂/∂η) at (ξ, η).
+    pub fn shape_gradients(self, p: [f64; 2]) -> [[f64; 2]; 6] {
+        let (l1, l2) = (p[0], p[1]);
+        let l0 = 1.0 - l1 - l2;
+        // ∇L0 = (−1, −1), ∇L1 = (1, 0), ∇L2 = (0, 1).
+        match self {
+            Degree::P1 => [
+                [-1.0, -1.0],
+                [1.0, 0.0],
+                [0.0, 1.0],
+                [0.0; 2],
+                [0.0; 2],
+                [0.0; 2],
+            ],
+            Degree::P2 => [
+                [-(4.0 * l0 - 1.0), -(4.0 * l0 - 1.0)],
+                [4.0 * l1 - 1.0, 0.0],
+                [0.0, 4.0 * l2 - 1.0],
+                [4.0 * (l0 - l1), -4.0 * l1],
+                [4.0 * l2, 4.0 * l1],
+                [-4.0 * l2, 4.0 * (l0 - l2)],
+            ],
+        }
+    }
+    /// 1D trace on an edge at t ∈ [0, 1] from its first to its second vertex, nodes ordered
+    /// (first vertex, second vertex, midpoint).
+    pub fn edge_shape(self, t: f64) -> [f64; 3] {
+        match self {
+            Degree::P1 => [1.0 - t, t, 0.0],
+            Degree::P2 => [
+                (1.0 - t) * (1.0 - 2.0 * t),
+                t * (2.0 * t - 1.0),
+                4.0 * t * (1.0 - t),
+            ],
+        }
+    }
+}
+
+/// A vector Lagrange space on a mesh.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Space {
+    pub degree: Degree,
+    /// Node positions in the reference configuration.
+    pub nodes: Vec<Point>,
+    /// `nodes_per_cell` global node numbers per triangle, in the `Tri6` order.
+    pub cell_nodes: Vec<[usize; 6]>,
+    pub edges: Edges,
+    pub n_vertices: usize,
+}
+
+impl Space {
+    pub fn new(mesh: &Mesh, degree: Degree) -> Self {
+        let edges = mesh.edges();
+        let nv = mesh.vertices.len();
+        let mut nodes = mesh.vertices.clone();
+        if degree == Degree::P2 {
+            for &[a, b] in &edges.vertices {
+                let (pa, pb) = (mesh.vertices[a], mesh.vertices[b]);
+                nodes.push([0.5 * (pa[0] + pb[0]), 0.5 * (pa[1] + pb[1])]);
+            }
+        }
+        let cell_nodes = mesh
+            .triangles
+            .iter()
+            .zip(&edges.of_triangle)
+            .map(|(t, e)| match degree {
+                Degree::P1 => [t[0], t[1], t[2], 0, 0, 0],
+                Degree::P2 => [t[0], t[1], t[2], nv + e[0], nv + e[1], nv + e[2]],
+            })
+            .collect();
+        Self {
+            degree,
+            nodes,
+            cell_nodes,
+            edges,
+            n_vertices: nv,
+        }
+    }
+
+    pub fn n_nodes(&self) -> usize {
+        self.nodes.len()
+    }
+
+    pub fn n_dofs(&self) -> usize {
+        2 * self.nodes.len()
+    }
+
+    /// The trace nodes (first vertex, second vertex, midpoint for P2) of boundary edge `b`.
+    pub fn boundary_edge_nodes(&self, mesh: &Mesh, b: usize) -> [usize; 3] {
+        let e = &mesh.boundary[b];
+        let [p, q] = e.vertices;
+        match self.degree {
+            Degree::P1 => [p, q, usize::MAX],
+            Degree::P2 => {
+                let key = [p.min(q), p.max(q)];
+                let tri = mesh.triangles[e.triangle];
+                let k = (0..3)
+                    .find(|&k| [tri[k].min(tri[(k + 1) % 3]), tri[k].max(tri[(k + 1) % 3])] == key)
+                    .expect("a boundary edge is an edge of its triangle");
+                [
+                    p,
+                    q,
+                    self.n_vertices + self.edges.of_triangle[e.triangle][k],
+                ]
+            }
+        }
+    }
+
+    /// All nodes on boundary edges with `tag`, sorted.
+    pub fn nodes_on(&self, mesh: &Mesh, tag: BoundaryTag) -> Vec<usize> {
+        let mut out = Vec::new();
+        for (b, e) in mesh.boundary.iter().enumerate() {
+            if e.tag == tag {
+                let n = self.boundary_edge_nodes(mesh, b);
+                out.extend(n.iter().copied().filter(|&v| v != usize::MAX));
+            }
+        }
+        out.sort_unstable();
+        out.dedup();
+        out
+    }
+}
+
+/// Where each displacement dof goes: a free unknown or a prescribed value.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DofMap {
+    /// For each dof: `Some(k)` = free unknown k, `None` = fixed.
+    pub free_index: Vec<Option<usize>>,
+    /// Prescribed values of every dof (read only where fixed).
+    pub fixed_values: Vec<f64>,
+    pub n_free: usize,
+}
+
+impl DofMap {
+    /// Every dof free.
+    pub fn all_free(space: &Space) -> Self {
+        let n = space.n_dofs();
+        Self {
+            free_index: (0..n).map(Some).collect(),
+            fixed_values: vec![0.0; n],
+            n_free: n,
+        }
+    }
+
+    /// Fixes both components of every node in `nodes` to `value(node position)`.
+    pub fn fix_nodes(&mut self, space: &Space, nodes: &[usize], value: impl Fn(Point) -> [f64; 2]) {
+        for &n in nodes {
+            let v = value(space.nodes[n]);
+            for c in 0..2 {
+                self.free_index[2 * n + c] = None;
+                self.fixed_values[2 * n + c] = v[c];
+            }
+        }
+        self.renumber();
+    }
+
+    fn renumber(&mut self) {
+        let mut k = 0;
+        for slot in self.free_index.iter_mut() {
+            if slot.is_some() {
+                *slot = Some(k);
+                k += 1;
+            }
+        }
+        self.n_free = k;
+    }
+
+    /// The full displacement vector for free values `x` (length ≥ n_free; extra entries ignored).
+    pub fn expand(&self, x: &[f64]) -> Vec<f64> {
+        self.free_index
+            .iter()
+            .zip(&self.fixed_values)
+            .map(|(f, &v)| f.map_or(v, |k| x[k]))
+            .collect()
+    }
+
+    /// The free values of a full displacement vector.
+    pub fn restrict(&self, u: &[f64]) -> Vec<f64> {
+        let mut x = vec![0.0; self.n_free];
+        for (d, f) in self.free_index.iter().enumerate() {
+            if let Some(k) = f {
+                x[*k] = u[d];
+            }
+        }
+        x
+    }
+
+    pub fn check(&self, space: &Space) -> Result<(), FemError> {
+        if self.free_index.len() != space.n_dofs() {
+            return Err(FemError::Space(format!(
+                "dof map has {} dofs, the space {}",
+                self.free_index.len(),
+                space.n_dofs()
+            )));
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shape_functions_are_a_partition_of_unity_and_nodal() {
+        let nodes = [
+            [0.0, 0.0],
+            [1.0, 0.0],
+            [0.0, 1.0],
+            [0.5, 0.0],
+            [0.5, 0.5],
+            [0.0, 0.5],
+        ];
+        for d in [Degree::P1, Degree::P2] {
+            let n = d.nodes_per_cell();
+            for (i, p) in nodes.iter().take(n).enumerate() {
+                let s = d.shape(*p);
+                for j in 0..n {
+                    assert!((s[j] - if i == j { 1.0 } else { 0.0 }).abs() < 1e-15);
+                }
+            }
+            let p = [0.23, 0.41];
+            assert!((d.shape(p).iter().sum::<f64>() - 1.0).abs() < 1e-15);
+            let g = d.shape_gradients(p);
+            let h = 1e-7;
+            for j in 0..n {
+                let fx = (d.shape([p[0] + h, p[1]])[j] - d.shape([p[0] - h, p[1]])[j]) / (2.0 * h);
+                let fy = (d.shape([p[0], p[1] + h])[j] - d.shape([p[0], p[1] - h])[j]) / (2.0 * h);
+                assert!((fx - g[j][0]).abs() < 1e-8 && (fy - g[j][1]).abs() < 1e-8);
+            }
+        }
+    }
+
+    #[test]
+    fn edge_trace_matches_the_cell_functions_on_edge_zero() {
+        for d in [Degree::P1, Degree::P2] {
+            for &t in &[0.0, 0.3, 0.5, 1.0] {
+                let cell = d.shape([t, 0.0]);
+                let edge = d.edge_shape(t);
+                assert!((cell[0] - edge[0]).abs() < 1e-15);
+                assert!((cell[1] - edge[1]).abs() < 1e-15);
+                assert!((cell[3] - edge[2]).abs() < 1e-15);
+            }
+        }
+    }
+}
