@@ -1,0 +1,52 @@
+//! Fused energy + gradient and Hessian–vector product of the bulk term, P1 and P2, on meshes of
+//! about 10⁴ and 10⁵ cells (10⁶ with ASSEMBLY_BENCH_LARGE=1), one thread and all threads.
+
+use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
+use fem::{Degree, DofMap, EnergyFunctional, Geometry, MeshSizing, Outer, Space, mesh_geometry};
+
+fn functional(h: f64, degree: Degree) -> (EnergyFunctional<energy::FibreDensity>, Vec<f64>) {
+    let g = Geometry {
+        outer: Outer::Rectangle { min: [0.0, 0.0], max: [10.0, 10.0] },
+        holes: vec![],
+        cuts: vec![],
+    };
+    let mesh = mesh_geometry(&g, &MeshSizing::uniform(h)).unwrap();
+    let space = Space::new(&mesh, degree);
+    let dofs = DofMap::all_free(&space);
+    let f = EnergyFunctional::new(&mesh, &space, &dofs, energy::presets::bistable(), 2, None).unwrap();
+    let x: Vec<f64> = (0..f.dim()).map(|i| 0.01 * (i as f64 * 0.1).sin()).collect();
+    (f, x)
+}
+
+fn bench(c: &mut Criterion) {
+    let mut sizes = vec![0.14, 0.045];
+    if std::env::var_os("ASSEMBLY_BENCH_LARGE").is_some() {
+        sizes.push(0.014);
+    }
+    let mut group = c.benchmark_group("bulk assembly");
+    group.sample_size(10);
+    for &h in &sizes {
+        for degree in [Degree::P1, Degree::P2] {
+            let (mut f, x) = functional(h, degree);
+            let cells = f.n_cells();
+            group.throughput(Throughput::Elements(cells as u64));
+            let mut g = vec![0.0; f.dim()];
+            let mut hv = vec![0.0; f.dim()];
+            for parallel in [false, true] {
+                f.set_parallel(parallel);
+                let threads = if parallel { rayon::current_num_threads() } else { 1 };
+                let id = format!("{degree:?} {cells} cells {threads} thread(s)");
+                group.bench_function(BenchmarkId::new("energy+gradient", &id), |b| {
+                    b.iter(|| f.value_and_gradient(&x, &mut g))
+                });
+                group.bench_function(BenchmarkId::new("hessian-vector", &id), |b| {
+                    b.iter(|| f.hessian_vector(&x, &x, &mut hv))
+                });
+            }
+        }
+    }
+    group.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
