@@ -6,15 +6,21 @@ use fem::{Degree, DofMap, EnergyFunctional, Geometry, MeshSizing, Outer, Space, 
 
 fn functional(h: f64, degree: Degree) -> (EnergyFunctional<energy::FibreDensity>, Vec<f64>) {
     let g = Geometry {
-        outer: Outer::Rectangle { min: [0.0, 0.0], max: [10.0, 10.0] },
+        outer: Outer::Rectangle {
+            min: [0.0, 0.0],
+            max: [10.0, 10.0],
+        },
         holes: vec![],
         cuts: vec![],
     };
     let mesh = mesh_geometry(&g, &MeshSizing::uniform(h)).unwrap();
     let space = Space::new(&mesh, degree);
     let dofs = DofMap::all_free(&space);
-    let f = EnergyFunctional::new(&mesh, &space, &dofs, energy::presets::bistable(), 2, None).unwrap();
-    let x: Vec<f64> = (0..f.dim()).map(|i| 0.01 * (i as f64 * 0.1).sin()).collect();
+    let f =
+        EnergyFunctional::new(&mesh, &space, &dofs, energy::presets::bistable(), 2, None).unwrap();
+    let x: Vec<f64> = (0..f.dim())
+        .map(|i| 0.01 * (i as f64 * 0.1).sin())
+        .collect();
     (f, x)
 }
 
@@ -34,7 +40,11 @@ fn bench(c: &mut Criterion) {
             let mut hv = vec![0.0; f.dim()];
             for parallel in [false, true] {
                 f.set_parallel(parallel);
-                let threads = if parallel { rayon::current_num_threads() } else { 1 };
+                let threads = if parallel {
+                    rayon::current_num_threads()
+                } else {
+                    1
+                };
                 let id = format!("{degree:?} {cells} cells {threads} thread(s)");
                 group.bench_function(BenchmarkId::new("energy+gradient", &id), |b| {
                     b.iter(|| f.value_and_gradient(&x, &mut g))

@@ -439,6 +439,27 @@ impl<S: StrainEnergy> EnergyFunctional<S> {
         bulk + self.spring_energy(x, Some(gradient))
     }
 
+    /// F at the centroid of every cell.
+    pub fn cell_deformation_gradients(&self, x: &[f64]) -> Vec<Matrix2<f64>> {
+        let npc = self.degree.nodes_per_cell();
+        let grads = self.degree.shape_gradients([1.0 / 3.0, 1.0 / 3.0]);
+        (0..self.n_cells)
+            .map(|cell| {
+                let mut u = [0.0; 12];
+                for (k, &d) in self.cell_dofs[cell * 2 * npc..(cell + 1) * 2 * npc]
+                    .iter()
+                    .enumerate()
+                {
+                    u[k] = self.dof_value(x, d);
+                }
+                match self.degree {
+                    Degree::P1 => Self::deformation_gradient::<3>(&u, &grads, &self.jinv[cell]),
+                    Degree::P2 => Self::deformation_gradient::<6>(&u, &grads, &self.jinv[cell]),
+                }
+            })
+            .collect()
+    }
+
     /// The bulk and spring parts of Π(x).
     pub fn energy_parts(&self, x: &[f64]) -> EnergyParts {
         let mut g = vec![0.0; self.dim()];

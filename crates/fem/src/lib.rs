@@ -4,9 +4,13 @@
 //! ([`Mesh`]), and (in progress) P1/P2 spaces, quadrature, assembly and XDMF/HDF5 output.
 //! Pointwise densities come from the `energy` crate.
 
+// Kernels index several small arrays in lockstep; `!(x > 0.0)` deliberately catches NaN.
+#![allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord)]
+
 mod assembly;
 mod error;
 mod geometry;
+pub mod io;
 mod mesh;
 mod meshing;
 pub mod quadrature;

@@ -1,0 +1,290 @@
+//! Results for ParaView and Python: one HDF5 file with the mesh and fields, and an XDMF file
+//! beside it describing two grids (reference and deformed configuration) over the same cells.
+//! P2 fields use XDMF's `Triangle_6` topology, whose node order is the `Tri6` order of
+//! [`crate::Space`].
+//!
+//! HDF5 layout: `/mesh/vertices` (Nv×2), `/mesh/triangles` (M×3 vertex indices), `/mesh/nodes`
+//! (Nn×2, vertices then P2 edge nodes), `/mesh/cells` (M×3 or M×6 node indices),
+//! `/fields/displacement` (Nn×2), `/fields/deformed` (Nn×2), and per cell `/fields/det_F`,
+//! `/fields/density_ratio`, `/fields/lambda1`, `/fields/lambda2`, `/fields/lambda2_direction`
+//! (M×2, spatial), `/fields/phase` (index of the nearest well). The attribute `degree` of
+//! `/mesh` is 1 or 2.
+
+use std::path::{Path, PathBuf};
+
+use energy::principal_stretches;
+use nalgebra::Matrix2;
+
+use crate::error::FemError;
+use crate::mesh::Mesh;
+use crate::space::{Degree, Space};
+
+/// Per-cell fields evaluated at the cell centroid.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct CellFields {
+    pub det_f: Vec<f64>,
+    pub density_ratio: Vec<f64>,
+    pub lambda1: Vec<f64>,
+    pub lambda2: Vec<f64>,
+    pub lambda2_direction: Vec<[f64; 2]>,
+    /// Index into the `wells` the fields were computed with: the nearest in (λ1, λ2).
+    pub phase: Vec<i32>,
+}
+
+impl CellFields {
+    /// Fields of the deformation gradients `f` (one per cell), phases against `wells` (λ1, λ2).
+    pub fn from_gradients(f: &[Matrix2<f64>], wells: &[(f64, f64)]) -> Self {
+        let mut out = CellFields::default();
+        for fc in f {
+            let p = principal_stretches(fc);
+            let j = fc.determinant();
+            out.det_f.push(j);
+            out.density_ratio.push(1.0 / j);
+            out.lambda1.push(p.lambda1);
+            out.lambda2.push(p.lambda2);
+            out.lambda2_direction
+                .push([p.spatial_dir2[0], p.spatial_dir2[1]]);
+            let phase = wells
+                .iter()
+                .enumerate()
+                .map(|(k, w)| (k, (w.0 - p.lambda1).hypot(w.1 - p.lambda2)))
+                .min_by(|a, b| a.1.total_cmp(&b.1))
+                .map_or(-1, |(k, _)| k as i32);
+            out.phase.push(phase);
+        }
+        out
+    }
+}
+
+/// What a results file holds, read back.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StoredFields {
+    pub degree: Degree,
+    pub vertices: Vec<[f64; 2]>,
+    pub triangles: Vec<[usize; 3]>,
+    pub nodes: Vec<[f64; 2]>,
+    pub cells: Vec<Vec<usize>>,
+    pub displacement: Vec<[f64; 2]>,
+    pub det_f: Vec<f64>,
+}
+
+fn h5err(e: hdf5::Error) -> FemError {
+    FemError::Io(e.to_string())
+}
+
+fn write_matrix<T: hdf5::H5Type + Copy>(
+    g: &hdf5::Group,
+    name: &str,
+    rows: usize,
+    cols: usize,
+    data: &[T],
+) -> Result<(), FemError> {
+    let ds = if cols == 1 {
+        g.new_dataset::<T>().shape(rows).create(name)
+    } else {
+        g.new_dataset::<T>().shape((rows, cols)).create(name)
+    }
+    .map_err(h5err)?;
+    ds.write_raw(data).map_err(h5err)
+}
+
+/// Writes `stem.h5` and `stem.xdmf` in `dir` (atomically: temporary names, then rename) and
+/// returns their paths. `u` is the full displacement, two entries per space node.
+pub fn write_fields(
+    dir: &Path,
+    stem: &str,
+    mesh: &Mesh,
+    space: &Space,
+    u: &[f64],
+    cells: &CellFields,
+) -> Result<(PathBuf, PathBuf), FemError> {
+    if u.len() != space.n_dofs() {
+        return Err(FemError::Io(format!(
+            "displacement has {} entries, the space {}",
+            u.len(),
+            space.n_dofs()
+        )));
+    }
+    let h5_name = format!("{stem}.h5");
+    let h5_path = dir.join(&h5_name);
+    let xdmf_path = dir.join(format!("{stem}.xdmf"));
+    let tmp_h5 = dir.join(format!(".tmp-{}-{h5_name}", std::process::id()));
+    let tmp_xdmf = dir.join(format!(".tmp-{}-{stem}.xdmf", std::process::id()));
+    let result = (|| {
+        let file = hdf5::File::create(&tmp_h5).map_err(h5err)?;
+        let m = file.create_group("mesh").map_err(h5err)?;
+        let nv = mesh.vertices.len();
+        let nn = space.n_nodes();
+        let nc = mesh.triangles.len();
+        let npc = space.degree.nodes_per_cell();
+        let flat2 = |v: &[[f64; 2]]| v.iter().flat_map(|p| *p).collect::<Vec<f64>>();
+        write_matrix(&m, "vertices", nv, 2, &flat2(&mesh.vertices))?;
+        let tris: Vec<i64> = mesh
+            .triangles
+            .iter()
+            .flat_map(|t| t.map(|v| v as i64))
+            .collect();
+        write_matrix(&m, "triangles", nc, 3, &tris)?;
+        write_matrix(&m, "nodes", nn, 2, &flat2(&space.nodes))?;
+        let cell_nodes: Vec<i64> = space
+            .cell_nodes
+            .iter()
+            .flat_map(|c| c[..npc].iter().map(|&v| v as i64).collect::<Vec<_>>())
+            .collect();
+        write_matrix(&m, "cells", nc, npc, &cell_nodes)?;
+        let degree: i32 = if space.degree == Degree::P1 { 1 } else { 2 };
+        m.new_attr::<i32>()
+            .create("degree")
+            .map_err(h5err)?
+            .write_scalar(&degree)
+            .map_err(h5err)?;
+        let f = file.create_group("fields").map_err(h5err)?;
+        write_matrix(&f, "displacement", nn, 2, u)?;
+        let deformed: Vec<f64> = space
+            .nodes
+            .iter()
+            .enumerate()
+            .flat_map(|(n, p)| [p[0] + u[2 * n], p[1] + u[2 * n + 1]])
+            .collect();
+        write_matrix(&f, "deformed", nn, 2, &deformed)?;
+        for (name, v) in [
+            ("det_F", &cells.det_f),
+            ("density_ratio", &cells.density_ratio),
+            ("lambda1", &cells.lambda1),
+            ("lambda2", &cells.lambda2),
+        ] {
+            if v.len() != nc {
+                return Err(FemError::Io(format!(
+                    "cell field {name} has {} values for {nc} cells",
+                    v.len()
+                )));
+            }
+            write_matrix(&f, name, nc, 1, v)?;
+        }
+        write_matrix(
+            &f,
+            "lambda2_direction",
+            nc,
+            2,
+            &flat2(&cells.lambda2_direction),
+        )?;
+        write_matrix(&f, "phase", nc, 1, &cells.phase)?;
+        file.close().map_err(h5err)?;
+        std::fs::write(&tmp_xdmf, xdmf(&h5_name, space.degree, nn, nc))
+            .map_err(|e| FemError::Io(format!("{}: {e}", tmp_xdmf.display())))?;
+        Ok(())
+    })();
+    match result {
+        Ok(()) => {
+            std::fs::rename(&tmp_h5, &h5_path).map_err(|e| FemError::Io(e.to_string()))?;
+            std::fs::rename(&tmp_xdmf, &xdmf_path).map_err(|e| FemError::Io(e.to_string()))?;
+            Ok((h5_path, xdmf_path))
+        }
+        Err(e) => {
+            let _ = std::fs::remove_file(&tmp_h5);
+            let _ = std::fs::remove_file(&tmp_xdmf);
+            Err(e)
+        }
+    }
+}
+
+fn xdmf(h5: &str, degree: Degree, nn: usize, nc: usize) -> String {
+    let (topology, npc) = match degree {
+        Degree::P1 => ("Triangle", 3),
+        Degree::P2 => ("Triangle_6", 6),
+    };
+    let item = |path: &str, dims: String, ty: &str, prec: u8| {
+        format!(
+            "<DataItem Format=\"HDF\" Dimensions=\"{dims}\" NumberType=\"{ty}\" Precision=\"{prec}\">{h5}:{path}</DataItem>"
+        )
+    };
+    let cell_attr = |name: &str, path: &str| {
+        format!(
+            "      <Attribute Name=\"{name}\" AttributeType=\"Scalar\" Center=\"Cell\">\n        {}\n      </Attribute>\n",
+            item(path, format!("{nc}"), "Float", 8)
+        )
+    };
+    let mut attrs = String::new();
+    attrs.push_str(&format!(
+        "      <Attribute Name=\"displacement\" AttributeType=\"Vector\" Center=\"Node\">\n        {}\n      </Attribute>\n",
+        item("/fields/displacement", format!("{nn} 2"), "Float", 8)
+    ));
+    for (n, p) in [
+        ("det_F", "/fields/det_F"),
+        ("density_ratio", "/fields/density_ratio"),
+        ("lambda1", "/fields/lambda1"),
+        ("lambda2", "/fields/lambda2"),
+    ] {
+        attrs.push_str(&cell_attr(n, p));
+    }
+    attrs.push_str(&format!(
+        "      <Attribute Name=\"lambda2_direction\" AttributeType=\"Vector\" Center=\"Cell\">\n        {}\n      </Attribute>\n",
+        item("/fields/lambda2_direction", format!("{nc} 2"), "Float", 8)
+    ));
+    attrs.push_str(&format!(
+        "      <Attribute Name=\"phase\" AttributeType=\"Scalar\" Center=\"Cell\">\n        {}\n      </Attribute>\n",
+        item("/fields/phase", format!("{nc}"), "Int", 4)
+    ));
+    let grid = |name: &str, geometry: &str| {
+        format!(
+            "    <Grid Name=\"{name}\" GridType=\"Uniform\">\n      <Topology TopologyType=\"{topology}\" NumberOfElements=\"{nc}\">\n        {}\n      </Topology>\n      <Geometry GeometryType=\"XY\">\n        {}\n      </Geometry>\n{attrs}    </Grid>\n",
+            item("/mesh/cells", format!("{nc} {npc}"), "Int", 8),
+            item(geometry, format!("{nn} 2"), "Float", 8),
+        )
+    };
+    format!(
+        "<?xml version=\"1.0\"?>\n<Xdmf Version=\"3.0\">\n  <Domain>\n{}{}  </Domain>\n</Xdmf>\n",
+        grid("reference", "/mesh/nodes"),
+        grid("deformed", "/fields/deformed")
+    )
+}
+
+fn read_matrix<T: hdf5::H5Type>(
+    file: &hdf5::File,
+    path: &str,
+) -> Result<(Vec<T>, Vec<usize>), FemError> {
+    let ds = file
+        .dataset(path)
+        .map_err(|e| FemError::Io(format!("{path}: {e}")))?;
+    Ok((ds.read_raw::<T>().map_err(h5err)?, ds.shape()))
+}
+
+/// Reads a results file back (mesh, space nodes and displacement), for resuming or
+/// post-processing.
+pub fn read_fields(path: &Path) -> Result<StoredFields, FemError> {
+    let file =
+        hdf5::File::open(path).map_err(|e| FemError::Io(format!("{}: {e}", path.display())))?;
+    let degree: i32 = file
+        .group("mesh")
+        .and_then(|g| g.attr("degree"))
+        .and_then(|a| a.read_scalar())
+        .map_err(h5err)?;
+    let degree = match degree {
+        1 => Degree::P1,
+        2 => Degree::P2,
+        d => return Err(FemError::Io(format!("mesh degree {d}: expected 1 or 2"))),
+    };
+    let pairs = |v: Vec<f64>| v.chunks(2).map(|c| [c[0], c[1]]).collect::<Vec<_>>();
+    let (v, _) = read_matrix::<f64>(&file, "mesh/vertices")?;
+    let (t, _) = read_matrix::<i64>(&file, "mesh/triangles")?;
+    let (nodes, _) = read_matrix::<f64>(&file, "mesh/nodes")?;
+    let (cells, shape) = read_matrix::<i64>(&file, "mesh/cells")?;
+    let (u, _) = read_matrix::<f64>(&file, "fields/displacement")?;
+    let (det_f, _) = read_matrix::<f64>(&file, "fields/det_F")?;
+    let npc = shape.get(1).copied().unwrap_or(3);
+    Ok(StoredFields {
+        degree,
+        vertices: pairs(v),
+        triangles: t
+            .chunks(3)
+            .map(|c| [c[0] as usize, c[1] as usize, c[2] as usize])
+            .collect(),
+        nodes: pairs(nodes),
+        cells: cells
+            .chunks(npc)
+            .map(|c| c.iter().map(|&v| v as usize).collect())
+            .collect(),
+        displacement: pairs(u),
+        det_f,
+    })
+}

@@ -1,0 +1,61 @@
+//! HDF5/XDMF output read back.
+
+use fem::io::{CellFields, read_fields, write_fields};
+use fem::{Circle, Degree, DofMap, EnergyFunctional, Geometry, MeshSizing, Space, mesh_geometry};
+
+#[test]
+fn fields_round_trip_through_hdf5_and_the_xdmf_names_them() {
+    let g = Geometry::disk_with_holes(
+        5.0,
+        vec![Circle {
+            centre: [0.0, 0.0],
+            radius: 1.0,
+        }],
+    );
+    let mesh = mesh_geometry(&g, &MeshSizing::uniform(0.8)).unwrap();
+    let dir = std::env::temp_dir().join(format!("fem-io-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    for degree in [Degree::P1, Degree::P2] {
+        let space = Space::new(&mesh, degree);
+        let u: Vec<f64> = (0..space.n_dofs())
+            .map(|i| 0.01 * (i as f64).sin())
+            .collect();
+        let dofs = DofMap::all_free(&space);
+        let f = EnergyFunctional::new(&mesh, &space, &dofs, energy::presets::monostable(), 2, None)
+            .unwrap();
+        let fields = CellFields::from_gradients(
+            &f.cell_deformation_gradients(&u),
+            &[(1.0, 1.0), (0.2, 1.06)],
+        );
+        let (h5, xdmf) = write_fields(&dir, "fields", &mesh, &space, &u, &fields).unwrap();
+        let back = read_fields(&h5).unwrap();
+        assert_eq!(back.degree, degree);
+        assert_eq!(back.vertices, mesh.vertices);
+        assert_eq!(back.triangles, mesh.triangles);
+        assert_eq!(back.nodes, space.nodes);
+        assert_eq!(back.cells.len(), mesh.triangles.len());
+        assert_eq!(
+            back.cells[7],
+            space.cell_nodes[7][..degree.nodes_per_cell()].to_vec()
+        );
+        let flat: Vec<f64> = back.displacement.iter().flat_map(|p| *p).collect();
+        assert_eq!(flat, u);
+        assert_eq!(back.det_f, fields.det_f);
+        let text = std::fs::read_to_string(&xdmf).unwrap();
+        let topology = if degree == Degree::P1 {
+            "\"Triangle\""
+        } else {
+            "\"Triangle_6\""
+        };
+        assert!(text.contains(topology) && text.contains("fields.h5:/fields/deformed"));
+        assert!(text.contains("density_ratio") && text.contains("lambda2_direction"));
+        // No temporary files left behind.
+        assert!(
+            std::fs::read_dir(&dir).unwrap().all(|e| !e
+                .unwrap()
+                .file_name()
+                .to_string_lossy()
+                .starts_with(".tmp"))
+        );
+    }
+}
