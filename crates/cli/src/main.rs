@@ -4,10 +4,12 @@
 //! code 1, prints reports and writes files (atomically: temporary name, then rename). It holds no
 //! physics: every number comes from the library crates.
 
+mod density_plot;
 mod energy_cmd;
 mod input;
 mod output;
 mod plot;
+mod run_cmd;
 
 use std::process::ExitCode;
 
@@ -27,12 +29,53 @@ enum Command {
     /// Energy landscape of the matrix density: wells, uniaxial stability, ellipticity, plots
     /// (paper Fig. 2, Supplementary Figs S2, S3).
     Energy(energy_cmd::EnergyArgs),
+    /// Two contracting particles and the tether between them (Fig. 3a,b): `run tether-pair`.
+    TetherPair(run_cmd::RunArgs),
+    /// Run a preset by name or a scenario file (TOML).
+    Run {
+        /// Preset name (see `scenarios`) or path to a .toml scenario.
+        scenario: String,
+        #[command(flatten)]
+        args: run_cmd::RunArgs,
+    },
+    /// List the preset scenarios.
+    Scenarios,
+    /// Print a preset as TOML, to copy and edit.
+    Scenario {
+        #[command(subcommand)]
+        action: ScenarioAction,
+    },
+}
+
+#[derive(Debug, Subcommand)]
+enum ScenarioAction {
+    /// Print the preset NAME as a TOML scenario file.
+    Show { name: String },
+}
+
+fn run_named(name: &str, args: &run_cmd::RunArgs) -> anyhow::Result<()> {
+    let mut s = run_cmd::load(name)?;
+    run_cmd::apply_overrides(&mut s, args)?;
+    run_cmd::run_scenario(s, args).map(|_| ())
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Energy(args) => energy_cmd::run(&args),
+        Command::TetherPair(args) => run_named("tether-pair", &args),
+        Command::Run { scenario, args } => run_named(&scenario, &args),
+        Command::Scenarios => {
+            for (name, description) in scenarios::PRESETS {
+                println!("{name:16} {description}");
+            }
+            Ok(())
+        }
+        Command::Scenario {
+            action: ScenarioAction::Show { name },
+        } => scenarios::preset(&name)
+            .map_err(run_cmd::scenario_error)
+            .map(|s| print!("{}", s.to_toml())),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

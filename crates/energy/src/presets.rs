@@ -1,6 +1,6 @@
 //! The paper's parameter sets (Supplementary Table S1) and the initial-guess density.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::density::{InvariantDensity, StrainEnergy, flat};
 use crate::error::EnergyError;
@@ -23,7 +23,7 @@ pub struct FibreParameters {
 }
 
 /// The two named parameter sets of Table S1.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Preset {
     /// a = 0, A = 80, b = 0.22: one well; bistable only under compressive stress.

@@ -295,8 +295,6 @@ pub fn mesh_geometry(geometry: &Geometry, sizing: &MeshSizing) -> Result<Mesh, F
     let max_area = 3f64.sqrt() / 4.0 * sizing.h * sizing.h;
     let params = RefinementParameters::<f64>::new()
         .exclude_outer_faces(true)
-        // Boundary vertices stay where the curve sampling put them: exactly on the circles.
-        .keep_constraint_edges()
         .with_angle_limit(AngleLimit::from_deg(25.0))
         .with_max_allowed_area(max_area)
         .with_min_required_area(0.02 * 3f64.sqrt() / 4.0 * h_min * h_min)
@@ -335,6 +333,13 @@ pub fn mesh_geometry(geometry: &Geometry, sizing: &MeshSizing) -> Result<Mesh, F
     }
     let (vertices, triangles) = split_along_cuts(g, vertices, triangles);
     let boundary = tag_boundary(g, &vertices, &triangles);
+    // Refinement splits boundary chords at their midpoints: move those points onto the curves.
+    let mut vertices = vertices;
+    for b in &boundary {
+        for &v in &b.vertices {
+            vertices[v] = crate::mesh::project_to_boundary(g, b.tag, vertices[v]);
+        }
+    }
     let mesh = Mesh {
         vertices,
         triangles,
@@ -484,7 +489,8 @@ mod tests {
             let vs = m.boundary_vertices(BoundaryTag::Hole(i));
             assert!(vs.len() >= 25);
             for v in vs {
-                assert!((dist(m.vertices[v], pair().holes[i].centre) - 2.0).abs() < 1e-9);
+                let r = dist(m.vertices[v], pair().holes[i].centre);
+                assert!((r - 2.0).abs() < 1e-9, "hole {i} vertex {v} at radius {r}");
             }
         }
         for v in m.boundary_vertices(BoundaryTag::Outer) {

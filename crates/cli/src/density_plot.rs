@@ -1,0 +1,132 @@
+//! `density.png`: the density ratio ρ/ρ0 = 1/J on the deformed configuration, with a colour bar
+//! and the particles drawn, like the paper's figures.
+
+use std::path::Path;
+
+use anyhow::anyhow;
+use fem::BoundaryTag;
+use plotters::prelude::*;
+use plotters::style::colors::colormaps::{ColorMap, ViridisRGB};
+use scenarios::Solution;
+
+/// Colour range of ρ/ρ0: 1 (undeformed) to 5 (about the densified well's 4.7).
+const RANGE: (f64, f64) = (1.0, 5.0);
+
+fn err<E: std::fmt::Display>(e: E) -> anyhow::Error {
+    anyhow!("plotting failed: {e}")
+}
+
+/// The view: the particles' deformed bounding box with a margin of 1.6 radii, as a square.
+fn view(sol: &Solution) -> ((f64, f64), (f64, f64)) {
+    let holes = &sol.scenario.geometry.holes;
+    let r = holes.iter().map(|h| h.radius).fold(0.0, f64::max);
+    let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+    for (h, z) in holes.iter().zip(&sol.centres) {
+        for k in 0..2 {
+            lo[k] = lo[k].min(z[k] - h.radius);
+            hi[k] = hi[k].max(z[k] + h.radius);
+        }
+    }
+    let m = 1.6 * r;
+    let c = [0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1])];
+    let half = 0.5 * (hi[0] - lo[0]).max(hi[1] - lo[1]) + m;
+    ((c[0] - half, c[0] + half), (c[1] - half, c[1] + half))
+}
+
+pub fn write_density_png(path: &Path, sol: &Solution, density_ratio: &[f64]) -> anyhow::Result<()> {
+    let root = BitMapBackend::new(path, (1000, 860)).into_drawing_area();
+    root.fill(&WHITE).map_err(err)?;
+    let (main, bar) = root.split_horizontally(880);
+    let ((x0, x1), (y0, y1)) = view(sol);
+    let mut chart = ChartBuilder::on(&main)
+        .caption(
+            format!(
+                "{}: density ratio ρ/ρ0 on the deformed configuration ({:.0} % contraction)",
+                sol.scenario.name,
+                sol.steps.last().map_or(0.0, |s| s.contraction_percent)
+            ),
+            ("sans-serif", 20),
+        )
+        .margin(10)
+        .x_label_area_size(35)
+        .y_label_area_size(45)
+        .build_cartesian_2d(x0..x1, y0..y1)
+        .map_err(err)?;
+    chart
+        .configure_mesh()
+        .disable_mesh()
+        .label_style(("sans-serif", 14))
+        .draw()
+        .map_err(err)?;
+    let nodes = &sol.space.nodes;
+    let u = &sol.u;
+    let deformed = |v: usize| (nodes[v][0] + u[2 * v], nodes[v][1] + u[2 * v + 1]);
+    let overlaps = |p: &[(f64, f64); 3]| {
+        let (xa, xb) = (
+            p.iter().map(|q| q.0).fold(f64::INFINITY, f64::min),
+            p.iter().map(|q| q.0).fold(f64::NEG_INFINITY, f64::max),
+        );
+        let (ya, yb) = (
+            p.iter().map(|q| q.1).fold(f64::INFINITY, f64::min),
+            p.iter().map(|q| q.1).fold(f64::NEG_INFINITY, f64::max),
+        );
+        xb >= x0 && xa <= x1 && yb >= y0 && ya <= y1
+    };
+    let colour = |rho: f64| {
+        let t = ((rho - RANGE.0) / (RANGE.1 - RANGE.0)).clamp(0.0, 1.0);
+        ViridisRGB.get_color(t as f32)
+    };
+    chart
+        .draw_series(
+            sol.mesh
+                .triangles
+                .iter()
+                .enumerate()
+                .filter_map(|(t, tri)| {
+                    let p = tri.map(deformed);
+                    overlaps(&p)
+                        .then(|| Polygon::new(p.to_vec(), colour(density_ratio[t]).filled()))
+                }),
+        )
+        .map_err(err)?;
+    for (i, _) in sol.scenario.geometry.holes.iter().enumerate() {
+        chart
+            .draw_series(sol.mesh.boundary_with(BoundaryTag::Hole(i)).map(|e| {
+                PathElement::new(
+                    vec![deformed(e.vertices[0]), deformed(e.vertices[1])],
+                    BLACK.stroke_width(2),
+                )
+            }))
+            .map_err(err)?;
+    }
+    chart
+        .draw_series(
+            sol.centres
+                .iter()
+                .map(|z| Cross::new((z[0], z[1]), 5, RED.stroke_width(2))),
+        )
+        .map_err(err)?;
+    // Colour bar.
+    let mut cb = ChartBuilder::on(&bar)
+        .margin_top(40)
+        .margin_bottom(45)
+        .margin_right(10)
+        .y_label_area_size(45)
+        .build_cartesian_2d(0.0..1.0, RANGE.0..RANGE.1)
+        .map_err(err)?;
+    cb.configure_mesh()
+        .disable_mesh()
+        .disable_x_axis()
+        .y_desc("ρ/ρ0")
+        .label_style(("sans-serif", 14))
+        .draw()
+        .map_err(err)?;
+    let n = 200;
+    cb.draw_series((0..n).map(|k| {
+        let a = RANGE.0 + (RANGE.1 - RANGE.0) * k as f64 / n as f64;
+        let b = RANGE.0 + (RANGE.1 - RANGE.0) * (k + 1) as f64 / n as f64;
+        Rectangle::new([(0.0, a), (1.0, b)], colour(0.5 * (a + b)).filled())
+    }))
+    .map_err(err)?;
+    root.present().map_err(err)
+}

@@ -1,0 +1,135 @@
+//! The paper's cases as ready-made scenarios (MODEL.md §6).
+
+use energy::Preset;
+use fem::{Circle, Geometry, LocalSize, MeshSizing};
+
+use crate::error::ScenarioError;
+use crate::scenario::{
+    Discretisation, Loading, Material, OuterBoundary, ParticleModel, Particles, Scenario, Solver,
+};
+
+/// (name, one-line description) of every preset.
+pub const PRESETS: [(&str, &str); 2] = [
+    (
+        "tether-pair",
+        "Fig. 3a,b: two active particles (75.8 and 72.6 µm, 227.7 µm apart) contract to 52 and 49.6 µm; bistable, k = 10, free centres",
+    ),
+    (
+        "reference-pair",
+        "the authors' example.py: radius-2 particles at (±4, 0) in a fixed disk of radius 15, u0 = 1, monostable, k = 10, free centres, P1",
+    ),
+];
+
+/// Micrometres to model units: the mean initial particle radius becomes 2 (MODEL.md §6).
+fn scale(radii_um: &[f64]) -> f64 {
+    2.0 / (radii_um.iter().sum::<f64>() / radii_um.len() as f64)
+}
+
+pub fn preset(name: &str) -> Result<Scenario, ScenarioError> {
+    match name {
+        "tether-pair" => Ok(tether_pair()),
+        "reference-pair" => Ok(reference_pair()),
+        other => Err(ScenarioError::UnknownPreset(other.to_string())),
+    }
+}
+
+/// Table S2, Fig. 3a,b: radii 75.8 and 72.6 µm, centre distance 227.7 µm, contracted radii 52
+/// and 49.6 µm, scaled so that the mean radius is 2.
+pub fn tether_pair() -> Scenario {
+    let s = scale(&[75.8, 72.6]);
+    let (r1, r2, d) = (75.8 * s, 72.6 * s, 227.7 * s);
+    Scenario {
+        name: "tether-pair".into(),
+        description: PRESETS[0].1.into(),
+        geometry: Geometry::disk_with_holes(
+            15.0,
+            vec![
+                Circle {
+                    centre: [-0.5 * d, 0.0],
+                    radius: r1,
+                },
+                Circle {
+                    centre: [0.5 * d, 0.0],
+                    radius: r2,
+                },
+            ],
+        ),
+        mesh: MeshSizing {
+            h: 1.0,
+            local: vec![
+                LocalSize::NearHoles {
+                    h: 0.07,
+                    distance: 1.2,
+                },
+                LocalSize::BetweenHoles {
+                    a: 0,
+                    b: 1,
+                    h: 0.07,
+                    half_width: 1.6,
+                },
+            ],
+        },
+        discretisation: Discretisation::default(),
+        material: Material {
+            preset: Preset::Bistable,
+            a: None,
+            penalty_a: None,
+            penalty_b: None,
+        },
+        particles: Particles {
+            model: ParticleModel::StiffParticle,
+            k: 10.0,
+            free_centres: true,
+            contraction: vec![(75.8 - 52.0) * s, (72.6 - 49.6) * s],
+        },
+        outer_boundary: OuterBoundary::Fixed,
+        epsilon: 0.0,
+        loading: Loading {
+            steps: 4,
+            reverse: false,
+        },
+        solver: Solver::default(),
+    }
+}
+
+/// The authors' `example.py`: mesh resolution 80 gives near-uniform triangles of edge ≈ 0.25.
+pub fn reference_pair() -> Scenario {
+    Scenario {
+        name: "reference-pair".into(),
+        description: PRESETS[1].1.into(),
+        geometry: Geometry::disk_with_holes(
+            15.0,
+            vec![
+                Circle {
+                    centre: [-4.0, 0.0],
+                    radius: 2.0,
+                },
+                Circle {
+                    centre: [4.0, 0.0],
+                    radius: 2.0,
+                },
+            ],
+        ),
+        mesh: MeshSizing::uniform(0.25),
+        discretisation: Discretisation::default(),
+        material: Material {
+            preset: Preset::Monostable,
+            a: None,
+            penalty_a: None,
+            penalty_b: None,
+        },
+        particles: Particles {
+            model: ParticleModel::StiffParticle,
+            k: 10.0,
+            free_centres: true,
+            contraction: vec![1.0, 1.0],
+        },
+        outer_boundary: OuterBoundary::Fixed,
+        epsilon: 0.0,
+        loading: Loading {
+            steps: 1,
+            reverse: false,
+        },
+        solver: Solver::default(),
+    }
+}

@@ -1,0 +1,294 @@
+//! A scenario is data: geometry, mesh, discretisation, material, particles, boundary, loading
+//! and solver, read from TOML and validated field by field.
+
+use energy::{FibreParameters, Preset};
+use fem::{Degree, Geometry, MeshSizing};
+use serde::{Deserialize, Serialize};
+
+use crate::error::ScenarioError;
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    pub name: String,
+    #[serde(default)]
+    pub description: String,
+    pub geometry: Geometry,
+    pub mesh: MeshSizing,
+    #[serde(default)]
+    pub discretisation: Discretisation,
+    pub material: Material,
+    pub particles: Particles,
+    #[serde(default)]
+    pub outer_boundary: OuterBoundary,
+    /// Higher-gradient length ε (MODEL.md §3); the DG term it needs is not implemented yet, so
+    /// only 0 is accepted.
+    #[serde(default)]
+    pub epsilon: f64,
+    #[serde(default)]
+    pub loading: Loading,
+    #[serde(default)]
+    pub solver: Solver,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Discretisation {
+    pub degree: Degree,
+    /// Triangle quadrature degree for P2 (P1 needs one point: F is constant per cell).
+    pub quadrature_degree: usize,
+}
+
+impl Default for Discretisation {
+    fn default() -> Self {
+        Self {
+            degree: Degree::P1,
+            quadrature_degree: 2,
+        }
+    }
+}
+
+/// Table S1 preset, with optional overrides of its parameters.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Material {
+    pub preset: Preset,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub a: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub penalty_a: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub penalty_b: Option<f64>,
+}
+
+impl Material {
+    pub fn parameters(&self) -> FibreParameters {
+        let p = self.preset.parameters();
+        FibreParameters {
+            a: self.a.unwrap_or(p.a),
+            penalty_a: self.penalty_a.unwrap_or(p.penalty_a),
+            penalty_b: self.penalty_b.unwrap_or(p.penalty_b),
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ParticleModel {
+    /// Eq. 5.5, active PNIPAAm particles (k = 10 in the paper).
+    StiffParticle,
+    /// Eq. 2.5, cell clusters and acini (k = 1).
+    SoftCluster,
+    /// Radial displacement −u0 (x − z̄)/R imposed on Γ_i; centres fixed.
+    Prescribed,
+}
+
+/// The particles are the holes of the geometry, in order.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Particles {
+    pub model: ParticleModel,
+    #[serde(default = "default_k")]
+    pub k: f64,
+    #[serde(default)]
+    pub free_centres: bool,
+    /// Radius contraction u0 of each particle at the end of loading (> 0 contracts), in the
+    /// geometry's units; one per hole.
+    pub contraction: Vec<f64>,
+}
+
+fn default_k() -> f64 {
+    10.0
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum OuterBoundary {
+    #[default]
+    Fixed,
+    Free,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Loading {
+    /// Quasi-static steps from zero to the full contraction.
+    pub steps: usize,
+    /// After full contraction, as many steps back to zero (a contraction–expansion cycle).
+    #[serde(default)]
+    pub reverse: bool,
+}
+
+impl Default for Loading {
+    fn default() -> Self {
+        Self {
+            steps: 1,
+            reverse: false,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum MethodName {
+    /// Polak–Ribière+ nonlinear CG (the authors' method).
+    PrCg,
+    HzCg,
+    Lbfgs,
+    TrustRegion,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum PreconditionerName {
+    None,
+    /// Sparse Cholesky of the Hessian at the undeformed state, shifted to be positive definite.
+    ReferenceStiffness,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Solver {
+    pub method: MethodName,
+    pub preconditioner: PreconditionerName,
+    /// Stop when max |∂Π/∂x_i| < this (the authors use 10⁻⁵).
+    pub gradient_tolerance: f64,
+    pub max_iterations: usize,
+    /// Start the first load step from the polyconvex solve of MODEL.md §5.
+    pub polyconvex_initial_guess: bool,
+}
+
+impl Default for Solver {
+    fn default() -> Self {
+        Self {
+            method: MethodName::PrCg,
+            preconditioner: PreconditionerName::ReferenceStiffness,
+            gradient_tolerance: 1e-5,
+            max_iterations: 200_000,
+            polyconvex_initial_guess: true,
+        }
+    }
+}
+
+fn range(field: &str, value: f64, ok: bool, allowed: &'static str) -> Result<(), ScenarioError> {
+    if ok && value.is_finite() {
+        Ok(())
+    } else {
+        Err(ScenarioError::OutOfRange {
+            field: field.to_string(),
+            value,
+            allowed,
+        })
+    }
+}
+
+impl Scenario {
+    /// Parses and validates a TOML scenario.
+    pub fn from_toml(text: &str) -> Result<Self, ScenarioError> {
+        let s: Scenario = toml::from_str(text).map_err(|e| ScenarioError::Parse(e.to_string()))?;
+        s.validate()?;
+        Ok(s)
+    }
+
+    pub fn to_toml(&self) -> String {
+        toml::to_string_pretty(self).expect("a scenario serialises")
+    }
+
+    /// Checks every field; the error names the field and its allowed range.
+    pub fn validate(&self) -> Result<(), ScenarioError> {
+        if self.name.trim().is_empty() {
+            return Err(ScenarioError::Invalid("name must not be empty".into()));
+        }
+        self.geometry
+            .validate()
+            .map_err(|e| ScenarioError::Invalid(e.to_string()))?;
+        range("mesh.h", self.mesh.h, self.mesh.h > 0.0, "> 0")?;
+        let q = self.discretisation.quadrature_degree as f64;
+        range(
+            "discretisation.quadrature_degree",
+            q,
+            (1.0..=10.0).contains(&q),
+            "1 to 10",
+        )?;
+        let p = self.material.parameters();
+        energy::presets::fibre_density(&p)
+            .map_err(|e| ScenarioError::Invalid(format!("material: {e}")))?;
+        let n = self.geometry.holes.len();
+        if n == 0 {
+            return Err(ScenarioError::Invalid(
+                "geometry.holes: at least one particle is needed".into(),
+            ));
+        }
+        if self.particles.contraction.len() != n {
+            return Err(ScenarioError::Invalid(format!(
+                "particles.contraction has {} values for {n} holes: give one per hole",
+                self.particles.contraction.len()
+            )));
+        }
+        for (i, (&u0, h)) in self
+            .particles
+            .contraction
+            .iter()
+            .zip(&self.geometry.holes)
+            .enumerate()
+        {
+            range(
+                &format!("particles.contraction[{i}]"),
+                u0,
+                u0 < h.radius && u0 > -h.radius,
+                "-R < u0 < R (R the particle radius)",
+            )?;
+        }
+        range(
+            "particles.k",
+            self.particles.k,
+            self.particles.k > 0.0,
+            "> 0",
+        )?;
+        if self.particles.model == ParticleModel::Prescribed && self.particles.free_centres {
+            return Err(ScenarioError::Invalid(
+                "particles.free_centres: a prescribed displacement fixes the centres; set it to false".into(),
+            ));
+        }
+        range(
+            "epsilon",
+            self.epsilon,
+            self.epsilon == 0.0,
+            "0 (the DG ε-term is not implemented yet)",
+        )?;
+        let steps = self.loading.steps as f64;
+        range(
+            "loading.steps",
+            steps,
+            (1.0..=1000.0).contains(&steps),
+            "1 to 1000",
+        )?;
+        let t = self.solver.gradient_tolerance;
+        range("solver.gradient_tolerance", t, t > 0.0, "> 0")?;
+        let it = self.solver.max_iterations as f64;
+        range("solver.max_iterations", it, it >= 1.0, ">= 1")?;
+        Ok(())
+    }
+
+    /// Sets every particle's contraction to `percent` of its radius.
+    pub fn set_contraction_percent(&mut self, percent: f64) {
+        self.particles.contraction = self
+            .geometry
+            .holes
+            .iter()
+            .map(|h| percent / 100.0 * h.radius)
+            .collect();
+    }
+
+    /// Mean contraction in percent of the radius.
+    pub fn contraction_percent(&self) -> f64 {
+        let n = self.geometry.holes.len() as f64;
+        self.particles
+            .contraction
+            .iter()
+            .zip(&self.geometry.holes)
+            .map(|(u, h)| 100.0 * u / h.radius)
+            .sum::<f64>()
+            / n
+    }
+}
