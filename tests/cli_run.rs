@@ -1,1 +1,164 @@
+//! End-to-end runs of the scenario commands: outputs, their contents, and input errors.
 
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn cli(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_cli"))
+        .args(args)
+        .output()
+        .expect("the cli binary runs")
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("cli-run-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    dir
+}
+
+fn expect_input_error(args: &[&str], needle: &str) {
+    let out = cli(args);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
+    assert!(
+        stderr.contains(needle),
+        "{args:?}: `{needle}` not in {stderr}"
+    );
+}
+
+#[test]
+fn coarse_tether_pair_writes_every_output_and_they_hold_what_they_claim() {
+    let dir = scratch("pair");
+    let d = dir.to_str().unwrap();
+    let out = cli(&[
+        "tether-pair",
+        "--mesh-scale",
+        "2.5",
+        "--steps",
+        "2",
+        "--out",
+        d,
+    ]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert!(
+        stderr.contains("load step 2/2") && stderr.contains("tether yes"),
+        "progress: {stderr}"
+    );
+    for f in [
+        "fields.h5",
+        "fields.xdmf",
+        "density.png",
+        "history.csv",
+        "summary.json",
+        "scenario.toml",
+    ] {
+        assert!(Path::new(d).join(f).exists(), "{f} missing");
+    }
+    let names: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert!(names.iter().all(|n| !n.starts_with(".tmp")), "{names:?}");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    for key in [
+        "energy",
+        "iterations",
+        "evaluations",
+        "wall_time_s",
+        "grad_inf_norm",
+        "min_J",
+        "max_density_ratio",
+        "densified_area_fraction",
+        "tether",
+        "cells",
+        "dofs",
+        "termination",
+        "centres",
+    ] {
+        let key = if key == "min_J" { "min_j" } else { key };
+        assert!(summary.get(key).is_some(), "summary lacks {key}");
+    }
+    assert_eq!(summary["tether"], true);
+    assert!(summary["grad_inf_norm"].as_f64().unwrap() < 1e-5);
+    assert_eq!(summary["termination"], "gradient tolerance");
+    // The HDF5 file holds the mesh the summary counts and a displacement per node.
+    let stored = fem::io::read_fields(&dir.join("fields.h5")).unwrap();
+    assert_eq!(
+        stored.triangles.len() as u64,
+        summary["cells"].as_u64().unwrap()
+    );
+    assert_eq!(stored.displacement.len(), stored.nodes.len());
+    let min_j = stored.det_f.iter().copied().fold(f64::INFINITY, f64::min);
+    assert!((min_j - summary["min_j"].as_f64().unwrap()).abs() < 1e-12);
+    // The history has a header and rows with decreasing energy within a step.
+    let history = std::fs::read_to_string(dir.join("history.csv")).unwrap();
+    assert!(history.starts_with("step,iteration,evaluations,energy,grad_inf_norm\n"));
+    assert!(history.lines().count() > 3);
+    // The scenario written beside the results runs again as a file.
+    let again = cli(&[
+        "run",
+        dir.join("scenario.toml").to_str().unwrap(),
+        "--out",
+        scratch("again").to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(
+        again.status.success(),
+        "{}",
+        String::from_utf8_lossy(&again.stderr)
+    );
+    let png = std::fs::read(dir.join("density.png")).unwrap();
+    assert!(png.starts_with(b"\x89PNG"));
+}
+
+#[test]
+fn listing_and_showing_presets() {
+    let out = cli(&["scenarios"]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("tether-pair") && text.contains("reference-pair"));
+    let out = cli(&["scenario", "show", "reference-pair"]);
+    assert!(out.status.success());
+    let toml = String::from_utf8_lossy(&out.stdout);
+    assert!(toml.contains("name = \"reference-pair\"") && toml.contains("[solver]"));
+}
+
+#[test]
+fn bad_input_exits_with_code_2_and_writes_nothing() {
+    let dir = scratch("bad");
+    let d = dir.to_str().unwrap();
+    expect_input_error(
+        &["run", "no-such-scenario", "--out", d],
+        "unknown scenario 'no-such-scenario'",
+    );
+    expect_input_error(
+        &["run", "/nonexistent/x.toml", "--out", d],
+        "cannot read scenario file",
+    );
+    expect_input_error(
+        &["tether-pair", "--contraction", "150", "--out", d],
+        "--contraction = 150 is out of range",
+    );
+    expect_input_error(
+        &["tether-pair", "--mesh-scale", "0", "--out", d],
+        "--mesh-scale = 0 is out of range",
+    );
+    expect_input_error(
+        &["tether-pair", "--threads", "0", "--out", d],
+        "--threads = 0 is out of range",
+    );
+    expect_input_error(
+        &["tether-pair", "--tolerance=-1", "--out", d],
+        "solver.gradient_tolerance = -1",
+    );
+    expect_input_error(
+        &["tether-pair", "--steps", "0", "--out", d],
+        "loading.steps = 0",
+    );
+    expect_input_error(&["scenario", "show", "nope"], "unknown scenario 'nope'");
+    let file = std::env::temp_dir().join(format!("cli-run-{}-broken.toml", std::process::id()));
+    std::fs::write(&file, "name = \"broken\"\n[geometry]\nouter = { kind = \"disk\", centre = [0, 0], radius = 15.0 }\n").unwrap();
+    expect_input_error(&["run", file.to_str().unwrap(), "--out", d], "broken.toml");
+    assert!(!dir.exists(), "no output directory on bad input");
+}

@@ -129,7 +129,11 @@ pub fn analyse(sol: &Solution) -> Analysis {
     let n = mesh.triangles.len();
     let densified: Vec<bool> = fields.det_f.iter().map(|&j| j < threshold).collect();
     let area: f64 = (0..n).map(|t| mesh.area(t)).sum();
-    let dense_area: f64 = (0..n).filter(|&t| densified[t]).map(|t| mesh.area(t)).sum();
+    let dense_area: f64 = (0..n)
+        .filter(|&t| densified[t])
+        .map(|t| mesh.area(t))
+        .sum::<f64>()
+        + 0.0;
     // Connected densified regions: cells sharing a vertex (thin bands one cell wide still connect).
     let mut parent: Vec<usize> = (0..n).collect();
     fn root(p: &mut [usize], mut i: usize) -> usize {
@@ -158,10 +162,7 @@ pub fn analyse(sol: &Solution) -> Analysis {
     let holes_g = &sol.scenario.geometry.holes;
     let holes = holes_g.len();
     let mut touching: Vec<Vec<usize>> = vec![Vec::new(); holes];
-    for t in 0..n {
-        if !densified[t] {
-            continue;
-        }
+    for (t, _) in densified.iter().enumerate().filter(|(_, d)| **d) {
         let p = mesh.corners(t);
         let c = [
             (p[0][0] + p[1][0] + p[2][0]) / 3.0,

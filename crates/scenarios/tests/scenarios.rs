@@ -1,0 +1,117 @@
+//! Scenarios as data, their validation, and the physics the paper reports for a pair.
+
+use scenarios::{Scenario, ScenarioError, analyse, preset, solve, tether_pair};
+
+/// The tether pair on a mesh 2.5 times coarser, in two load steps: seconds, same physics.
+fn coarse_pair() -> Scenario {
+    let mut s = tether_pair();
+    s.mesh.h *= 2.5;
+    for l in s.mesh.local.iter_mut() {
+        match l {
+            fem::LocalSize::NearHoles { h, .. } | fem::LocalSize::BetweenHoles { h, .. } => {
+                *h *= 2.5
+            }
+            _ => unreachable!("the preset uses these two"),
+        }
+    }
+    s.loading.steps = 2;
+    s
+}
+
+#[test]
+fn tether_forms_between_two_contracting_particles() {
+    let sol = solve(&coarse_pair(), &mut |_| {}).unwrap();
+    assert!(sol.steps.iter().all(|s| s.converged), "{:?}", sol.steps);
+    let a = analyse(&sol);
+    assert!(a.tether, "{a:?}");
+    // Densified bands reach the densified well: density ratio above 4 somewhere, min J > 0.
+    assert!(a.max_density_ratio > 4.0 && a.min_j > 0.0, "{a:?}");
+    // Radial hair-like bands around each particle.
+    assert!(
+        a.radial_bands.iter().all(|&b| b >= 5),
+        "{:?}",
+        a.radial_bands
+    );
+    // Free centres move toward each other (Fig. 1g: by up to ~10 % of their distance).
+    let change = a.centre_distance_change.unwrap();
+    assert!(change < -0.05 && change > -0.2 * 6.14, "{change}");
+    assert!(a.centre_displacements[0][0] > 0.0 && a.centre_displacements[1][0] < 0.0);
+}
+
+#[test]
+fn no_tether_forms_at_small_contraction() {
+    let mut s = coarse_pair();
+    s.set_contraction_percent(5.0);
+    let a = analyse(&solve(&s, &mut |_| {}).unwrap());
+    assert!(!a.tether && a.densified_area_fraction == 0.0, "{a:?}");
+    assert!(a.max_density_ratio < 1.2);
+}
+
+#[test]
+fn scenario_files_round_trip() {
+    for name in ["tether-pair", "reference-pair"] {
+        let s = preset(name).unwrap();
+        let back = Scenario::from_toml(&s.to_toml()).unwrap();
+        assert_eq!(back, s, "{name}");
+    }
+}
+
+#[test]
+fn every_validation_error_names_its_field() {
+    type Change = Box<dyn Fn(&mut Scenario)>;
+    let cases: Vec<(&str, Change)> = vec![
+        (
+            "particles.contraction[0]",
+            Box::new(|s| s.particles.contraction[0] = 5.0),
+        ),
+        (
+            "particles.contraction has 1 values for 2 holes",
+            Box::new(|s| s.particles.contraction.truncate(1)),
+        ),
+        ("particles.k", Box::new(|s| s.particles.k = -1.0)),
+        ("epsilon", Box::new(|s| s.epsilon = 0.1)),
+        ("loading.steps", Box::new(|s| s.loading.steps = 0)),
+        (
+            "solver.gradient_tolerance",
+            Box::new(|s| s.solver.gradient_tolerance = 0.0),
+        ),
+        ("mesh.h", Box::new(|s| s.mesh.h = 0.0)),
+        (
+            "holes 0 and 1 overlap",
+            Box::new(|s| s.geometry.holes[1].centre = [-2.0, 0.0]),
+        ),
+        (
+            "material: penalty A",
+            Box::new(|s| s.material.penalty_a = Some(-3.0)),
+        ),
+        (
+            "particles.free_centres",
+            Box::new(|s| s.particles.model = scenarios::ParticleModel::Prescribed),
+        ),
+        (
+            "discretisation.quadrature_degree",
+            Box::new(|s| s.discretisation.quadrature_degree = 0),
+        ),
+    ];
+    for (needle, change) in cases {
+        let mut s = tether_pair();
+        change(&mut s);
+        let e = s.validate().unwrap_err();
+        assert!(e.is_input());
+        assert!(e.to_string().contains(needle), "`{needle}` not in `{e}`");
+    }
+    let e = Scenario::from_toml("name = 'x'\nbogus = 1\n").unwrap_err();
+    assert!(matches!(e, ScenarioError::Parse(_)), "{e}");
+    let mut text = tether_pair().to_toml();
+    text.push_str("\n[extra]\nkey = 1\n");
+    assert!(
+        Scenario::from_toml(&text)
+            .unwrap_err()
+            .to_string()
+            .contains("extra")
+    );
+    assert!(matches!(
+        preset("no-such"),
+        Err(ScenarioError::UnknownPreset(_))
+    ));
+}
