@@ -92,7 +92,7 @@ pub fn tether_pair() -> Scenario {
     }
 }
 
-/// The authors' `example.py`: mesh resolution 80 gives near-uniform triangles of edge ≈ 0.25.
+/// The authors' `example.py` (outer radius 15 fixed, particles of radius 2 at (±4, 0), u0 = 1).
 pub fn reference_pair() -> Scenario {
     Scenario {
         name: "reference-pair".into(),
@@ -110,7 +110,8 @@ pub fn reference_pair() -> Scenario {
                 },
             ],
         ),
-        mesh: MeshSizing::uniform(0.25),
+        // h = 0.3175 gives 24 276 triangles, the count of the authors' mshr mesh at resolution 80 (24 377).
+        mesh: MeshSizing::uniform(0.3175),
         discretisation: Discretisation::default(),
         material: Material {
             preset: Preset::Monostable,
