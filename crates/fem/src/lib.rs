@@ -10,6 +10,7 @@
 mod assembly;
 mod error;
 mod geometry;
+pub mod gmsh;
 pub mod io;
 mod mesh;
 mod meshing;
