@@ -294,7 +294,9 @@ pub fn mesh_geometry(geometry: &Geometry, sizing: &MeshSizing) -> Result<Mesh, F
     }
     let max_area = 3f64.sqrt() / 4.0 * sizing.h * sizing.h;
     let params = RefinementParameters::<f64>::new()
-        .exclude_outer_faces(true)
+        // Spade finds outer faces (holes) by parity of crossed constraint edges, which an open cut
+        // breaks: with cuts, refine everywhere and drop the faces inside holes afterwards.
+        .exclude_outer_faces(g.cuts.is_empty())
         .with_angle_limit(AngleLimit::from_deg(25.0))
         .with_max_allowed_area(max_area)
         .with_min_required_area(0.02 * 3f64.sqrt() / 4.0 * h_min * h_min)
