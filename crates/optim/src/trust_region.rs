@@ -10,7 +10,8 @@ use crate::vecops::{axpy, dot, norm_inf, norm2, offset};
 /// preconditioned CG that stops at the boundary, at negative curvature (following the
 /// direction to the boundary: how an indefinite Hessian is used rather than feared), or at the
 /// forcing tolerance ‖r‖ ≤ min(0.5, √‖g‖∞) ‖g‖. Steps with actual/predicted decrease ρ > η
-/// are accepted; Δ shrinks to ‖p‖/4 when ρ < 1/4 and doubles when ρ > 3/4 at the boundary.
+/// are accepted (once the predicted decrease is below 10⁻¹² |f|, where ρ is round-off, a step
+/// is accepted when it lowers ‖∇f‖∞); Δ shrinks to ‖p‖/4 when ρ < 1/4 and doubles when ρ > 3/4 at the boundary.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TrustRegionNewtonCg {
     /// Initial radius in the M-norm.
@@ -84,17 +85,26 @@ impl TrustRegionNewtonCg {
             let f_new = obj.value_and_gradient(&trial_x, &mut trial_g);
             progress.evaluations += 1;
             let actual = it.f - f_new;
-            let rho = if f_new.is_finite() && model.predicted < 0.0 {
-                actual / -model.predicted
-            } else {
+            // Near a minimiser the predicted decrease falls below round-off of f and ρ is noise:
+            // judge the step by the gradient instead (accept it if ‖∇f‖∞ decreases).
+            let in_noise = -model.predicted <= 1e-12 * it.f.abs().max(1.0);
+            let rho = if !f_new.is_finite() || !(model.predicted < 0.0) {
                 f64::NEG_INFINITY
+            } else if in_noise {
+                if norm_inf(&trial_g) < norm_inf(&it.g) {
+                    1.0
+                } else {
+                    f64::NEG_INFINITY
+                }
+            } else {
+                actual / -model.predicted
             };
             if rho < 0.25 {
                 radius = 0.25 * model.norm.min(radius);
             } else if rho > 0.75 && model.on_boundary {
                 radius = (2.0 * radius).min(self.max_radius);
             }
-            if rho > self.eta && actual > 0.0 {
+            if rho > self.eta && (actual > 0.0 || in_noise) {
                 let f_old = it.f;
                 std::mem::swap(&mut it.x, &mut trial_x);
                 std::mem::swap(&mut it.g, &mut trial_g);
