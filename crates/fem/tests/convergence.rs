@@ -1,8 +1,9 @@
 //! Manufactured-solution convergence study: a smooth, elliptic hyperelastic problem on the unit
-#![allow(clippy::needless_range_loop)] // quadrature loops index shape values and components in lockstep
 //! square (the polyconvex density with a body force that makes u* the exact solution), solved
 //! on three uniformly refined meshes; L2 and H1 errors must fall at the rates of P1 (2, 1) and
 //! P2 (3, 2).
+
+#![allow(clippy::needless_range_loop)] // quadrature loops index shape values and components in lockstep
 
 use energy::{InvariantDensity, PolyconvexGuess, StrainEnergy};
 use fem::quadrature::triangle_rule;
