@@ -147,7 +147,7 @@ pub fn load(name_or_file: &str) -> anyhow::Result<Scenario> {
         let text = std::fs::read_to_string(path).map_err(|e| {
             input_error(format!("cannot read scenario file {}: {e}", path.display()))
         })?;
-        Scenario::from_toml(&text).map_err(|e| input_error(format!("{}: {e}", path.display())))
+        Scenario::parse_toml(&text).map_err(|e| input_error(format!("{}: {e}", path.display())))
     } else {
         preset(name_or_file).map_err(scenario_error)
     }

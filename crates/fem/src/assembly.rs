@@ -57,6 +57,8 @@ pub struct Springs {
 pub struct EnergyParts {
     pub bulk: f64,
     pub springs: f64,
+    /// G_ε (0 when ε = 0).
+    pub higher_gradient: f64,
     pub total: f64,
 }
 
@@ -67,6 +69,16 @@ fn encode(free: Option<usize>, dof: usize) -> i64 {
         Some(k) => k as i64,
         None => -1 - dof as i64,
     }
+}
+
+/// G_ε as ½ ε² Σ_i u_iᵀ K u_i with K in CSR over space nodes (see [`crate::dg`]).
+struct HigherGradient {
+    epsilon2: f64,
+    row_start: Vec<usize>,
+    cols: Vec<u32>,
+    vals: Vec<f64>,
+    /// Encoded dofs (free index or fixed) of each node's two components.
+    node_dofs: Vec<[i64; 2]>,
 }
 
 struct SpringEdge {
@@ -98,6 +110,7 @@ pub struct EnergyFunctional<S> {
     gather_start: Vec<usize>,
     gather: Vec<u32>,
     springs: Option<(Springs, Vec<SpringEdge>)>,
+    higher_gradient: Option<HigherGradient>,
     edge_rule: (Vec<f64>, Vec<f64>),
     parallel: bool,
     scratch: Mutex<Vec<f64>>,
@@ -230,10 +243,106 @@ impl<S: StrainEnergy> EnergyFunctional<S> {
             gather_start,
             gather,
             springs,
+            higher_gradient: None,
             edge_rule: (lr.points.iter().map(|p| p[0]).collect(), lr.weights),
             parallel: true,
             scratch: Mutex::new(Vec::new()),
         })
+    }
+
+    /// Adds the higher-gradient term G_ε with interior-penalty parameter `alpha` (MODEL.md §3).
+    /// ε = 0 builds nothing; ε > 0 needs P2 (P1 has no element Hessians).
+    pub fn with_higher_gradient(
+        mut self,
+        mesh: &Mesh,
+        space: &Space,
+        dofs: &DofMap,
+        epsilon: f64,
+        alpha: f64,
+    ) -> Result<Self, FemError> {
+        if !(epsilon >= 0.0 && epsilon.is_finite()) {
+            return Err(FemError::OutOfRange {
+                field: "epsilon".into(),
+                value: epsilon,
+                allowed: ">= 0",
+            });
+        }
+        if epsilon == 0.0 {
+            return Ok(self);
+        }
+        if space.degree != Degree::P2 {
+            return Err(FemError::Space(
+                "epsilon > 0 needs P2: the element Hessians of P1 vanish, so P1 cannot carry the higher-gradient term".into(),
+            ));
+        }
+        positive("DG penalty alpha", alpha)?;
+        let t = crate::dg::assemble_dg(mesh, space, alpha);
+        let n = space.n_nodes();
+        let mut row_start = vec![0usize; n + 1];
+        for &(r, _, _) in &t {
+            row_start[r as usize + 1] += 1;
+        }
+        for k in 0..n {
+            row_start[k + 1] += row_start[k];
+        }
+        let node_dofs = (0..n)
+            .map(|v| {
+                [
+                    encode(dofs.free_index[2 * v], 2 * v),
+                    encode(dofs.free_index[2 * v + 1], 2 * v + 1),
+                ]
+            })
+            .collect();
+        self.higher_gradient = Some(HigherGradient {
+            epsilon2: epsilon * epsilon,
+            row_start,
+            cols: t.iter().map(|e| e.1).collect(),
+            vals: t.iter().map(|e| e.2).collect(),
+            node_dofs,
+        });
+        Ok(self)
+    }
+
+    /// G_ε(x), adding ε² K u to `gradient` (free dofs) when given.
+    fn higher_gradient_energy(&self, x: &[f64], mut gradient: Option<&mut [f64]>) -> f64 {
+        let Some(hg) = &self.higher_gradient else {
+            return 0.0;
+        };
+        let mut energy = 0.0;
+        for r in 0..hg.node_dofs.len() {
+            for c in 0..2 {
+                let mut ku = 0.0;
+                for k in hg.row_start[r]..hg.row_start[r + 1] {
+                    ku += hg.vals[k] * self.dof_value(x, hg.node_dofs[hg.cols[k] as usize][c]);
+                }
+                let d = hg.node_dofs[r][c];
+                energy += 0.5 * hg.epsilon2 * self.dof_value(x, d) * ku;
+                if let Some(g) = gradient.as_deref_mut() {
+                    if d >= 0 {
+                        g[d as usize] += hg.epsilon2 * ku;
+                    }
+                }
+            }
+        }
+        energy
+    }
+
+    /// Calls `push(i, j, ε² K_ij)` for every free pair of the higher-gradient term.
+    fn higher_gradient_hessian(&self, push: &mut dyn FnMut(usize, usize, f64)) {
+        let Some(hg) = &self.higher_gradient else {
+            return;
+        };
+        for r in 0..hg.node_dofs.len() {
+            for k in hg.row_start[r]..hg.row_start[r + 1] {
+                let col = hg.cols[k] as usize;
+                for c in 0..2 {
+                    let (di, dj) = (hg.node_dofs[r][c], hg.node_dofs[col][c]);
+                    if di >= 0 && dj >= 0 {
+                        push(di as usize, dj as usize, hg.epsilon2 * hg.vals[k]);
+                    }
+                }
+            }
+        }
     }
 
     /// Run element loops on the rayon pool (default) or on the calling thread only.
@@ -436,7 +545,8 @@ impl<S: StrainEnergy> EnergyFunctional<S> {
         }
         self.gather_pass(&buffer, gradient);
         gradient[self.n_free..].fill(0.0);
-        bulk + self.spring_energy(x, Some(gradient))
+        let springs = self.spring_energy(x, Some(gradient));
+        bulk + springs + self.higher_gradient_energy(x, Some(gradient))
     }
 
     /// F at the centroid of every cell.
@@ -460,14 +570,16 @@ impl<S: StrainEnergy> EnergyFunctional<S> {
             .collect()
     }
 
-    /// The bulk and spring parts of Π(x).
+    /// The bulk, spring and higher-gradient parts of Π(x).
     pub fn energy_parts(&self, x: &[f64]) -> EnergyParts {
         let mut g = vec![0.0; self.dim()];
         let total = self.value_and_gradient(x, &mut g);
         let springs = self.spring_energy(x, None);
+        let higher_gradient = self.higher_gradient_energy(x, None);
         EnergyParts {
-            bulk: total - springs,
+            bulk: total - springs - higher_gradient,
             springs,
+            higher_gradient,
             total,
         }
     }
@@ -488,6 +600,7 @@ impl<S: StrainEnergy> EnergyFunctional<S> {
         self.gather_pass(&buffer, out);
         out[self.n_free..].fill(0.0);
         self.spring_hessian(x, &mut |i, j, h| out[i] += h * v[j]);
+        self.higher_gradient_hessian(&mut |i, j, h| out[i] += h * v[j]);
     }
 
     /// The Hessian at x as (row, column, value) triplets over the unknowns (duplicates to be
@@ -519,6 +632,7 @@ impl<S: StrainEnergy> EnergyFunctional<S> {
             }
         }
         self.spring_hessian(x, &mut |i, j, h| t.push((i, j, h)));
+        self.higher_gradient_hessian(&mut |i, j, h| t.push((i, j, h)));
         t
     }
 

@@ -8,6 +8,7 @@
 #![allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord)]
 
 mod assembly;
+mod dg;
 mod error;
 mod geometry;
 pub mod gmsh;

@@ -84,6 +84,7 @@ pub fn tether_pair() -> Scenario {
         },
         outer_boundary: OuterBoundary::Fixed,
         epsilon: 0.0,
+        dg_alpha: 24.0,
         loading: Loading {
             steps: 4,
             reverse: false,
@@ -127,6 +128,7 @@ pub fn reference_pair() -> Scenario {
         },
         outer_boundary: OuterBoundary::Fixed,
         epsilon: 0.0,
+        dg_alpha: 24.0,
         loading: Loading {
             steps: 1,
             reverse: false,

@@ -21,10 +21,12 @@ pub struct Scenario {
     pub particles: Particles,
     #[serde(default)]
     pub outer_boundary: OuterBoundary,
-    /// Higher-gradient length ε (MODEL.md §3); the DG term it needs is not implemented yet, so
-    /// only 0 is accepted.
+    /// Higher-gradient length ε (MODEL.md §3); ε > 0 needs P2.
     #[serde(default)]
     pub epsilon: f64,
+    /// Interior-penalty parameter α of the ε-term (the authors' default 24).
+    #[serde(default = "default_dg_alpha")]
+    pub dg_alpha: f64,
     #[serde(default)]
     pub loading: Loading,
     #[serde(default)]
@@ -95,6 +97,10 @@ pub struct Particles {
     /// Radius contraction u0 of each particle at the end of loading (> 0 contracts), in the
     /// geometry's units; one per hole.
     pub contraction: Vec<f64>,
+}
+
+fn default_dg_alpha() -> f64 {
+    24.0
 }
 
 fn default_k() -> f64 {
@@ -185,9 +191,15 @@ fn range(field: &str, value: f64, ok: bool, allowed: &'static str) -> Result<(),
 impl Scenario {
     /// Parses and validates a TOML scenario.
     pub fn from_toml(text: &str) -> Result<Self, ScenarioError> {
-        let s: Scenario = toml::from_str(text).map_err(|e| ScenarioError::Parse(e.to_string()))?;
+        let s = Self::parse_toml(text)?;
         s.validate()?;
         Ok(s)
+    }
+
+    /// Parses a TOML scenario without validating it (for callers that change it first and
+    /// validate after).
+    pub fn parse_toml(text: &str) -> Result<Self, ScenarioError> {
+        toml::from_str(text).map_err(|e| ScenarioError::Parse(e.to_string()))
     }
 
     pub fn to_toml(&self) -> String {
@@ -250,12 +262,13 @@ impl Scenario {
                 "particles.free_centres: a prescribed displacement fixes the centres; set it to false".into(),
             ));
         }
-        range(
-            "epsilon",
-            self.epsilon,
-            self.epsilon == 0.0,
-            "0 (the DG ε-term is not implemented yet)",
-        )?;
+        range("epsilon", self.epsilon, self.epsilon >= 0.0, ">= 0")?;
+        range("dg_alpha", self.dg_alpha, self.dg_alpha > 0.0, "> 0")?;
+        if self.epsilon > 0.0 && self.discretisation.degree != Degree::P2 {
+            return Err(ScenarioError::Invalid(
+                "epsilon > 0 needs discretisation.degree = \"p2\": P1 cannot carry the higher-gradient term".into(),
+            ));
+        }
         let steps = self.loading.steps as f64;
         range(
             "loading.steps",

@@ -248,8 +248,13 @@ pub fn solve(s: &Scenario, progress: &mut dyn FnMut(Event)) -> Result<Solution, 
 
     let first = contraction_at(factors[0]);
     let dofs0 = dof_map(s, &mesh, &space, &first, prescribed);
-    let f0 = EnergyFunctional::new(&mesh, &space, &dofs0, density, q, springs(s, &first))
-        .map_err(failed)?;
+    // Only the terms the scene needs: springs unless prescribed, G_ε only when ε > 0.
+    let build = |dofs: &DofMap, c: &[f64]| {
+        EnergyFunctional::new(&mesh, &space, dofs, density, q, springs(s, c))
+            .and_then(|f| f.with_higher_gradient(&mesh, &space, dofs, s.epsilon, s.dg_alpha))
+            .map_err(failed)
+    };
+    let f0 = build(&dofs0, &first)?;
     let quality = mesh.quality();
     progress(Event::Meshed {
         cells: mesh.triangles.len(),
@@ -263,6 +268,39 @@ pub fn solve(s: &Scenario, progress: &mut dyn FnMut(Event)) -> Result<Solution, 
     // Initial guess: the polyconvex density with the first step's contraction imposed on Γ_i.
     let mut initial_guess_evaluations = 0;
     let mut u_full = vec![0.0; space.n_dofs()];
+    // Each particle's contraction spread into the matrix as the decaying radial field
+    // f_i = −u0 R (x − z̄)/|x − z̄|², which equals the imposed −u0 (x − z̄)/R on Γ_i, blended by
+    // inverse distance to the particle boundaries so that it is exactly f_i on Γ_i: a start
+    // with no inverted cell, even where P2 cells between close particles are small.
+    let radial = |c: &[f64]| -> Vec<f64> {
+        space
+            .nodes
+            .iter()
+            .flat_map(|p| {
+                let mut fields = Vec::with_capacity(c.len());
+                for (h, &u0) in s.geometry.holes.iter().zip(c) {
+                    let d = [p[0] - h.centre[0], p[1] - h.centre[1]];
+                    let r2 = (d[0] * d[0] + d[1] * d[1]).max(h.radius * h.radius);
+                    let gap = (r2.sqrt() - h.radius).max(0.0);
+                    fields.push((
+                        [-u0 * h.radius * d[0] / r2, -u0 * h.radius * d[1] / r2],
+                        gap,
+                    ));
+                }
+                if let Some(&(f, _)) = fields.iter().find(|(_, g)| *g <= 1e-12) {
+                    return f;
+                }
+                let total: f64 = fields.iter().map(|(_, g)| 1.0 / g).sum();
+                let mut u = [0.0; 2];
+                for (f, g) in &fields {
+                    u[0] += f[0] / g / total;
+                    u[1] += f[1] / g / total;
+                }
+                u
+            })
+            .collect()
+    };
+    let zero_contraction = vec![0.0; s.geometry.holes.len()];
     if s.solver.polyconvex_initial_guess {
         let dofs_g = dof_map(s, &mesh, &space, &first, true);
         let guess = EnergyFunctional::new(
@@ -274,10 +312,20 @@ pub fn solve(s: &Scenario, progress: &mut dyn FnMut(Event)) -> Result<Solution, 
             None,
         )
         .map_err(failed)?;
-        // Preconditioned by its own Hessian at rest (polyconvex, so positive definite there).
+        // Preconditioned by its stiffness in the undeformed state (polyconvex: positive definite).
+        let dofs_rest = dof_map(s, &mesh, &space, &zero_contraction, true);
+        let at_rest = EnergyFunctional::new(
+            &mesh,
+            &space,
+            &dofs_rest,
+            InvariantDensity(PolyconvexGuess),
+            q,
+            None,
+        )
+        .map_err(failed)?;
         let m_guess = SparseCholeskyPreconditioner::new(
             guess.dim(),
-            &guess.hessian_triplets(&vec![0.0; guess.dim()]),
+            &at_rest.hessian_triplets(&vec![0.0; guess.dim()]),
         )
         .map_err(failed)?;
         let stop = Stopping {
@@ -285,21 +333,18 @@ pub fn solve(s: &Scenario, progress: &mut dyn FnMut(Event)) -> Result<Solution, 
             max_iterations: 5_000,
             ..Default::default()
         };
+        let start = dofs_g.restrict(&radial(&first));
         let r = NonlinearCg::polak_ribiere_plus()
-            .minimize(
-                &FeObjective(&guess),
-                vec![0.0; guess.dim()],
-                &stop,
-                Some(&m_guess),
-                &mut [],
-            )
-            .map_err(failed)?;
+            .minimize(&FeObjective(&guess), start, &stop, Some(&m_guess), &mut [])
+            .map_err(|e| failed(format!("initial guess: {e}")))?;
         initial_guess_evaluations = r.evaluations;
         progress(Event::InitialGuess {
             iterations: r.iterations,
             evaluations: r.evaluations,
         });
         u_full = dofs_g.expand(&r.x);
+    } else {
+        u_full = radial(&first);
     }
     let mut x = dofs0.restrict(&u_full);
     if n_centres > 0 {
@@ -309,12 +354,16 @@ pub fn solve(s: &Scenario, progress: &mut dyn FnMut(Event)) -> Result<Solution, 
     let preconditioner = match s.solver.preconditioner {
         PreconditionerName::None => None,
         PreconditionerName::ReferenceStiffness => {
-            let mut at_rest = vec![0.0; f0.dim()];
+            // The stiffness of the undeformed state: every displacement, prescribed ones
+            // included, at zero.
+            let dofs_rest = dof_map(s, &mesh, &space, &zero_contraction, prescribed);
+            let rest = build(&dofs_rest, &zero_contraction)?;
+            let mut at_rest = vec![0.0; rest.dim()];
             if n_centres > 0 {
-                at_rest[f0.n_free_displacements()..].copy_from_slice(&reference_centres);
+                at_rest[rest.n_free_displacements()..].copy_from_slice(&reference_centres);
             }
-            let t = f0.hessian_triplets(&at_rest);
-            Some(SparseCholeskyPreconditioner::new(f0.dim(), &t).map_err(failed)?)
+            let t = rest.hessian_triplets(&at_rest);
+            Some(SparseCholeskyPreconditioner::new(rest.dim(), &t).map_err(failed)?)
         }
     };
     let m = method(s.solver.method);
@@ -338,8 +387,7 @@ pub fn solve(s: &Scenario, progress: &mut dyn FnMut(Event)) -> Result<Solution, 
             nx.extend_from_slice(&x[dofs.n_free..]);
             x = nx;
             dofs = new_dofs;
-            functional = EnergyFunctional::new(&mesh, &space, &dofs, density, q, springs(s, &c))
-                .map_err(failed)?;
+            functional = build(&dofs, &c)?;
         }
         progress(Event::StepStarted {
             step,
@@ -363,7 +411,7 @@ pub fn solve(s: &Scenario, progress: &mut dyn FnMut(Event)) -> Result<Solution, 
                 p,
                 &mut [&mut reporter],
             )
-            .map_err(failed)?
+            .map_err(|e| failed(format!("load step {step}: {e}")))?
         };
         if !r.value.is_finite() {
             return Err(failed(format!("step {step}: the energy is not finite")));

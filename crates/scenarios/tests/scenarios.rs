@@ -69,7 +69,12 @@ fn every_validation_error_names_its_field() {
             Box::new(|s| s.particles.contraction.truncate(1)),
         ),
         ("particles.k", Box::new(|s| s.particles.k = -1.0)),
-        ("epsilon", Box::new(|s| s.epsilon = 0.1)),
+        (
+            "epsilon > 0 needs discretisation.degree",
+            Box::new(|s| s.epsilon = 0.1),
+        ),
+        ("epsilon = -0.1", Box::new(|s| s.epsilon = -0.1)),
+        ("dg_alpha", Box::new(|s| s.dg_alpha = 0.0)),
         ("loading.steps", Box::new(|s| s.loading.steps = 0)),
         (
             "solver.gradient_tolerance",
@@ -114,4 +119,18 @@ fn every_validation_error_names_its_field() {
         preset("no-such"),
         Err(ScenarioError::UnknownPreset(_))
     ));
+}
+
+#[test]
+fn p2_with_the_higher_gradient_term_runs_and_reports_its_energy() {
+    let mut s = coarse_pair();
+    s.discretisation.degree = fem::Degree::P2;
+    s.epsilon = 0.05;
+    s.loading.steps = 1;
+    s.set_contraction_percent(20.0);
+    let sol = solve(&s, &mut |_| {}).unwrap();
+    assert!(sol.steps[0].converged, "{:?}", sol.steps);
+    let a = analyse(&sol);
+    assert!(a.energy.higher_gradient > 0.0 && a.energy.total.is_finite(), "{:?}", a.energy);
+    assert!(a.min_j > 0.0);
 }

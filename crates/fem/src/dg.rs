@@ -1,0 +1,191 @@
+//! The higher-gradient term G_ε (MODEL.md §3) on the C⁰ P2 space by symmetric interior penalty:
+//!
+//! G_ε(u) = ε² [ ½ Σ_K ∫_K |∇∇u|² − Σ_e ∫_e {∇∇u} ⋮ ([∇u] ⊗ n_e) + Σ_e (α / (2 h_e)) ∫_e |[∇u]|² ]
+//!
+//! over interior edges e, with {·} the average and [·] the jump across e, n_e the normal from
+//! its first cell to its second and h_e the mean circumdiameter of the two cells (the authors'
+//! `h_avg`; their default α = 24). y = x + u, so ∇∇y = ∇∇u and [∇y] = [∇u]: G_ε is a fixed
+//! quadratic form ½ ε² Σ_i u_iᵀ K u_i acting on each displacement component alike. K is
+//! assembled once from the interior-edge list; evaluations are then one sparse product.
+
+use crate::geometry::Point;
+use crate::mesh::Mesh;
+use crate::quadrature::line_rule;
+use crate::space::{Degree, Space};
+
+/// Reference Hessians of the six P2 shape functions (constant): (∂ξξ, ∂ξη, ∂ηη).
+fn p2_reference_hessians() -> [[f64; 3]; 6] {
+    // N0 = L0(2L0−1), L0 = 1−ξ−η: ∂²/∂ξ² = 4, ∂ξη = 4, ∂ηη = 4.
+    [
+        [4.0, 4.0, 4.0],
+        [4.0, 0.0, 0.0],
+        [0.0, 0.0, 4.0],
+        [-8.0, -4.0, 0.0],
+        [0.0, 4.0, 0.0],
+        [0.0, -4.0, -8.0],
+    ]
+}
+
+/// Physical Hessian H = J⁻ᵀ Ĥ J⁻¹ as a symmetric 2×2 [[h00, h01], [h01, h11]].
+fn physical_hessian(h: [f64; 3], ji: &[[f64; 2]; 2]) -> [[f64; 2]; 2] {
+    let hat = [[h[0], h[1]], [h[1], h[2]]];
+    let mut out = [[0.0; 2]; 2];
+    for j in 0..2 {
+        for k in 0..2 {
+            let mut s = 0.0;
+            for a in 0..2 {
+                for b in 0..2 {
+                    s += ji[a][j] * hat[a][b] * ji[b][k];
+                }
+            }
+            out[j][k] = s;
+        }
+    }
+    out
+}
+
+struct CellGeometry {
+    x0: Point,
+    /// J⁻¹ as rows: ξ = J⁻¹ (x − x0).
+    ji: [[f64; 2]; 2],
+    area: f64,
+    circumdiameter: f64,
+}
+
+fn cell_geometry(mesh: &Mesh, t: usize) -> CellGeometry {
+    let p = mesh.corners(t);
+    let (a, b, c) = (
+        [p[1][0] - p[0][0], p[1][1] - p[0][1]],
+        [p[2][0] - p[0][0], p[2][1] - p[0][1]],
+        [p[2][0] - p[1][0], p[2][1] - p[1][1]],
+    );
+    let det = a[0] * b[1] - b[0] * a[1];
+    let ji = [[b[1] / det, -b[0] / det], [-a[1] / det, a[0] / det]];
+    let la = a[0].hypot(a[1]);
+    let lb = b[0].hypot(b[1]);
+    let lc = c[0].hypot(c[1]);
+    let area = 0.5 * det;
+    CellGeometry {
+        x0: p[0],
+        ji,
+        area,
+        circumdiameter: la * lb * lc / (2.0 * area),
+    }
+}
+
+/// Physical gradients of the six P2 shape functions at x in cell g.
+fn gradients_at(g: &CellGeometry, x: Point) -> [[f64; 2]; 6] {
+    let d = [x[0] - g.x0[0], x[1] - g.x0[1]];
+    let xi = [
+        g.ji[0][0] * d[0] + g.ji[0][1] * d[1],
+        g.ji[1][0] * d[0] + g.ji[1][1] * d[1],
+    ];
+    let r = Degree::P2.shape_gradients(xi);
+    let mut out = [[0.0; 2]; 6];
+    for a in 0..6 {
+        // ∇N = J⁻ᵀ ∇̂N
+        out[a] = [
+            g.ji[0][0] * r[a][0] + g.ji[1][0] * r[a][1],
+            g.ji[0][1] * r[a][0] + g.ji[1][1] * r[a][1],
+        ];
+    }
+    out
+}
+
+/// The scalar node matrix K of the interior-penalty form, as sorted, merged (row, col, value)
+/// triplets over space nodes.
+pub(crate) fn assemble_dg(mesh: &Mesh, space: &Space, alpha: f64) -> Vec<(u32, u32, f64)> {
+    assert_eq!(space.degree, Degree::P2, "the DG term needs P2");
+    let geo: Vec<CellGeometry> = (0..mesh.triangles.len())
+        .map(|t| cell_geometry(mesh, t))
+        .collect();
+    let ref_h = p2_reference_hessians();
+    let hess: Vec<[[[f64; 2]; 2]; 6]> = geo
+        .iter()
+        .map(|g| std::array::from_fn(|a| physical_hessian(ref_h[a], &g.ji)))
+        .collect();
+    let mut t: Vec<(u32, u32, f64)> = Vec::new();
+    // ½ Σ_K ∫_K |∇∇u|²: the form's matrix is area · H_a : H_b.
+    for (c, nodes) in space.cell_nodes.iter().enumerate() {
+        for a in 0..6 {
+            for b in 0..6 {
+                let mut s = 0.0;
+                for j in 0..2 {
+                    for k in 0..2 {
+                        s += hess[c][a][j][k] * hess[c][b][j][k];
+                    }
+                }
+                t.push((nodes[a] as u32, nodes[b] as u32, geo[c].area * s));
+            }
+        }
+    }
+    let rule = line_rule(3);
+    let edges = &space.edges;
+    for (e, cells) in edges.triangles.iter().enumerate() {
+        if edges.multiplicity[e] != 2 {
+            continue;
+        }
+        let (c1, k1) = cells[0];
+        let (c2, _) = cells[1];
+        let tri = mesh.triangles[c1];
+        let (pa, pb) = (mesh.vertices[tri[k1]], mesh.vertices[tri[(k1 + 1) % 3]]);
+        let len = (pb[0] - pa[0]).hypot(pb[1] - pa[1]);
+        // Outward normal of the first cell (counter-clockwise edge a → b: normal to the right).
+        let n = [(pb[1] - pa[1]) / len, -(pb[0] - pa[0]) / len];
+        let h = 0.5 * (geo[c1].circumdiameter + geo[c2].circumdiameter);
+        let nodes: Vec<usize> = space.cell_nodes[c1]
+            .iter()
+            .chain(space.cell_nodes[c2].iter())
+            .copied()
+            .collect();
+        let sign = |d: usize| if d < 6 { 1.0 } else { -1.0 };
+        let cell_of = |d: usize| if d < 6 { c1 } else { c2 };
+        for (q, w) in rule.points.iter().zip(&rule.weights) {
+            let x = [
+                pa[0] + q[0] * (pb[0] - pa[0]),
+                pa[1] + q[0] * (pb[1] - pa[1]),
+            ];
+            let g1 = gradients_at(&geo[c1], x);
+            let g2 = gradients_at(&geo[c2], x);
+            // Per local dof d (scalar): jump of ∇N (s_c ∇N), average Hessian (½ H), and
+            // A_d ⋮ (G ⊗ n) pieces: (½ H n) · G.
+            let grad = |d: usize| if d < 6 { g1[d] } else { g2[d - 6] };
+            let jump: Vec<[f64; 2]> = (0..12)
+                .map(|d| {
+                    let g = grad(d);
+                    [sign(d) * g[0], sign(d) * g[1]]
+                })
+                .collect();
+            let avg_hn: Vec<[f64; 2]> = (0..12)
+                .map(|d| {
+                    let hm = hess[cell_of(d)][d % 6];
+                    [
+                        0.5 * (hm[0][0] * n[0] + hm[0][1] * n[1]),
+                        0.5 * (hm[1][0] * n[0] + hm[1][1] * n[1]),
+                    ]
+                })
+                .collect();
+            let wl = w * len;
+            for d in 0..12 {
+                for d2 in 0..12 {
+                    let dot = |a: [f64; 2], b: [f64; 2]| a[0] * b[0] + a[1] * b[1];
+                    let consistency = dot(avg_hn[d], jump[d2]) + dot(avg_hn[d2], jump[d]);
+                    let penalty = alpha / h * dot(jump[d], jump[d2]);
+                    let v = wl * (penalty - consistency);
+                    if v != 0.0 {
+                        t.push((nodes[d] as u32, nodes[d2] as u32, v));
+                    }
+                }
+            }
+        }
+    }
+    t.sort_unstable_by_key(|&(r, c, _)| (r, c));
+    let mut merged: Vec<(u32, u32, f64)> = Vec::with_capacity(t.len() / 4);
+    for (r, c, v) in t {
+        match merged.last_mut() {
+            Some(last) if last.0 == r && last.1 == c => last.2 += v,
+            _ => merged.push((r, c, v)),
+        }
+    }
+    merged
+}
