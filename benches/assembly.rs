@@ -52,6 +52,12 @@ fn bench(c: &mut Criterion) {
                 group.bench_function(BenchmarkId::new("hessian-vector", &id), |b| {
                     b.iter(|| f.hessian_vector(&x, &x, &mut hv))
                 });
+                if !parallel && cells < 500_000 {
+                    // Serial by construction (cell matrices by unit Hv columns, then faer).
+                    group.bench_function(BenchmarkId::new("sparse hessian", &id), |b| {
+                        b.iter(|| f.hessian_matrix(&x).unwrap())
+                    });
+                }
             }
         }
     }

@@ -636,6 +636,20 @@ impl<S: StrainEnergy> EnergyFunctional<S> {
         t
     }
 
+    /// The Hessian at x as a faer sparse matrix (column-compressed, duplicates summed).
+    pub fn hessian_matrix(
+        &self,
+        x: &[f64],
+    ) -> Result<faer::sparse::SparseColMat<usize, f64>, FemError> {
+        let t: Vec<faer::sparse::Triplet<usize, usize, f64>> = self
+            .hessian_triplets(x)
+            .into_iter()
+            .map(|(i, j, v)| faer::sparse::Triplet::new(i, j, v))
+            .collect();
+        faer::sparse::SparseColMat::try_new_from_triplets(self.dim(), self.dim(), &t)
+            .map_err(|e| FemError::Space(format!("sparse Hessian: {e:?}")))
+    }
+
     /// Spring energy, adding its gradient when asked.
     fn spring_energy(&self, x: &[f64], mut gradient: Option<&mut [f64]>) -> f64 {
         let Some((s, edges)) = &self.springs else {

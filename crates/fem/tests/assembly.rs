@@ -150,6 +150,20 @@ fn hessian_products_match_differences_of_the_gradient_and_the_sparse_hessian() {
             for (i, j, a) in f.hessian_triplets(&x) {
                 hv2[i] += a * v[j];
             }
+            // The faer matrix holds the same operator.
+            let h = f.hessian_matrix(&x).unwrap();
+            let mut hv3 = vec![0.0; n];
+            for (j, col) in (0..n).map(|j| (j, h.as_ref().col_range(j))) {
+                for (k, &i) in h.as_ref().row_idx()[col.clone()].iter().enumerate() {
+                    hv3[i] += h.as_ref().val()[col.start + k] * v[j];
+                }
+            }
+            for k in 0..n {
+                assert!(
+                    (hv3[k] - hv[k]).abs() < 1e-12 * (1.0 + scale),
+                    "faer matrix, dof {k}"
+                );
+            }
             for k in 0..n {
                 assert!(
                     (hv2[k] - hv[k]).abs() < 1e-12 * (1.0 + scale),

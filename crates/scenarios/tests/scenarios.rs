@@ -131,6 +131,10 @@ fn p2_with_the_higher_gradient_term_runs_and_reports_its_energy() {
     let sol = solve(&s, &mut |_| {}).unwrap();
     assert!(sol.steps[0].converged, "{:?}", sol.steps);
     let a = analyse(&sol);
-    assert!(a.energy.higher_gradient > 0.0 && a.energy.total.is_finite(), "{:?}", a.energy);
+    assert!(
+        a.energy.higher_gradient > 0.0 && a.energy.total.is_finite(),
+        "{:?}",
+        a.energy
+    );
     assert!(a.min_j > 0.0);
 }
