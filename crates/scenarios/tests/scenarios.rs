@@ -138,3 +138,22 @@ fn p2_with_the_higher_gradient_term_runs_and_reports_its_energy() {
     );
     assert!(a.min_j > 0.0);
 }
+
+/// A contraction–expansion cycle: the loading runs back to zero contraction, each step from the
+/// previous state. (Fully re-expanded stiff particles on this coarse mesh pull the matrix back
+/// to the undeformed state; the paper's Fig. 5 re-expands only part of the way.)
+#[test]
+fn a_reversed_loading_returns_to_zero_contraction() {
+    let mut s = coarse_pair();
+    s.loading = scenarios::Loading {
+        steps: 2,
+        reverse: true,
+    };
+    let sol = solve(&s, &mut |_| {}).unwrap();
+    let c: Vec<f64> = sol.steps.iter().map(|r| r.contraction_percent).collect();
+    assert_eq!(c.len(), 4);
+    assert!(c[1] > c[0] && c[2] < c[1] && c[3] == 0.0, "{c:?}");
+    assert!(sol.steps.iter().all(|r| r.converged), "{:?}", sol.steps);
+    let a = analyse(&sol);
+    assert!(a.energy.total < 1e-6 && a.min_j > 0.99, "{:?}", a.energy);
+}
