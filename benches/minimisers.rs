@@ -4,12 +4,9 @@
 #[path = "../crates/optim/tests/common/mod.rs"]
 mod common;
 
-use common::TwoWellChain;
+use common::{TwoWellChain, reference_stiffness};
 use criterion::{Criterion, criterion_group, criterion_main};
-use optim::{
-    Lbfgs, Method, NonlinearCg, Objective, Preconditioner, SparseCholeskyPreconditioner, Stopping,
-    TrustRegionNewtonCg,
-};
+use optim::{Lbfgs, Method, NonlinearCg, Preconditioner, Stopping, TrustRegionNewtonCg};
 
 const ELEMENTS: usize = 1000;
 
@@ -19,20 +16,6 @@ fn stopping() -> Stopping {
         max_evaluations: 1_000_000,
         ..Default::default()
     }
-}
-
-/// Sparse Cholesky of the stiffness of the undeformed bar, W''(1)/h on the tridiagonal.
-fn reference_stiffness(chain: &TwoWellChain) -> SparseCholeskyPreconditioner {
-    let n = chain.dim();
-    let k = chain.w(1.0).2 / chain.h();
-    let mut t = Vec::new();
-    for i in 0..n {
-        t.push((i, i, 2.0 * k));
-        if i > 0 {
-            t.push((i, i - 1, -k));
-        }
-    }
-    SparseCholeskyPreconditioner::new(n, &t).unwrap()
 }
 
 fn methods() -> Vec<(&'static str, Method, bool)> {

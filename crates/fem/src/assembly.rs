@@ -81,6 +81,13 @@ struct HigherGradient {
     node_dofs: Vec<[i64; 2]>,
 }
 
+struct SpringPoint {
+    wl: f64,
+    n: [f64; 3],
+    x: Point,
+    y: Point,
+}
+
 struct SpringEdge {
     particle: usize,
     /// Encoded dofs of the trace nodes (2 per node, up to 3 nodes).
@@ -655,43 +662,60 @@ impl<S: StrainEnergy> EnergyFunctional<S> {
         let Some((s, edges)) = &self.springs else {
             return 0.0;
         };
-        let (tq, wq) = &self.edge_rule;
         let mut energy = 0.0;
         for e in edges {
             let part = &s.particles[e.particle];
             let z = self.centre(x, s, e.particle);
-            let len = ((e.b[0] - e.a[0]).powi(2) + (e.b[1] - e.a[1]).powi(2)).sqrt();
-            for (&t, &w) in tq.iter().zip(wq) {
-                let n = self.degree.edge_shape(t);
-                let xq = [
-                    e.a[0] + t * (e.b[0] - e.a[0]),
-                    e.a[1] + t * (e.b[1] - e.a[1]),
-                ];
-                let mut y = xq;
-                for a in 0..e.nodes {
-                    y[0] += n[a] * self.dof_value(x, e.dofs[2 * a]);
-                    y[1] += n[a] * self.dof_value(x, e.dofs[2 * a + 1]);
-                }
+            for SpringPoint { wl, n, x: xq, y } in self.spring_points(x, e) {
                 let (value, dy) = spring_point(s, part, xq, y, z);
-                energy += w * len * value;
+                energy += wl * value;
                 if let Some(g) = gradient.as_deref_mut() {
                     for a in 0..e.nodes {
                         for c in 0..2 {
                             let d = e.dofs[2 * a + c];
                             if d >= 0 {
-                                g[d as usize] += w * len * n[a] * dy[c];
+                                g[d as usize] += wl * n[a] * dy[c];
                             }
                         }
                     }
                     if s.free_centres {
                         let k = self.n_free + 2 * e.particle;
-                        g[k] -= w * len * dy[0];
-                        g[k + 1] -= w * len * dy[1];
+                        g[k] -= wl * dy[0];
+                        g[k + 1] -= wl * dy[1];
                     }
                 }
             }
         }
         energy
+    }
+
+    /// The quadrature points of a spring edge: weight × length, trace shape values, reference
+    /// and deformed positions.
+    fn spring_points<'e>(
+        &'e self,
+        x: &'e [f64],
+        e: &'e SpringEdge,
+    ) -> impl Iterator<Item = SpringPoint> + 'e {
+        let (tq, wq) = &self.edge_rule;
+        let len = (e.b[0] - e.a[0]).hypot(e.b[1] - e.a[1]);
+        tq.iter().zip(wq).map(move |(&t, &w)| {
+            let n = self.degree.edge_shape(t);
+            let xq = [
+                e.a[0] + t * (e.b[0] - e.a[0]),
+                e.a[1] + t * (e.b[1] - e.a[1]),
+            ];
+            let mut y = xq;
+            for a in 0..e.nodes {
+                y[0] += n[a] * self.dof_value(x, e.dofs[2 * a]);
+                y[1] += n[a] * self.dof_value(x, e.dofs[2 * a + 1]);
+            }
+            SpringPoint {
+                wl: w * len,
+                n,
+                x: xq,
+                y,
+            }
+        })
     }
 
     fn centre(&self, x: &[f64], s: &Springs, i: usize) -> Point {
@@ -708,22 +732,10 @@ impl<S: StrainEnergy> EnergyFunctional<S> {
         let Some((s, edges)) = &self.springs else {
             return;
         };
-        let (tq, wq) = &self.edge_rule;
         for e in edges {
             let part = &s.particles[e.particle];
             let z = self.centre(x, s, e.particle);
-            let len = ((e.b[0] - e.a[0]).powi(2) + (e.b[1] - e.a[1]).powi(2)).sqrt();
-            for (&t, &w) in tq.iter().zip(wq) {
-                let n = self.degree.edge_shape(t);
-                let xq = [
-                    e.a[0] + t * (e.b[0] - e.a[0]),
-                    e.a[1] + t * (e.b[1] - e.a[1]),
-                ];
-                let mut y = xq;
-                for a in 0..e.nodes {
-                    y[0] += n[a] * self.dof_value(x, e.dofs[2 * a]);
-                    y[1] += n[a] * self.dof_value(x, e.dofs[2 * a + 1]);
-                }
+            for SpringPoint { wl, n, y, .. } in self.spring_points(x, e) {
                 let h = spring_point_hessian(s, part, y, z);
                 // Unknowns touching this point: (index, shape weight) with the centre at −1.
                 let mut idx: [(i64, f64, usize); 8] = [(-1, 0.0, 0); 8];
@@ -743,7 +755,7 @@ impl<S: StrainEnergy> EnergyFunctional<S> {
                 for &(di, ni, ci) in &idx[..m] {
                     for &(dj, nj, cj) in &idx[..m] {
                         if di >= 0 && dj >= 0 {
-                            let v = w * len * ni * nj * h[(ci, cj)];
+                            let v = wl * ni * nj * h[(ci, cj)];
                             if v != 0.0 {
                                 push(di as usize, dj as usize, v);
                             }

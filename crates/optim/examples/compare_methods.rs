@@ -9,24 +9,8 @@ mod common;
 
 use std::time::Instant;
 
-use common::TwoWellChain;
-use optim::{
-    Lbfgs, Method, NonlinearCg, Objective, Preconditioner, SparseCholeskyPreconditioner, Stopping,
-    TrustRegionNewtonCg,
-};
-
-fn reference_stiffness(chain: &TwoWellChain) -> SparseCholeskyPreconditioner {
-    let n = chain.dim();
-    let k = chain.w(1.0).2 / chain.h();
-    let mut t = Vec::new();
-    for i in 0..n {
-        t.push((i, i, 2.0 * k));
-        if i > 0 {
-            t.push((i, i - 1, -k));
-        }
-    }
-    SparseCholeskyPreconditioner::new(n, &t).unwrap()
-}
+use common::{TwoWellChain, reference_stiffness};
+use optim::{Lbfgs, Method, NonlinearCg, Preconditioner, Stopping, TrustRegionNewtonCg};
 
 fn main() {
     let methods: Vec<(&str, Method, bool)> = vec![

@@ -3,7 +3,7 @@
 
 use energy::{StrainEnergy, presets};
 use nalgebra::Matrix2;
-use optim::{LinearOperator, Objective};
+use optim::{LinearOperator, Objective, SparseCholeskyPreconditioner};
 
 /// A symmetric tridiagonal or block operator stored densely by rows of (index, value) lists.
 pub struct SparseRows(pub Vec<Vec<(usize, f64)>>);
@@ -209,6 +209,21 @@ impl Objective for TwoWellChain {
             .collect();
         Some(Box::new(SparseRows(rows)))
     }
+}
+
+/// Sparse Cholesky of the stiffness of the undeformed bar, W''(1)/h on the tridiagonal: the
+/// reference-stiffness preconditioner of the chain.
+pub fn reference_stiffness(chain: &TwoWellChain) -> SparseCholeskyPreconditioner {
+    let n = chain.dim();
+    let k = chain.w(1.0).2 / chain.h();
+    let mut t = Vec::new();
+    for i in 0..n {
+        t.push((i, i, 2.0 * k));
+        if i > 0 {
+            t.push((i, i - 1, -k));
+        }
+    }
+    SparseCholeskyPreconditioner::new(n, &t).unwrap()
 }
 
 /// f = Σ (−2 x_i − ln(1 − x_i)) for x_i < 1 and +∞ beyond: minimum at x_i = 1/2, behind a
