@@ -114,6 +114,36 @@ fn coarse_tether_pair_writes_every_output_and_they_hold_what_they_claim() {
 }
 
 #[test]
+fn a_run_that_stops_early_says_so() {
+    let dir = scratch("early");
+    let file = std::env::temp_dir().join(format!("cli-run-{}-early.toml", std::process::id()));
+    let toml = String::from_utf8(cli(&["scenario", "show", "tether-pair"]).stdout)
+        .unwrap()
+        .replace("max_iterations = 200000", "max_iterations = 3");
+    std::fs::write(&file, toml).unwrap();
+    let out = cli(&[
+        "run",
+        file.to_str().unwrap(),
+        "--mesh-scale",
+        "2.5",
+        "--steps",
+        "1",
+        "--quiet",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(out.status.success());
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains("warning: load step 1 stopped by 'max iterations'"),
+        "{stderr}"
+    );
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["converged"], false);
+}
+
+#[test]
 fn listing_and_showing_presets() {
     let out = cli(&["scenarios"]);
     let text = String::from_utf8_lossy(&out.stdout);

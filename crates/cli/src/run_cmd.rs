@@ -306,6 +306,13 @@ pub fn run_scenario(s: Scenario, a: &RunArgs) -> anyhow::Result<PathBuf> {
     write_atomically(&out.join("summary.json"), |p| {
         std::fs::write(p, serde_json::to_string_pretty(&summary)? + "\n").map_err(Into::into)
     })?;
+    for r in sol.steps.iter().filter(|r| !r.converged) {
+        // Shown even with --quiet: the results are written, but they are not a minimiser.
+        eprintln!(
+            "warning: load step {} stopped by '{}' at max|grad| {:.2e} (tolerance {:.1e}); summary.json has converged = false",
+            r.step, r.termination, r.grad_inf_norm, s.solver.gradient_tolerance
+        );
+    }
     if !a.quiet {
         eprintln!(
             "done in {:.1} s: energy {:.8e}, tether {}, densified area {:.2} %, max ρ/ρ0 {:.2}; outputs in {}",
