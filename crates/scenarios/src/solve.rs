@@ -267,7 +267,7 @@ pub fn solve(s: &Scenario, progress: &mut dyn FnMut(Event)) -> Result<Solution, 
 
     // Initial guess: the polyconvex density with the first step's contraction imposed on Γ_i.
     let mut initial_guess_evaluations = 0;
-    let mut u_full = vec![0.0; space.n_dofs()];
+    let u_full: Vec<f64>;
     // Each particle's contraction spread into the matrix as the decaying radial field
     // f_i = −u0 R (x − z̄)/|x − z̄|², which equals the imposed −u0 (x − z̄)/R on Γ_i, blended by
     // inverse distance to the particle boundaries so that it is exactly f_i on Γ_i: a start
