@@ -178,6 +178,7 @@ struct Summary<'a> {
     centre_displacements: &'a [[f64; 2]],
     centre_distance_change: Option<f64>,
     radial_bands: &'a [usize],
+    ring_coverage: &'a [f64],
     steps: &'a [scenarios::StepRecord],
 }
 
@@ -284,6 +285,7 @@ pub fn run_scenario(s: Scenario, a: &RunArgs) -> anyhow::Result<PathBuf> {
         centre_displacements: &analysis.centre_displacements,
         centre_distance_change: analysis.centre_distance_change,
         radial_bands: &analysis.radial_bands,
+        ring_coverage: &analysis.ring_coverage,
         steps: &sol.steps,
     };
     fem::io::write_fields(&out, "fields", &sol.mesh, &sol.space, &sol.u, &fields)?;

@@ -27,6 +27,9 @@ pub struct Analysis {
     pub centre_distance_change: Option<f64>,
     /// Densified runs on a circle of radius 1.5 R around each particle (reference configuration).
     pub radial_bands: Vec<usize>,
+    /// Fraction of a circle of radius 1.1 R around each particle that is densified: near 1 for
+    /// the ring around an expanding particle, small for the bands of a contracting one.
+    pub ring_coverage: Vec<f64>,
     pub cells: usize,
     pub dofs: usize,
     /// Wells (λ1, λ2) the phase field refers to.
@@ -191,25 +194,23 @@ pub fn analyse(sol: &Solution) -> Analysis {
         }
     }
     let tether = tethers.contains(&[0, 1]);
-    // Radial bands: densified runs on the circle r = 1.5 R.
+    // Densified flags on circles around each particle, in the reference configuration.
     let locator = Locator::new(sol);
-    let radial_bands = sol
-        .scenario
-        .geometry
-        .holes
+    let samples = 720;
+    let circle = |h: &fem::Circle, factor: f64| -> Vec<bool> {
+        (0..samples)
+            .map(|k| {
+                let t = std::f64::consts::TAU * k as f64 / samples as f64;
+                let r = factor * h.radius;
+                let p = [h.centre[0] + r * t.cos(), h.centre[1] + r * t.sin()];
+                locator.find(p).is_some_and(|c| densified[c])
+            })
+            .collect()
+    };
+    let radial_bands = holes_g
         .iter()
         .map(|h| {
-            let samples = 720;
-            let flags: Vec<bool> = (0..samples)
-                .map(|k| {
-                    let t = std::f64::consts::TAU * k as f64 / samples as f64;
-                    let p = [
-                        h.centre[0] + 1.5 * h.radius * t.cos(),
-                        h.centre[1] + 1.5 * h.radius * t.sin(),
-                    ];
-                    locator.find(p).is_some_and(|c| densified[c])
-                })
-                .collect();
+            let flags = circle(h, 1.5);
             if flags.iter().all(|&f| f) {
                 return 1;
             }
@@ -217,6 +218,10 @@ pub fn analyse(sol: &Solution) -> Analysis {
                 .filter(|&k| flags[k] && !flags[(k + samples - 1) % samples])
                 .count()
         })
+        .collect();
+    let ring_coverage = holes_g
+        .iter()
+        .map(|h| circle(h, 1.1).iter().filter(|&&f| f).count() as f64 / samples as f64)
         .collect();
     let reference: Vec<[f64; 2]> = sol
         .scenario
@@ -247,6 +252,7 @@ pub fn analyse(sol: &Solution) -> Analysis {
         centre_displacements,
         centre_distance_change,
         radial_bands,
+        ring_coverage,
         cells: n,
         dofs: sol.functional.dim(),
         wells,

@@ -9,7 +9,7 @@ use crate::scenario::{
 };
 
 /// (name, one-line description) of every preset.
-pub const PRESETS: [(&str, &str); 2] = [
+pub const PRESETS: [(&str, &str); 4] = [
     (
         "tether-pair",
         "Fig. 3a,b: two active particles (75.8 and 72.6 µm, 227.7 µm apart) contract to 52 and 49.6 µm; bistable, k = 10, free centres",
@@ -17,6 +17,14 @@ pub const PRESETS: [(&str, &str); 2] = [
     (
         "reference-pair",
         "the authors' example.py: radius-2 particles at (±4, 0) in a fixed disk of radius 15, u0 = 1, monostable, k = 10, free centres, P1",
+    ),
+    (
+        "single-particle",
+        "Fig. 4a-c: one active particle contracts from 50.1 to 25.3 µm; bistable, k = 10: radial hair-like bands",
+    ),
+    (
+        "expanding-particle",
+        "Fig. 4d-f: one active particle expands from 21.7 to 38.1 µm; bistable, k = 10: a circumferential densified ring",
     ),
 ];
 
@@ -29,6 +37,8 @@ pub fn preset(name: &str) -> Result<Scenario, ScenarioError> {
     match name {
         "tether-pair" => Ok(tether_pair()),
         "reference-pair" => Ok(reference_pair()),
+        "single-particle" => Ok(single_particle(PRESETS[2], 50.1, 25.3)),
+        "expanding-particle" => Ok(single_particle(PRESETS[3], 21.7, 38.1)),
         other => Err(ScenarioError::UnknownPreset(other.to_string())),
     }
 }
@@ -131,6 +141,51 @@ pub fn reference_pair() -> Scenario {
         dg_alpha: 24.0,
         loading: Loading {
             steps: 1,
+            reverse: false,
+        },
+        solver: Solver::default(),
+    }
+}
+
+/// One particle of radius `from_um` whose radius becomes `to_um` (Table S2), scaled to radius 2,
+/// centred in a fixed disk of radius 15.
+fn single_particle((name, description): (&str, &str), from_um: f64, to_um: f64) -> Scenario {
+    let s = scale(&[from_um]);
+    Scenario {
+        name: name.into(),
+        description: description.into(),
+        geometry: Geometry::disk_with_holes(
+            15.0,
+            vec![Circle {
+                centre: [0.0, 0.0],
+                radius: 2.0,
+            }],
+        ),
+        mesh: MeshSizing {
+            h: 1.0,
+            local: vec![LocalSize::NearHoles {
+                h: 0.1,
+                distance: 2.0,
+            }],
+        },
+        discretisation: Discretisation::default(),
+        material: Material {
+            preset: Preset::Bistable,
+            a: None,
+            penalty_a: None,
+            penalty_b: None,
+        },
+        particles: Particles {
+            model: ParticleModel::StiffParticle,
+            k: 10.0,
+            free_centres: true,
+            contraction: vec![(from_um - to_um) * s],
+        },
+        outer_boundary: OuterBoundary::Fixed,
+        epsilon: 0.0,
+        dg_alpha: 24.0,
+        loading: Loading {
+            steps: 4,
             reverse: false,
         },
         solver: Solver::default(),

@@ -49,7 +49,7 @@ fn no_tether_forms_at_small_contraction() {
 
 #[test]
 fn scenario_files_round_trip() {
-    for name in ["tether-pair", "reference-pair"] {
+    for (name, _) in scenarios::PRESETS {
         let s = preset(name).unwrap();
         let back = Scenario::from_toml(&s.to_toml()).unwrap();
         assert_eq!(back, s, "{name}");
@@ -156,4 +156,34 @@ fn a_reversed_loading_returns_to_zero_contraction() {
     assert!(sol.steps.iter().all(|r| r.converged), "{:?}", sol.steps);
     let a = analyse(&sol);
     assert!(a.energy.total < 1e-6 && a.min_j > 0.99, "{:?}", a.energy);
+}
+
+fn coarse(name: &str) -> Scenario {
+    let mut s = preset(name).unwrap();
+    s.mesh.h *= 2.0;
+    for l in s.mesh.local.iter_mut() {
+        if let fem::LocalSize::NearHoles { h, .. } = l {
+            *h *= 2.0;
+        }
+    }
+    s.loading.steps = 2;
+    s
+}
+
+/// Fig. 4c: a contracting particle grows radial hair-like bands, breaking radial symmetry.
+#[test]
+fn a_contracting_particle_grows_radial_bands() {
+    let a = analyse(&solve(&coarse("single-particle"), &mut |_| {}).unwrap());
+    assert!(a.radial_bands[0] >= 8, "{:?}", a.radial_bands);
+    assert!(a.ring_coverage[0] < 0.8, "{:?}", a.ring_coverage);
+    assert!(a.max_density_ratio > 4.0);
+}
+
+/// Fig. 4f: an expanding particle is enveloped by a circumferential densified ring, radial
+/// symmetry kept.
+#[test]
+fn an_expanding_particle_is_enveloped_by_a_densified_ring() {
+    let a = analyse(&solve(&coarse("expanding-particle"), &mut |_| {}).unwrap());
+    assert!(a.ring_coverage[0] > 0.95, "{:?}", a.ring_coverage);
+    assert_eq!(a.radial_bands[0], 1, "one closed ring, not separate bands");
 }
