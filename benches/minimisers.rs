@@ -4,9 +4,9 @@
 #[path = "../crates/optim/tests/common/mod.rs"]
 mod common;
 
-use common::{TwoWellChain, reference_stiffness};
+use common::{TwoWellChain, compared_methods, reference_stiffness};
 use criterion::{Criterion, criterion_group, criterion_main};
-use optim::{Lbfgs, Method, NonlinearCg, Preconditioner, Stopping, TrustRegionNewtonCg};
+use optim::{Preconditioner, Stopping};
 
 const ELEMENTS: usize = 1000;
 
@@ -18,54 +18,12 @@ fn stopping() -> Stopping {
     }
 }
 
-fn methods() -> Vec<(&'static str, Method, bool)> {
-    vec![
-        (
-            "PR+ CG (authors)",
-            Method::NonlinearCg(NonlinearCg::polak_ribiere_plus()),
-            false,
-        ),
-        (
-            "HZ CG",
-            Method::NonlinearCg(NonlinearCg::hager_zhang()),
-            false,
-        ),
-        ("L-BFGS m=10", Method::Lbfgs(Lbfgs::default()), false),
-        ("L-BFGS m=20", Method::Lbfgs(Lbfgs::with_memory(20)), false),
-        (
-            "TR Newton-CG",
-            Method::TrustRegion(TrustRegionNewtonCg::default()),
-            false,
-        ),
-        (
-            "PR+ CG, Cholesky-preconditioned",
-            Method::NonlinearCg(NonlinearCg::polak_ribiere_plus()),
-            true,
-        ),
-        (
-            "HZ CG, Cholesky-preconditioned",
-            Method::NonlinearCg(NonlinearCg::hager_zhang()),
-            true,
-        ),
-        (
-            "L-BFGS m=10, Cholesky-preconditioned",
-            Method::Lbfgs(Lbfgs::default()),
-            true,
-        ),
-        (
-            "TR Newton-CG, Cholesky-preconditioned",
-            Method::TrustRegion(TrustRegionNewtonCg::default()),
-            true,
-        ),
-    ]
-}
-
 fn chain_benches(c: &mut Criterion) {
     let chain = TwoWellChain::new(ELEMENTS, 0.6);
     let m_ref = reference_stiffness(&chain);
     let mut g = c.benchmark_group("two-well chain, 1000 elements, |g| < 1e-7");
     g.sample_size(10);
-    for (name, method, pre) in methods() {
+    for (name, method, pre) in compared_methods() {
         let p: Option<&dyn Preconditioner> = if pre { Some(&m_ref) } else { None };
         let r = method
             .minimize(&chain, chain.start(), &stopping(), p, &mut [])

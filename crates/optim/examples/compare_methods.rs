@@ -9,48 +9,11 @@ mod common;
 
 use std::time::Instant;
 
-use common::{TwoWellChain, reference_stiffness};
-use optim::{Lbfgs, Method, NonlinearCg, Preconditioner, Stopping, TrustRegionNewtonCg};
+use common::{TwoWellChain, compared_methods, reference_stiffness};
+use optim::{Preconditioner, Stopping};
 
 fn main() {
-    let methods: Vec<(&str, Method, bool)> = vec![
-        (
-            "PR+ CG (authors)",
-            Method::NonlinearCg(NonlinearCg::polak_ribiere_plus()),
-            false,
-        ),
-        (
-            "HZ CG",
-            Method::NonlinearCg(NonlinearCg::hager_zhang()),
-            false,
-        ),
-        ("L-BFGS m=10", Method::Lbfgs(Lbfgs::default()), false),
-        (
-            "TR Newton-CG",
-            Method::TrustRegion(TrustRegionNewtonCg::default()),
-            false,
-        ),
-        (
-            "PR+ CG + Cholesky",
-            Method::NonlinearCg(NonlinearCg::polak_ribiere_plus()),
-            true,
-        ),
-        (
-            "HZ CG + Cholesky",
-            Method::NonlinearCg(NonlinearCg::hager_zhang()),
-            true,
-        ),
-        (
-            "L-BFGS m=10 + Cholesky",
-            Method::Lbfgs(Lbfgs::default()),
-            true,
-        ),
-        (
-            "TR Newton-CG + Cholesky",
-            Method::TrustRegion(TrustRegionNewtonCg::default()),
-            true,
-        ),
-    ];
+    let methods = compared_methods();
     let stopping = Stopping {
         gradient_tolerance: 1e-7,
         max_evaluations: 1_000_000,

@@ -3,7 +3,10 @@
 
 use energy::{StrainEnergy, presets};
 use nalgebra::Matrix2;
-use optim::{LinearOperator, Objective, SparseCholeskyPreconditioner};
+use optim::{
+    Lbfgs, LinearOperator, Method, NonlinearCg, Objective, SparseCholeskyPreconditioner,
+    TrustRegionNewtonCg,
+};
 
 /// A symmetric tridiagonal or block operator stored densely by rows of (index, value) lists.
 pub struct SparseRows(pub Vec<Vec<(usize, f64)>>);
@@ -224,6 +227,33 @@ pub fn reference_stiffness(chain: &TwoWellChain) -> SparseCholeskyPreconditioner
         }
     }
     SparseCholeskyPreconditioner::new(n, &t).unwrap()
+}
+
+/// The methods the comparison and the bench run: (name, method, with the reference-stiffness
+/// preconditioner).
+pub fn compared_methods() -> Vec<(&'static str, Method, bool)> {
+    let base = [
+        (
+            "PR+ CG",
+            Method::NonlinearCg(NonlinearCg::polak_ribiere_plus()),
+        ),
+        ("HZ CG", Method::NonlinearCg(NonlinearCg::hager_zhang())),
+        ("L-BFGS m=10", Method::Lbfgs(Lbfgs::default())),
+        (
+            "TR Newton-CG",
+            Method::TrustRegion(TrustRegionNewtonCg::default()),
+        ),
+    ];
+    let names = [
+        "PR+ CG + Cholesky",
+        "HZ CG + Cholesky",
+        "L-BFGS m=10 + Cholesky",
+        "TR Newton-CG + Cholesky",
+    ];
+    base.iter()
+        .map(|&(n, m)| (n, m, false))
+        .chain(base.iter().zip(names).map(|(&(_, m), n)| (n, m, true)))
+        .collect()
 }
 
 /// f = Σ (−2 x_i − ln(1 − x_i)) for x_i < 1 and +∞ beyond: minimum at x_i = 1/2, behind a
