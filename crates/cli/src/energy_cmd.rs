@@ -13,10 +13,20 @@ use serde::Serialize;
 
 use crate::input::{input_error, read_stretches};
 
+/// A Table S1 preset on the command line.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum PresetArg {
     Monostable,
     Bistable,
+}
+
+impl PresetArg {
+    pub fn preset(self) -> Preset {
+        match self {
+            PresetArg::Monostable => Preset::Monostable,
+            PresetArg::Bistable => Preset::Bistable,
+        }
+    }
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Serialize)]
@@ -99,10 +109,7 @@ fn closed_form_density(
 }
 
 pub fn build_density(args: &EnergyArgs) -> anyhow::Result<Density> {
-    let preset = match args.preset {
-        PresetArg::Monostable => Preset::Monostable,
-        PresetArg::Bistable => Preset::Bistable,
-    };
+    let preset = args.preset.preset();
     let p = preset.parameters();
     let bad = |e: energy::EnergyError| input_error(e.to_string());
     if args.a.is_some() && args.fiber_law != FibreLawArg::Paper {

@@ -3,7 +3,7 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, anyhow};
-use energy::{StrainEnergy, knowles_sternberg, principal_energy, uniaxial_point};
+use energy::{StrainEnergy, UniaxialPoint, knowles_sternberg, principal_energy, uniaxial_point};
 use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use plotters::style::colors::colormaps::{ColorMap, ViridisRGB};
@@ -49,9 +49,9 @@ fn samples(lo: f64, hi: f64, n: usize) -> impl Iterator<Item = f64> {
 }
 
 /// A y-range that shows the interesting part of a curve: its extent over `window`, padded.
-fn y_range(points: &[(f64, f64)], window: (f64, f64)) -> (f64, f64) {
+fn y_range(points: &[(f64, f64, bool)], window: (f64, f64)) -> (f64, f64) {
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-    for &(x, y) in points {
+    for &(x, y, _) in points {
         if x >= window.0 && x <= window.1 && y.is_finite() {
             lo = lo.min(y);
             hi = hi.max(y);
@@ -101,32 +101,56 @@ fn runs(points: &[(f64, f64, bool)], lo: f64, hi: f64) -> Vec<(bool, Vec<(f64, f
     out
 }
 
-fn uniaxial_stress(path: &Path, s: &dyn StrainEnergy, l: &Landscape) -> anyhow::Result<()> {
+/// (λ1, value, unstable) along the uniaxial scan.
+fn uniaxial_curve(s: &dyn StrainEnergy, value: fn(&UniaxialPoint) -> f64) -> Vec<(f64, f64, bool)> {
     let (lo, hi) = UNIAXIAL_RANGE;
-    let pts: Vec<(f64, f64, bool)> = samples(lo, hi, 1500)
+    samples(lo, hi, 1500)
         .map(|x| {
             let p = uniaxial_point(s, x);
-            (x, p.stress, p.slope < 0.0)
+            (x, value(&p), p.slope < 0.0)
         })
-        .collect();
-    let xy: Vec<(f64, f64)> = pts.iter().map(|p| (p.0, p.1)).collect();
-    let (ylo, yhi) = y_range(&xy, focus_window(l, 0.0));
-    let root = BitMapBackend::new(path, SIZE).into_drawing_area();
-    root.fill(&WHITE).map_err(plot_err)?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption("Uniaxial stress S1(λ1) = ∂W(λ1, 1)/∂λ1", (FONT, 24))
+        .collect()
+}
+
+/// A λ1-axis chart over the uniaxial range.
+fn curve_chart<'a, 'b>(
+    root: &'a DrawingArea<BitMapBackend<'b>, plotters::coord::Shift>,
+    caption: &str,
+    y_desc: &str,
+    y_label_area: u32,
+    (ylo, yhi): (f64, f64),
+) -> anyhow::Result<PlaneChart<'a, 'b>> {
+    let (lo, hi) = UNIAXIAL_RANGE;
+    let mut chart = ChartBuilder::on(root)
+        .caption(caption, (FONT, 24))
         .margin(15)
         .x_label_area_size(45)
-        .y_label_area_size(70)
+        .y_label_area_size(y_label_area)
         .build_cartesian_2d(lo..hi, ylo..yhi)
         .map_err(plot_err)?;
     chart
         .configure_mesh()
         .x_desc("λ1")
-        .y_desc("S1")
+        .y_desc(y_desc)
         .label_style((FONT, 16))
         .draw()
         .map_err(plot_err)?;
+    Ok(chart)
+}
+
+fn uniaxial_stress(path: &Path, s: &dyn StrainEnergy, l: &Landscape) -> anyhow::Result<()> {
+    let (lo, hi) = UNIAXIAL_RANGE;
+    let pts = uniaxial_curve(s, |p| p.stress);
+    let (ylo, yhi) = y_range(&pts, focus_window(l, 0.0));
+    let root = BitMapBackend::new(path, SIZE).into_drawing_area();
+    root.fill(&WHITE).map_err(plot_err)?;
+    let mut chart = curve_chart(
+        &root,
+        "Uniaxial stress S1(λ1) = ∂W(λ1, 1)/∂λ1",
+        "S1",
+        70,
+        (ylo, yhi),
+    )?;
     chart
         .draw_series(LineSeries::new([(lo, 0.0), (hi, 0.0)], BLACK.mix(0.4)))
         .map_err(plot_err)?;
@@ -194,30 +218,11 @@ fn uniaxial_stress(path: &Path, s: &dyn StrainEnergy, l: &Landscape) -> anyhow::
 
 fn uniaxial_energy(path: &Path, s: &dyn StrainEnergy, l: &Landscape) -> anyhow::Result<()> {
     let (lo, hi) = UNIAXIAL_RANGE;
-    let pts: Vec<(f64, f64, bool)> = samples(lo, hi, 1500)
-        .map(|x| {
-            let p = uniaxial_point(s, x);
-            (x, p.energy, p.slope < 0.0)
-        })
-        .collect();
-    let xy: Vec<(f64, f64)> = pts.iter().map(|p| (p.0, p.1)).collect();
-    let (ylo, yhi) = y_range(&xy, focus_window(l, 0.03));
+    let pts = uniaxial_curve(s, |p| p.energy);
+    let (ylo, yhi) = y_range(&pts, focus_window(l, 0.03));
     let root = BitMapBackend::new(path, SIZE).into_drawing_area();
     root.fill(&WHITE).map_err(plot_err)?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption("Uniaxial energy W(λ1, 1)", (FONT, 24))
-        .margin(15)
-        .x_label_area_size(45)
-        .y_label_area_size(80)
-        .build_cartesian_2d(lo..hi, ylo..yhi)
-        .map_err(plot_err)?;
-    chart
-        .configure_mesh()
-        .x_desc("λ1")
-        .y_desc("W")
-        .label_style((FONT, 16))
-        .draw()
-        .map_err(plot_err)?;
+    let mut chart = curve_chart(&root, "Uniaxial energy W(λ1, 1)", "W", 80, (ylo, yhi))?;
     for (unstable, run) in runs(&pts, ylo, yhi) {
         let colour = if unstable { RED } else { BLUE };
         chart

@@ -6,9 +6,10 @@ use std::time::Instant;
 
 use anyhow::Context;
 use clap::{Args, ValueEnum};
-use scenarios::{Event, Scenario, ScenarioError, Solution, analyse, cell_fields, preset};
+use scenarios::{Event, Scenario, ScenarioError, Solution, analyse_fields, cell_fields, preset};
 use serde::Serialize;
 
+use crate::energy_cmd::PresetArg;
 use crate::input::input_error;
 use crate::output::write_atomically;
 
@@ -16,12 +17,6 @@ use crate::output::write_atomically;
 pub enum DegreeArg {
     P1,
     P2,
-}
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum EnergyArg {
-    Monostable,
-    Bistable,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -45,7 +40,7 @@ pub struct RunArgs {
     pub degree: Option<DegreeArg>,
     /// Material preset (Table S1).
     #[arg(long, value_enum)]
-    pub energy: Option<EnergyArg>,
+    pub energy: Option<PresetArg>,
     /// Contraction of every particle in percent of its radius, −99 to 99 (negative expands).
     #[arg(long, value_name = "PERCENT", allow_hyphen_values = true)]
     pub contraction: Option<f64>,
@@ -72,15 +67,7 @@ pub fn apply_overrides(s: &mut Scenario, a: &RunArgs) -> anyhow::Result<()> {
                 "--mesh-scale = {f} is out of range: allowed 0.05 to 20"
             )));
         }
-        s.mesh.h *= f;
-        for l in s.mesh.local.iter_mut() {
-            match l {
-                fem::LocalSize::NearHoles { h, .. }
-                | fem::LocalSize::NearCutTips { h, .. }
-                | fem::LocalSize::BetweenHoles { h, .. }
-                | fem::LocalSize::Box { h, .. } => *h *= f,
-            }
-        }
+        s.mesh.scale(f);
     }
     if let Some(d) = a.degree {
         s.discretisation.degree = match d {
@@ -89,15 +76,7 @@ pub fn apply_overrides(s: &mut Scenario, a: &RunArgs) -> anyhow::Result<()> {
         };
     }
     if let Some(e) = a.energy {
-        s.material = scenarios::Material {
-            preset: match e {
-                EnergyArg::Monostable => energy::Preset::Monostable,
-                EnergyArg::Bistable => energy::Preset::Bistable,
-            },
-            a: None,
-            penalty_a: None,
-            penalty_b: None,
-        };
+        s.material = scenarios::Material::of(e.preset());
     }
     if let Some(p) = a.contraction {
         if !(p.is_finite() && p > -99.0 && p < 99.0) {
@@ -254,8 +233,8 @@ pub fn run_scenario(s: Scenario, a: &RunArgs) -> anyhow::Result<PathBuf> {
         None => solve(),
     }
     .map_err(scenario_error)?;
-    let analysis = analyse(&sol);
-    let (fields, _) = cell_fields(&sol);
+    let (fields, wells) = cell_fields(&sol);
+    let analysis = analyse_fields(&sol, &fields, wells);
     let last = sol.steps.last().expect("at least one step");
     let degree = match sol.space.degree {
         fem::Degree::P1 => "p1",

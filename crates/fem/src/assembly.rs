@@ -317,16 +317,19 @@ impl<S: StrainEnergy> EnergyFunctional<S> {
         };
         let mut energy = 0.0;
         for r in 0..hg.node_dofs.len() {
+            // One pass over row r serves both components: K acts on each alike.
+            let mut ku = [0.0; 2];
+            for k in hg.row_start[r]..hg.row_start[r + 1] {
+                let col = hg.node_dofs[hg.cols[k] as usize];
+                ku[0] += hg.vals[k] * self.dof_value(x, col[0]);
+                ku[1] += hg.vals[k] * self.dof_value(x, col[1]);
+            }
             for c in 0..2 {
-                let mut ku = 0.0;
-                for k in hg.row_start[r]..hg.row_start[r + 1] {
-                    ku += hg.vals[k] * self.dof_value(x, hg.node_dofs[hg.cols[k] as usize][c]);
-                }
                 let d = hg.node_dofs[r][c];
-                energy += 0.5 * hg.epsilon2 * self.dof_value(x, d) * ku;
+                energy += 0.5 * hg.epsilon2 * self.dof_value(x, d) * ku[c];
                 if let Some(g) = gradient.as_deref_mut() {
                     if d >= 0 {
-                        g[d as usize] += hg.epsilon2 * ku;
+                        g[d as usize] += hg.epsilon2 * ku[c];
                     }
                 }
             }

@@ -36,6 +36,27 @@ pub enum LocalSize {
     Box { min: Point, max: Point, h: f64 },
 }
 
+impl LocalSize {
+    /// The edge length the region asks for.
+    pub fn h(&self) -> f64 {
+        match *self {
+            LocalSize::NearHoles { h, .. }
+            | LocalSize::NearCutTips { h, .. }
+            | LocalSize::BetweenHoles { h, .. }
+            | LocalSize::Box { h, .. } => h,
+        }
+    }
+
+    fn h_mut(&mut self) -> &mut f64 {
+        match self {
+            LocalSize::NearHoles { h, .. }
+            | LocalSize::NearCutTips { h, .. }
+            | LocalSize::BetweenHoles { h, .. }
+            | LocalSize::Box { h, .. } => h,
+        }
+    }
+}
+
 /// Target edge length `h` everywhere, finer where a [`LocalSize`] asks.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -50,6 +71,14 @@ impl MeshSizing {
         Self {
             h,
             local: Vec::new(),
+        }
+    }
+
+    /// Multiplies the global and every local size by `factor` (< 1 is finer).
+    pub fn scale(&mut self, factor: f64) {
+        self.h *= factor;
+        for l in self.local.iter_mut() {
+            *l.h_mut() *= factor;
         }
     }
 
@@ -207,12 +236,7 @@ pub fn mesh_geometry(geometry: &Geometry, sizing: &MeshSizing) -> Result<Mesh, F
     let h_min = sizing
         .local
         .iter()
-        .map(|l| match *l {
-            LocalSize::NearHoles { h, .. }
-            | LocalSize::NearCutTips { h, .. }
-            | LocalSize::BetweenHoles { h, .. }
-            | LocalSize::Box { h, .. } => h,
-        })
+        .map(LocalSize::h)
         .fold(sizing.h, f64::min);
     let estimate = 2.5 * area / (h_min * h_min);
     if estimate > 5e7 {
@@ -265,12 +289,7 @@ pub fn mesh_geometry(geometry: &Geometry, sizing: &MeshSizing) -> Result<Mesh, F
     }
     // Seed lattices for the regions that ask for a finer size.
     for l in &sizing.local {
-        let hl = match *l {
-            LocalSize::NearHoles { h, .. }
-            | LocalSize::NearCutTips { h, .. }
-            | LocalSize::BetweenHoles { h, .. }
-            | LocalSize::Box { h, .. } => h,
-        };
+        let hl = l.h();
         if hl >= sizing.h {
             continue;
         }

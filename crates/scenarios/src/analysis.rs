@@ -126,6 +126,11 @@ pub fn cell_fields(sol: &Solution) -> (CellFields, Vec<(f64, f64)>) {
 
 pub fn analyse(sol: &Solution) -> Analysis {
     let (fields, wells) = cell_fields(sol);
+    analyse_fields(sol, &fields, wells)
+}
+
+/// [`analyse`] with the cell fields (and the wells their phases refer to) already computed.
+pub fn analyse_fields(sol: &Solution, fields: &CellFields, wells: Vec<(f64, f64)>) -> Analysis {
     let density = sol.functional.density();
     let threshold = densified_threshold(density);
     let mesh = &sol.mesh;

@@ -12,7 +12,7 @@ mod presets;
 mod scenario;
 mod solve;
 
-pub use analysis::{Analysis, analyse, cell_fields, densified_threshold};
+pub use analysis::{Analysis, analyse, analyse_fields, cell_fields, densified_threshold};
 pub use error::ScenarioError;
 pub use presets::{PRESETS, preset, reference_pair, tether_pair};
 pub use scenario::{

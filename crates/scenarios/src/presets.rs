@@ -80,12 +80,7 @@ pub fn tether_pair() -> Scenario {
             ],
         },
         discretisation: Discretisation::default(),
-        material: Material {
-            preset: Preset::Bistable,
-            a: None,
-            penalty_a: None,
-            penalty_b: None,
-        },
+        material: Material::of(Preset::Bistable),
         particles: Particles {
             model: ParticleModel::StiffParticle,
             k: 10.0,
@@ -124,12 +119,7 @@ pub fn reference_pair() -> Scenario {
         // h = 0.3175 gives 24 276 triangles, the count of the authors' mshr mesh at resolution 80 (24 377).
         mesh: MeshSizing::uniform(0.3175),
         discretisation: Discretisation::default(),
-        material: Material {
-            preset: Preset::Monostable,
-            a: None,
-            penalty_a: None,
-            penalty_b: None,
-        },
+        material: Material::of(Preset::Monostable),
         particles: Particles {
             model: ParticleModel::StiffParticle,
             k: 10.0,
@@ -169,12 +159,7 @@ fn single_particle((name, description): (&str, &str), from_um: f64, to_um: f64) 
             }],
         },
         discretisation: Discretisation::default(),
-        material: Material {
-            preset: Preset::Bistable,
-            a: None,
-            penalty_a: None,
-            penalty_b: None,
-        },
+        material: Material::of(Preset::Bistable),
         particles: Particles {
             model: ParticleModel::StiffParticle,
             k: 10.0,

@@ -64,6 +64,16 @@ pub struct Material {
 }
 
 impl Material {
+    /// A preset without overrides.
+    pub fn of(preset: Preset) -> Self {
+        Self {
+            preset,
+            a: None,
+            penalty_a: None,
+            penalty_b: None,
+        }
+    }
+
     pub fn parameters(&self) -> FibreParameters {
         let p = self.preset.parameters();
         FibreParameters {

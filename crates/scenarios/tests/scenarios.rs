@@ -5,15 +5,7 @@ use scenarios::{Scenario, ScenarioError, analyse, preset, solve, tether_pair};
 /// The tether pair on a mesh 2.5 times coarser, in two load steps: seconds, same physics.
 fn coarse_pair() -> Scenario {
     let mut s = tether_pair();
-    s.mesh.h *= 2.5;
-    for l in s.mesh.local.iter_mut() {
-        match l {
-            fem::LocalSize::NearHoles { h, .. } | fem::LocalSize::BetweenHoles { h, .. } => {
-                *h *= 2.5
-            }
-            _ => unreachable!("the preset uses these two"),
-        }
-    }
+    s.mesh.scale(2.5);
     s.loading.steps = 2;
     s
 }
@@ -160,12 +152,7 @@ fn a_reversed_loading_returns_to_zero_contraction() {
 
 fn coarse(name: &str) -> Scenario {
     let mut s = preset(name).unwrap();
-    s.mesh.h *= 2.0;
-    for l in s.mesh.local.iter_mut() {
-        if let fem::LocalSize::NearHoles { h, .. } = l {
-            *h *= 2.0;
-        }
-    }
+    s.mesh.scale(2.0);
     s.loading.steps = 2;
     s
 }
