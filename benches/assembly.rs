@@ -2,7 +2,9 @@
 //! about 10⁴ and 10⁵ cells (10⁶ with ASSEMBLY_BENCH_LARGE=1), one thread and all threads.
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
-use fem::{Degree, DofMap, EnergyFunctional, Geometry, MeshSizing, Outer, Space, mesh_geometry};
+use fem::{
+    Degree, EnergyFunctional, Geometry, MeshSizing, Outer, Parallelism, Space, mesh_geometry,
+};
 
 fn functional(h: f64, degree: Degree) -> (EnergyFunctional<energy::FibreDensity>, Vec<f64>) {
     let g = Geometry {
@@ -15,9 +17,9 @@ fn functional(h: f64, degree: Degree) -> (EnergyFunctional<energy::FibreDensity>
     };
     let mesh = mesh_geometry(&g, &MeshSizing::uniform(h)).unwrap();
     let space = Space::new(&mesh, degree);
-    let dofs = DofMap::all_free(&space);
-    let f =
-        EnergyFunctional::new(&mesh, &space, &dofs, energy::presets::bistable(), 2, None).unwrap();
+    let f = EnergyFunctional::builder(&mesh, &space, energy::presets::bistable())
+        .build()
+        .unwrap();
     let x: Vec<f64> = (0..f.dim())
         .map(|i| 0.01 * (i as f64 * 0.1).sin())
         .collect();
@@ -33,13 +35,14 @@ fn bench(c: &mut Criterion) {
     group.sample_size(10);
     for &h in &sizes {
         for degree in [Degree::P1, Degree::P2] {
-            let (mut f, x) = functional(h, degree);
+            let (f, x) = functional(h, degree);
             let cells = f.n_cells();
             group.throughput(Throughput::Elements(cells as u64));
             let mut g = vec![0.0; f.dim()];
             let mut hv = vec![0.0; f.dim()];
-            for parallel in [false, true] {
-                f.set_parallel(parallel);
+            for parallelism in [Parallelism::Serial, Parallelism::Rayon] {
+                let parallel = parallelism == Parallelism::Rayon;
+                let mut ws = f.workspace(parallelism);
                 let threads = if parallel {
                     rayon::current_num_threads()
                 } else {
@@ -47,10 +50,10 @@ fn bench(c: &mut Criterion) {
                 };
                 let id = format!("{degree:?} {cells} cells {threads} thread(s)");
                 group.bench_function(BenchmarkId::new("energy+gradient", &id), |b| {
-                    b.iter(|| f.value_and_gradient(&x, &mut g))
+                    b.iter(|| f.value_and_gradient(&x, &mut g, &mut ws))
                 });
                 group.bench_function(BenchmarkId::new("hessian-vector", &id), |b| {
-                    b.iter(|| f.hessian_vector(&x, &x, &mut hv))
+                    b.iter(|| f.hessian_vector(&x, &x, &mut hv, &mut ws))
                 });
                 if !parallel && cells < 500_000 {
                     // Serial by construction (cell matrices by unit Hv columns, then faer).

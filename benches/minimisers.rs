@@ -6,7 +6,7 @@ mod common;
 
 use common::{TwoWellChain, compared_methods, reference_stiffness};
 use criterion::{Criterion, criterion_group, criterion_main};
-use optim::{Preconditioner, Stopping};
+use optim::{Minimizer, Preconditioner, Stopping};
 
 const ELEMENTS: usize = 1000;
 

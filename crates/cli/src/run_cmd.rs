@@ -6,6 +6,7 @@ use std::time::Instant;
 
 use anyhow::Context;
 use clap::{Args, ValueEnum};
+use fem::Parallelism;
 use scenarios::{Event, Scenario, ScenarioError, Solution, analyse_fields, cell_fields, preset};
 use serde::Serialize;
 
@@ -113,7 +114,7 @@ pub fn apply_overrides(s: &mut Scenario, a: &RunArgs) -> anyhow::Result<()> {
 
 pub fn scenario_error(e: ScenarioError) -> anyhow::Error {
     if e.is_input() {
-        input_error(e.to_string())
+        input_error(e.chain())
     } else {
         anyhow::Error::from(e)
     }
@@ -223,14 +224,15 @@ pub fn run_scenario(s: Scenario, a: &RunArgs) -> anyhow::Result<PathBuf> {
         .unwrap_or_else(|| PathBuf::from("out").join(&s.name));
     std::fs::create_dir_all(&out)
         .with_context(|| format!("cannot create output directory {}", out.display()))?;
-    let solve = || scenarios::solve(&s, &mut progress_printer(a.quiet));
+    let solve = |parallelism| scenarios::solve(&s, parallelism, &mut progress_printer(a.quiet));
     let sol: Solution = match a.threads {
+        Some(1) => solve(Parallelism::Serial),
         Some(n) => rayon::ThreadPoolBuilder::new()
             .num_threads(n)
             .build()
             .context("cannot start the thread pool")?
-            .install(solve),
-        None => solve(),
+            .install(|| solve(Parallelism::Rayon)),
+        None => solve(Parallelism::Rayon),
     }
     .map_err(scenario_error)?;
     let (fields, wells) = cell_fields(&sol);

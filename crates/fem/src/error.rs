@@ -13,8 +13,26 @@ pub enum FemError {
     Meshing(String),
     #[error("gmsh file, line {line}: {message}")]
     Gmsh { line: usize, message: String },
-    #[error("{0}")]
-    Space(String),
+    #[error("cell {cell} is degenerate or clockwise (det J = {det})")]
+    InvertedCell { cell: usize, det: f64 },
+    #[error("dof map has {dof_map} dofs, the space {space}")]
+    DofCount { dof_map: usize, space: usize },
+    #[error("particle {particle}: no boundary edge is tagged hole {hole}")]
+    NoParticleEdges { particle: usize, hole: usize },
+    #[error(
+        "epsilon > 0 needs P2: the element Hessians of P1 vanish, so P1 cannot carry the higher-gradient term"
+    )]
+    HigherGradientNeedsP2,
+    #[error("prescribed particles do not move: their centres cannot be unknowns")]
+    PrescribedCentresFree,
+    #[error("the load has {got} {what} for {particles} particles: give one per particle")]
+    LoadLength {
+        what: &'static str,
+        got: usize,
+        particles: usize,
+    },
+    #[error("sparse Hessian: {0}")]
+    SparseMatrix(String),
     #[error("I/O: {0}")]
     Io(String),
 }

@@ -1,4 +1,5 @@
-//! Vector Lagrange spaces P1 and P2 on a triangle mesh: node numbering, dof maps, fixed dofs.
+//! Vector Lagrange spaces P1 and P2 on a triangle mesh: node numbering and positions, cell
+//! node lists, boundary traces. Which dofs are free is the dof layer's ([`crate::dofs`]).
 //!
 //! Local node numbering of the quadratic triangle (`Tri6`), vertices counter-clockwise, node
 //! 3 + k at the midpoint of local edge k, which joins vertices k and (k + 1) mod 3:
@@ -16,7 +17,6 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::error::FemError;
 use crate::geometry::Point;
 use crate::mesh::{BoundaryTag, Edges, Mesh};
 
@@ -177,82 +177,6 @@ impl Space {
         out.sort_unstable();
         out.dedup();
         out
-    }
-}
-
-/// Where each displacement dof goes: a free unknown or a prescribed value.
-#[derive(Debug, Clone, PartialEq)]
-pub struct DofMap {
-    /// For each dof: `Some(k)` = free unknown k, `None` = fixed.
-    pub free_index: Vec<Option<usize>>,
-    /// Prescribed values of every dof (read only where fixed).
-    pub fixed_values: Vec<f64>,
-    pub n_free: usize,
-}
-
-impl DofMap {
-    /// Every dof free.
-    pub fn all_free(space: &Space) -> Self {
-        let n = space.n_dofs();
-        Self {
-            free_index: (0..n).map(Some).collect(),
-            fixed_values: vec![0.0; n],
-            n_free: n,
-        }
-    }
-
-    /// Fixes both components of every node in `nodes` to `value(node position)`.
-    pub fn fix_nodes(&mut self, space: &Space, nodes: &[usize], value: impl Fn(Point) -> [f64; 2]) {
-        for &n in nodes {
-            let v = value(space.nodes[n]);
-            for c in 0..2 {
-                self.free_index[2 * n + c] = None;
-                self.fixed_values[2 * n + c] = v[c];
-            }
-        }
-        self.renumber();
-    }
-
-    fn renumber(&mut self) {
-        let mut k = 0;
-        for slot in self.free_index.iter_mut() {
-            if slot.is_some() {
-                *slot = Some(k);
-                k += 1;
-            }
-        }
-        self.n_free = k;
-    }
-
-    /// The full displacement vector for free values `x` (length ≥ n_free; extra entries ignored).
-    pub fn expand(&self, x: &[f64]) -> Vec<f64> {
-        self.free_index
-            .iter()
-            .zip(&self.fixed_values)
-            .map(|(f, &v)| f.map_or(v, |k| x[k]))
-            .collect()
-    }
-
-    /// The free values of a full displacement vector.
-    pub fn restrict(&self, u: &[f64]) -> Vec<f64> {
-        let mut x = vec![0.0; self.n_free];
-        for (d, f) in self.free_index.iter().enumerate() {
-            if let Some(k) = f {
-                x[*k] = u[d];
-            }
-        }
-        x
-    }
-
-    pub fn check(&self, space: &Space) -> Result<(), FemError> {
-        if self.free_index.len() != space.n_dofs() {
-            return Err(FemError::Space(format!(
-                "dof map has {} dofs, the space {}",
-                self.free_index.len(),
-                space.n_dofs()
-            )));
-        }
-        Ok(())
     }
 }
 

@@ -3,8 +3,8 @@
 
 use energy::{StrainEnergy, presets};
 use fem::{
-    BoundaryTag, Circle, Degree, DofMap, EnergyFunctional, Geometry, MeshSizing, Outer, Particle,
-    Space, SpringModel, Springs, mesh_geometry,
+    BoundaryTag, Circle, Degree, DofMap, EnergyFunctional, Geometry, Load, MeshSizing, Outer,
+    Parallelism, Particle, ParticleModel, ParticleSet, Space, mesh_geometry,
 };
 use nalgebra::Matrix2;
 
@@ -24,8 +24,8 @@ fn pair_geometry() -> Geometry {
     )
 }
 
-fn springs(model: SpringModel, free: bool) -> Springs {
-    Springs {
+fn particles(model: ParticleModel, free: bool) -> ParticleSet {
+    ParticleSet {
         model,
         k: 10.0,
         particles: vec![
@@ -33,18 +33,23 @@ fn springs(model: SpringModel, free: bool) -> Springs {
                 hole: 0,
                 centre: [-3.0, 0.0],
                 radius: 1.0,
-                contraction: 0.3,
             },
             Particle {
                 hole: 1,
                 centre: [3.0, 0.0],
                 radius: 1.2,
-                contraction: 0.2,
             },
         ],
         free_centres: free,
     }
 }
+
+fn load() -> Load {
+    Load::contraction(vec![0.3, 0.2])
+}
+
+const SPRING_MODELS: [ParticleModel; 2] =
+    [ParticleModel::StiffParticle, ParticleModel::SoftCluster];
 
 /// A smooth, moderate displacement (det F stays well above 0).
 fn wavy(p: [f64; 2]) -> [f64; 2] {
@@ -56,8 +61,17 @@ fn wavy(p: [f64; 2]) -> [f64; 2] {
 
 fn setup(
     degree: Degree,
-    model: SpringModel,
+    model: ParticleModel,
     free: bool,
+) -> (EnergyFunctional<energy::FibreDensity>, Vec<f64>) {
+    setup_with(degree, model, free, &load())
+}
+
+fn setup_with(
+    degree: Degree,
+    model: ParticleModel,
+    free: bool,
+    load: &Load,
 ) -> (EnergyFunctional<energy::FibreDensity>, Vec<f64>) {
     let g = pair_geometry();
     let mesh = mesh_geometry(&g, &MeshSizing::uniform(1.0)).unwrap();
@@ -66,15 +80,13 @@ fn setup(
     dofs.fix_nodes(&space, &space.nodes_on(&mesh, BoundaryTag::Outer), |_| {
         [0.0, 0.0]
     });
-    let f = EnergyFunctional::new(
-        &mesh,
-        &space,
-        &dofs,
-        presets::bistable(),
-        3,
-        Some(springs(model, free)),
-    )
-    .unwrap();
+    let f = EnergyFunctional::builder(&mesh, &space, presets::bistable())
+        .dofs(dofs)
+        .quadrature_degree(3)
+        .particles(particles(model, free), load.clone())
+        .build()
+        .unwrap();
+    let dofs = f.dofs();
     let mut u = vec![0.0; space.n_dofs()];
     for (n, p) in space.nodes.iter().enumerate() {
         let w = wavy(*p);
@@ -97,18 +109,19 @@ fn direction(n: usize, seed: f64) -> Vec<f64> {
 #[test]
 fn gradient_matches_a_directional_difference_of_the_energy() {
     for degree in [Degree::P1, Degree::P2] {
-        for model in [SpringModel::StiffParticle, SpringModel::SoftCluster] {
+        for model in SPRING_MODELS {
             for free in [false, true] {
                 let (f, x) = setup(degree, model, free);
+                let mut ws = f.workspace(Parallelism::Rayon);
                 let n = f.dim();
                 let mut g = vec![0.0; n];
-                f.value_and_gradient(&x, &mut g);
+                f.value_and_gradient(&x, &mut g, &mut ws);
                 let d = direction(n, 0.3);
                 let slope: f64 = g.iter().zip(&d).map(|(a, b)| a * b).sum();
                 let h = 1e-6;
-                let at = |t: f64| {
+                let mut at = |t: f64| {
                     let y: Vec<f64> = x.iter().zip(&d).map(|(a, b)| a + t * b).collect();
-                    f.value_and_gradient(&y, &mut vec![0.0; n])
+                    f.value_and_gradient(&y, &mut vec![0.0; n], &mut ws)
                 };
                 let fd = (at(h) - at(-h)) / (2.0 * h);
                 assert!(
@@ -123,17 +136,18 @@ fn gradient_matches_a_directional_difference_of_the_energy() {
 #[test]
 fn hessian_products_match_differences_of_the_gradient_and_the_sparse_hessian() {
     for degree in [Degree::P1, Degree::P2] {
-        for model in [SpringModel::StiffParticle, SpringModel::SoftCluster] {
+        for model in SPRING_MODELS {
             let (f, x) = setup(degree, model, true);
+            let mut ws = f.workspace(Parallelism::Rayon);
             let n = f.dim();
             let v = direction(n, 1.1);
             let mut hv = vec![0.0; n];
-            f.hessian_vector(&x, &v, &mut hv);
+            f.hessian_vector(&x, &v, &mut hv, &mut ws);
             let h = 1e-6;
-            let grad_at = |t: f64| {
+            let mut grad_at = |t: f64| {
                 let y: Vec<f64> = x.iter().zip(&v).map(|(a, b)| a + t * b).collect();
                 let mut g = vec![0.0; n];
-                f.value_and_gradient(&y, &mut g);
+                f.value_and_gradient(&y, &mut g, &mut ws);
                 g
             };
             let (gp, gm) = (grad_at(h), grad_at(-h));
@@ -177,12 +191,11 @@ fn hessian_products_match_differences_of_the_gradient_and_the_sparse_hessian() {
 #[test]
 fn serial_and_parallel_assembly_agree_bitwise() {
     for degree in [Degree::P1, Degree::P2] {
-        let (mut f, x) = setup(degree, SpringModel::StiffParticle, true);
+        let (f, x) = setup(degree, ParticleModel::StiffParticle, true);
         let n = f.dim();
         let (mut gp, mut gs) = (vec![0.0; n], vec![0.0; n]);
-        let ep = f.value_and_gradient(&x, &mut gp);
-        f.set_parallel(false);
-        let es = f.value_and_gradient(&x, &mut gs);
+        let ep = f.value_and_gradient(&x, &mut gp, &mut f.workspace(Parallelism::Rayon));
+        let es = f.value_and_gradient(&x, &mut gs, &mut f.workspace(Parallelism::Serial));
         assert_eq!(ep.to_bits(), es.to_bits());
         assert!(gp.iter().zip(&gs).all(|(a, b)| a.to_bits() == b.to_bits()));
     }
@@ -214,7 +227,11 @@ fn affine_displacements_pass_the_patch_test() {
         dofs.fix_nodes(&space, &space.nodes_on(&mesh, BoundaryTag::Outer), affine);
         let density = presets::bistable();
         let expected = density.energy(&a) * 6.0;
-        let f = EnergyFunctional::new(&mesh, &space, &dofs, density, 4, None).unwrap();
+        let f = EnergyFunctional::builder(&mesh, &space, density)
+            .dofs(dofs.clone())
+            .quadrature_degree(4)
+            .build()
+            .unwrap();
         let mut u = vec![0.0; space.n_dofs()];
         for (n, p) in space.nodes.iter().enumerate() {
             let v = affine(*p);
@@ -223,7 +240,7 @@ fn affine_displacements_pass_the_patch_test() {
         }
         let x = dofs.restrict(&u);
         let mut grad = vec![0.0; f.dim()];
-        let e = f.value_and_gradient(&x, &mut grad);
+        let e = f.value_and_gradient(&x, &mut grad, &mut f.workspace(Parallelism::Rayon));
         assert!(
             (e - expected).abs() < 1e-12 * expected.abs().max(1.0),
             "{degree:?}: {e} vs {expected}"
@@ -235,12 +252,84 @@ fn affine_displacements_pass_the_patch_test() {
 
 #[test]
 fn an_inverted_state_has_infinite_energy() {
-    let (f, mut x) = setup(Degree::P2, SpringModel::StiffParticle, false);
+    let (f, mut x) = setup(Degree::P2, ParticleModel::StiffParticle, false);
     for v in x.iter_mut().take(40) {
         *v = -50.0;
     }
     assert_eq!(
-        f.value_and_gradient(&x, &mut vec![0.0; f.dim()]),
+        f.value_and_gradient(
+            &x,
+            &mut vec![0.0; f.dim()],
+            &mut f.workspace(Parallelism::Rayon)
+        ),
         f64::INFINITY
     );
+}
+
+/// Energy and gradient at x, bit patterns.
+fn evaluate_bits(f: &EnergyFunctional<energy::FibreDensity>, x: &[f64]) -> Vec<u64> {
+    let mut g = vec![0.0; f.dim()];
+    let e = f.value_and_gradient(x, &mut g, &mut f.workspace(Parallelism::Serial));
+    std::iter::once(e).chain(g).map(f64::to_bits).collect()
+}
+
+#[test]
+fn a_new_load_gives_the_functional_built_with_that_load() {
+    let later = Load::contraction(vec![0.55, -0.1]);
+    for degree in [Degree::P1, Degree::P2] {
+        for model in [
+            ParticleModel::StiffParticle,
+            ParticleModel::SoftCluster,
+            ParticleModel::Prescribed,
+        ] {
+            let free = model != ParticleModel::Prescribed;
+            let (mut f, _) = setup(degree, model, free);
+            let (fresh, x) = setup_with(degree, model, free, &later);
+            f.set_load(&later).unwrap();
+            assert_eq!(
+                f.dofs(),
+                fresh.dofs(),
+                "{degree:?} {model:?}: prescribed values"
+            );
+            assert_eq!(
+                evaluate_bits(&f, &x),
+                evaluate_bits(&fresh, &x),
+                "{degree:?} {model:?}: energy and gradient"
+            );
+        }
+    }
+}
+
+#[test]
+fn held_centres_act_as_the_centre_unknowns_at_those_values() {
+    let held = [[-2.9, 0.05], [3.1, -0.02]];
+    for model in SPRING_MODELS {
+        let (free, x_free) = setup(Degree::P2, model, true);
+        let (mut fixed, x) = setup(Degree::P2, model, false);
+        fixed
+            .set_load(&Load {
+                contraction: load().contraction,
+                centres: Some(held.to_vec()),
+            })
+            .unwrap();
+        assert_eq!(fixed.centres(&x), held.to_vec());
+        let mut ws = free.workspace(Parallelism::Serial);
+        let (mut g_free, mut g_fixed) = (vec![0.0; free.dim()], vec![0.0; fixed.dim()]);
+        let e_free = free.value_and_gradient(&x_free, &mut g_free, &mut ws);
+        let e_fixed = fixed.value_and_gradient(&x, &mut g_fixed, &mut ws);
+        assert_eq!(e_free.to_bits(), e_fixed.to_bits(), "{model:?}");
+        assert_eq!(g_free[..fixed.dim()], g_fixed[..], "{model:?}");
+    }
+}
+
+#[test]
+fn a_load_of_the_wrong_length_or_range_is_refused() {
+    let (mut f, _) = setup(Degree::P1, ParticleModel::StiffParticle, true);
+    let e = f.set_load(&Load::contraction(vec![0.1])).unwrap_err();
+    assert!(
+        e.to_string().contains("1 contraction for 2 particles"),
+        "{e}"
+    );
+    let e = f.set_load(&Load::contraction(vec![0.1, 1.5])).unwrap_err();
+    assert!(e.to_string().contains("particle 1 contraction"), "{e}");
 }

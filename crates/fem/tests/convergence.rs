@@ -5,14 +5,18 @@
 
 #![allow(clippy::needless_range_loop)] // quadrature loops index shape values and components in lockstep
 
+use std::sync::Mutex;
+
 use energy::{InvariantDensity, PolyconvexGuess, StrainEnergy};
 use fem::quadrature::triangle_rule;
 use fem::{
-    BoundaryTag, Degree, DofMap, EnergyFunctional, Geometry, Mesh, MeshSizing, Outer, Space,
-    mesh_geometry,
+    BoundaryTag, Degree, DofMap, EnergyFunctional, Geometry, Mesh, MeshSizing, Outer, Parallelism,
+    Space, Workspace, mesh_geometry,
 };
 use nalgebra::Matrix2;
-use optim::{LinearOperator, Objective, Stopping, TerminationReason, TrustRegionNewtonCg};
+use optim::{
+    LinearOperator, Minimizer, Objective, Stopping, TerminationReason, TrustRegionNewtonCg,
+};
 
 fn exact(p: [f64; 2]) -> [f64; 2] {
     [
@@ -48,16 +52,15 @@ fn body_force(p: [f64; 2]) -> [f64; 2] {
 struct Loaded<'a> {
     f: &'a EnergyFunctional<InvariantDensity<PolyconvexGuess>>,
     load: Vec<f64>,
+    ws: Mutex<Workspace>,
 }
 
-struct Hess<'a>(
-    &'a EnergyFunctional<InvariantDensity<PolyconvexGuess>>,
-    Vec<f64>,
-);
+struct Hess<'a>(&'a Loaded<'a>, Vec<f64>);
 
 impl LinearOperator for Hess<'_> {
     fn apply(&self, v: &[f64], out: &mut [f64]) {
-        self.0.hessian_vector(&self.1, v, out);
+        let mut ws = self.0.ws.lock().unwrap();
+        self.0.f.hessian_vector(&self.1, v, out, &mut ws);
     }
 }
 
@@ -66,14 +69,16 @@ impl Objective for Loaded<'_> {
         self.f.dim()
     }
     fn value_and_gradient(&self, x: &[f64], g: &mut [f64]) -> f64 {
-        let e = self.f.value_and_gradient(x, g);
+        let e = self
+            .f
+            .value_and_gradient(x, g, &mut self.ws.lock().unwrap());
         for (gi, li) in g.iter_mut().zip(&self.load) {
             *gi -= li;
         }
         e - x.iter().zip(&self.load).map(|(a, b)| a * b).sum::<f64>()
     }
     fn hessian(&self, x: &[f64]) -> Option<Box<dyn LinearOperator + '_>> {
-        Some(Box::new(Hess(self.f, x.to_vec())))
+        Some(Box::new(Hess(self, x.to_vec())))
     }
 }
 
@@ -82,15 +87,11 @@ fn solve_and_measure(mesh: &Mesh, degree: Degree, quadrature: usize) -> (f64, f6
     let space = Space::new(mesh, degree);
     let mut dofs = DofMap::all_free(&space);
     dofs.fix_nodes(&space, &space.nodes_on(mesh, BoundaryTag::Outer), exact);
-    let f = EnergyFunctional::new(
-        mesh,
-        &space,
-        &dofs,
-        InvariantDensity(PolyconvexGuess),
-        quadrature,
-        None,
-    )
-    .unwrap();
+    let f = EnergyFunctional::builder(mesh, &space, InvariantDensity(PolyconvexGuess))
+        .dofs(dofs.clone())
+        .quadrature_degree(quadrature)
+        .build()
+        .unwrap();
     let npc = degree.nodes_per_cell();
     let rule = triangle_rule(8);
     // Load vector ∫ b·φ over the free dofs.
@@ -116,7 +117,11 @@ fn solve_and_measure(mesh: &Mesh, degree: Degree, quadrature: usize) -> (f64, f6
             }
         }
     }
-    let obj = Loaded { f: &f, load };
+    let obj = Loaded {
+        f: &f,
+        load,
+        ws: Mutex::new(f.workspace(Parallelism::Rayon)),
+    };
     let stop = Stopping {
         gradient_tolerance: 1e-12,
         max_iterations: 100,

@@ -1,6 +1,8 @@
 //! The interior-penalty higher-gradient term G_ε.
 
-use fem::{Degree, DofMap, EnergyFunctional, Geometry, MeshSizing, Outer, Space, mesh_geometry};
+use fem::{
+    Degree, EnergyFunctional, Geometry, MeshSizing, Outer, Parallelism, Space, mesh_geometry,
+};
 
 fn rectangle() -> (fem::Mesh, Geometry) {
     let g = Geometry {
@@ -20,10 +22,9 @@ fn functional(
     eps: f64,
     alpha: f64,
 ) -> EnergyFunctional<energy::FibreDensity> {
-    let dofs = DofMap::all_free(space);
-    EnergyFunctional::new(mesh, space, &dofs, energy::presets::bistable(), 2, None)
-        .unwrap()
-        .with_higher_gradient(mesh, space, &dofs, eps, alpha)
+    EnergyFunctional::builder(mesh, space, energy::presets::bistable())
+        .higher_gradient(eps, alpha)
+        .build()
         .unwrap()
 }
 
@@ -35,10 +36,9 @@ fn interpolate(space: &Space, f: impl Fn([f64; 2]) -> [f64; 2]) -> Vec<f64> {
 fn p1_is_refused_and_epsilon_zero_builds_nothing() {
     let (mesh, _) = rectangle();
     let p1 = Space::new(&mesh, Degree::P1);
-    let dofs = DofMap::all_free(&p1);
-    let f = EnergyFunctional::new(&mesh, &p1, &dofs, energy::presets::bistable(), 2, None).unwrap();
-    let e = f
-        .with_higher_gradient(&mesh, &p1, &dofs, 0.1, 24.0)
+    let e = EnergyFunctional::builder(&mesh, &p1, energy::presets::bistable())
+        .higher_gradient(0.1, 24.0)
+        .build()
         .err()
         .unwrap();
     assert!(e.to_string().contains("needs P2"), "{e}");
@@ -83,11 +83,12 @@ fn gradient_and_hessian_of_the_term_match_finite_differences() {
     let n = f.dim();
     let x: Vec<f64> = (0..n).map(|i| 0.01 * (i as f64 * 0.7).sin()).collect();
     let d: Vec<f64> = (0..n).map(|i| 0.01 * (i as f64 * 1.3).cos()).collect();
+    let mut ws = f.workspace(Parallelism::Rayon);
     let mut g = vec![0.0; n];
-    f.value_and_gradient(&x, &mut g);
-    let at = |t: f64| {
+    f.value_and_gradient(&x, &mut g, &mut ws);
+    let mut at = |t: f64| {
         let y: Vec<f64> = x.iter().zip(&d).map(|(a, b)| a + t * b).collect();
-        f.value_and_gradient(&y, &mut vec![0.0; n])
+        f.value_and_gradient(&y, &mut vec![0.0; n], &mut ws)
     };
     let h = 1e-6;
     let fd = (at(h) - at(-h)) / (2.0 * h);
@@ -97,7 +98,7 @@ fn gradient_and_hessian_of_the_term_match_finite_differences() {
         "{fd} vs {slope}"
     );
     let mut hv = vec![0.0; n];
-    f.hessian_vector(&x, &d, &mut hv);
+    f.hessian_vector(&x, &d, &mut hv, &mut f.workspace(Parallelism::Rayon));
     let mut hv2 = vec![0.0; n];
     for (i, j, a) in f.hessian_triplets(&x) {
         hv2[i] += a * d[j];
@@ -116,16 +117,17 @@ fn the_penalty_makes_the_form_coercive_and_charges_kinks() {
     let space = Space::new(&mesh, Degree::P2);
     let zero = vec![0.0; space.n_dofs()];
     let with = functional(&mesh, &space, 1.0, 24.0);
+    let mut ws = with.workspace(Parallelism::Rayon);
     // G_ε(u) = ½ uᵀ(ε²K)u ≥ 0 for many rough fields.
     for seed in 0..20 {
         let u: Vec<f64> = (0..space.n_dofs())
             .map(|i| ((i * 7919 + seed * 104729) % 1000) as f64 / 1000.0 - 0.5)
             .collect();
         let mut ku = vec![0.0; u.len()];
-        with.hessian_vector(&zero, &u, &mut ku);
+        with.hessian_vector(&zero, &u, &mut ku, &mut ws);
         let bulk_free = functional(&mesh, &space, 0.0, 24.0);
         let mut bu = vec![0.0; u.len()];
-        bulk_free.hessian_vector(&zero, &u, &mut bu);
+        bulk_free.hessian_vector(&zero, &u, &mut bu, &mut ws);
         let g: f64 = u
             .iter()
             .zip(ku.iter().zip(&bu))

@@ -1,7 +1,7 @@
 //! HDF5/XDMF output read back.
 
 use fem::io::{CellFields, read_fields, write_fields};
-use fem::{Circle, Degree, DofMap, EnergyFunctional, Geometry, MeshSizing, Space, mesh_geometry};
+use fem::{Circle, Degree, EnergyFunctional, Geometry, MeshSizing, Space, mesh_geometry};
 
 #[test]
 fn fields_round_trip_through_hdf5_and_the_xdmf_names_them() {
@@ -20,8 +20,8 @@ fn fields_round_trip_through_hdf5_and_the_xdmf_names_them() {
         let u: Vec<f64> = (0..space.n_dofs())
             .map(|i| 0.01 * (i as f64).sin())
             .collect();
-        let dofs = DofMap::all_free(&space);
-        let f = EnergyFunctional::new(&mesh, &space, &dofs, energy::presets::monostable(), 2, None)
+        let f = EnergyFunctional::builder(&mesh, &space, energy::presets::monostable())
+            .build()
             .unwrap();
         let fields = CellFields::from_gradients(
             &f.cell_deformation_gradients(&u),

@@ -10,7 +10,7 @@ mod common;
 use std::time::Instant;
 
 use common::{TwoWellChain, compared_methods, reference_stiffness};
-use optim::{Preconditioner, Stopping};
+use optim::{Minimizer, Preconditioner, Stopping};
 
 fn main() {
     let methods = compared_methods();

@@ -1,10 +1,11 @@
 //! Limited-memory BFGS.
 
-use crate::control::{Minimum, Observer, Progress, Stopping, TerminationReason};
+use crate::control::{Minimum, TerminationReason};
 use crate::error::{OptimError, check};
 use crate::linesearch::{LineSearch, MoreThuente};
-use crate::objective::{Objective, Preconditioner};
-use crate::stepper::{LineStepper, start};
+use crate::minimizer::{Minimizer, Run};
+use crate::objective::Preconditioner;
+use crate::stepper::LineStepper;
 use crate::vecops::{axpy, dot, norm_inf, norm2};
 
 /// L-BFGS with `memory` pairs, the two-loop recursion and H₀ = γ M⁻¹,
@@ -48,22 +49,14 @@ impl Lbfgs {
         }
     }
 
-    pub fn minimize(
-        &self,
-        obj: &dyn Objective,
-        x0: Vec<f64>,
-        stopping: &Stopping,
-        preconditioner: Option<&dyn Preconditioner>,
-        observers: &mut [&mut dyn Observer],
-    ) -> Result<Minimum, OptimError> {
-        check("memory", self.memory as f64, self.memory >= 1, ">= 1")?;
-        self.line_search.validate()?;
-        let mut progress = Progress::new(stopping, observers);
-        let mut it = start(obj, x0, &mut progress)?;
+    fn run(&self, run: Run<'_, '_, '_>) -> Result<Minimum, OptimError> {
+        let Run {
+            obj,
+            m: preconditioner,
+            mut it,
+            mut progress,
+        } = run;
         let n = it.x.len();
-        if let Some(r) = progress.check_point(&it.g) {
-            return Ok(progress.finish(it.x, it.f, it.g, r));
-        }
         let m = self.memory;
         let mut pairs = Pairs {
             s: vec![vec![0.0; n]; m],
@@ -147,7 +140,7 @@ impl Lbfgs {
         &self,
         pairs: &Pairs,
         g: &[f64],
-        preconditioner: Option<&dyn Preconditioner>,
+        preconditioner: &dyn Preconditioner,
         alpha: &mut [f64],
         d: &mut [f64],
     ) {
@@ -158,21 +151,13 @@ impl Lbfgs {
             alpha[k] = pairs.rho[k] * dot(&pairs.s[k], &q);
             axpy(-alpha[k], &pairs.y[k], &mut q);
         }
-        match preconditioner {
-            Some(p) => p.apply(&q, d),
-            None => d.copy_from_slice(&q),
-        }
+        preconditioner.apply(&q, d);
         if pairs.len > 0 {
             let k = pairs.newest;
             let y = &pairs.y[k];
-            let yhy = match preconditioner {
-                Some(p) => {
-                    let mut hy = vec![0.0; y.len()];
-                    p.apply(y, &mut hy);
-                    dot(y, &hy)
-                }
-                None => dot(y, y),
-            };
+            let mut hy = vec![0.0; y.len()];
+            preconditioner.apply(y, &mut hy);
+            let yhy = dot(y, &hy);
             let gamma = 1.0 / (pairs.rho[k] * yhy);
             for v in d.iter_mut() {
                 *v *= gamma;
@@ -186,5 +171,16 @@ impl Lbfgs {
         for v in d.iter_mut() {
             *v = -*v;
         }
+    }
+}
+
+impl Minimizer for Lbfgs {
+    fn validate(&self) -> Result<(), OptimError> {
+        check("memory", self.memory as f64, self.memory >= 1, ">= 1")?;
+        self.line_search.validate()
+    }
+
+    fn iterate(&self, run: Run<'_, '_, '_>) -> Result<Minimum, OptimError> {
+        self.run(run)
     }
 }

@@ -2,6 +2,9 @@
 //! use: nonlinear CG (PR+, Hager–Zhang and other β rules, preconditioned), L-BFGS, and
 //! trust-region Newton–CG with Steihaug–Toint handling of negative curvature.
 //!
+//! Every method is a [`Minimizer`]: one `minimize(objective, x0, stopping, preconditioner,
+//! observers)`; [`Method`] picks one at run time.
+//!
 //! Sees vectors, never meshes: a problem is an [`Objective`] with a fused value and gradient,
 //! optionally a Hessian operator and a [`Preconditioner`]. +∞ is a legal value (an inverted
 //! element): line searches and trust regions shorten the step. Every accepted point keeps the
@@ -66,6 +69,7 @@ mod control;
 mod error;
 mod lbfgs;
 mod linesearch;
+mod minimizer;
 mod ncg;
 mod objective;
 mod precond;
@@ -79,6 +83,7 @@ pub use lbfgs::Lbfgs;
 pub use linesearch::{
     Backtracking, HagerZhang, LinePoint, LineSearch, LineSearchOutcome, MoreThuente,
 };
+pub use minimizer::{Minimizer, Run};
 pub use ncg::{BetaRule, NonlinearCg};
 pub use objective::{IdentityPreconditioner, LinearOperator, Objective, Preconditioner};
 pub use precond::{DiagonalPreconditioner, SparseCholeskyPreconditioner};
@@ -109,23 +114,25 @@ impl Method {
         }
     }
 
-    /// Whether the method calls [`Objective::hessian`].
-    pub fn uses_hessian(&self) -> bool {
-        matches!(self, Method::TrustRegion(_))
+    fn inner(&self) -> &dyn Minimizer {
+        match self {
+            Method::NonlinearCg(m) => m,
+            Method::Lbfgs(m) => m,
+            Method::TrustRegion(m) => m,
+        }
+    }
+}
+
+impl Minimizer for Method {
+    fn validate(&self) -> Result<(), OptimError> {
+        self.inner().validate()
     }
 
-    pub fn minimize(
-        &self,
-        obj: &dyn Objective,
-        x0: Vec<f64>,
-        stopping: &Stopping,
-        preconditioner: Option<&dyn Preconditioner>,
-        observers: &mut [&mut dyn Observer],
-    ) -> Result<Minimum, OptimError> {
-        match self {
-            Method::NonlinearCg(m) => m.minimize(obj, x0, stopping, preconditioner, observers),
-            Method::Lbfgs(m) => m.minimize(obj, x0, stopping, preconditioner, observers),
-            Method::TrustRegion(m) => m.minimize(obj, x0, stopping, preconditioner, observers),
-        }
+    fn uses_hessian(&self) -> bool {
+        self.inner().uses_hessian()
+    }
+
+    fn iterate(&self, run: Run<'_, '_, '_>) -> Result<Minimum, OptimError> {
+        self.inner().iterate(run)
     }
 }

@@ -1,10 +1,10 @@
 //! Nonlinear conjugate gradients, optionally preconditioned.
 
-use crate::control::{Minimum, Observer, Progress, Stopping, TerminationReason};
+use crate::control::{Minimum, TerminationReason};
 use crate::error::OptimError;
 use crate::linesearch::{HagerZhang, LineSearch, MoreThuente};
-use crate::objective::{IdentityPreconditioner, Objective, Preconditioner};
-use crate::stepper::{LineStepper, start};
+use crate::minimizer::{Minimizer, Run};
+use crate::stepper::LineStepper;
 use crate::vecops::{dot, norm_inf, norm2};
 
 /// The β of d_{k+1} = −z_{k+1} + β_k d_k, with z = M⁻¹ g and y = g_{k+1} − g_k.
@@ -56,22 +56,14 @@ impl NonlinearCg {
         }
     }
 
-    pub fn minimize(
-        &self,
-        obj: &dyn Objective,
-        x0: Vec<f64>,
-        stopping: &Stopping,
-        preconditioner: Option<&dyn Preconditioner>,
-        observers: &mut [&mut dyn Observer],
-    ) -> Result<Minimum, OptimError> {
-        self.line_search.validate()?;
-        let m: &dyn Preconditioner = preconditioner.unwrap_or(&IdentityPreconditioner);
-        let mut progress = Progress::new(stopping, observers);
-        let mut it = start(obj, x0, &mut progress)?;
+    fn run(&self, run: Run<'_, '_, '_>) -> Result<Minimum, OptimError> {
+        let Run {
+            obj,
+            m,
+            mut it,
+            mut progress,
+        } = run;
         let n = it.x.len();
-        if let Some(r) = progress.check_point(&it.g) {
-            return Ok(progress.finish(it.x, it.f, it.g, r));
-        }
         let mut z = vec![0.0; n];
         m.apply(&it.g, &mut z);
         let mut d: Vec<f64> = z.iter().map(|v| -v).collect();
@@ -193,5 +185,15 @@ impl NonlinearCg {
                 beta.max(eta)
             }
         }
+    }
+}
+
+impl Minimizer for NonlinearCg {
+    fn validate(&self) -> Result<(), OptimError> {
+        self.line_search.validate()
+    }
+
+    fn iterate(&self, run: Run<'_, '_, '_>) -> Result<Minimum, OptimError> {
+        self.run(run)
     }
 }

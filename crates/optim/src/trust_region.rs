@@ -1,9 +1,9 @@
 //! Trust-region Newton with a truncated (Steihaug–Toint) conjugate-gradient inner solve.
 
-use crate::control::{Minimum, Observer, Progress, Stopping, TerminationReason};
+use crate::control::{Minimum, TerminationReason};
 use crate::error::{OptimError, check};
-use crate::objective::{IdentityPreconditioner, LinearOperator, Objective, Preconditioner};
-use crate::stepper::start;
+use crate::minimizer::{Minimizer, Run};
+use crate::objective::{LinearOperator, Preconditioner};
 use crate::vecops::{axpy, dot, norm_inf, norm2, offset};
 
 /// Trust-region Newton–CG. The model m(p) = g·p + ½ p·Hp is minimised over ‖p‖_M ≤ Δ by
@@ -45,33 +45,14 @@ struct ModelStep {
 }
 
 impl TrustRegionNewtonCg {
-    pub fn minimize(
-        &self,
-        obj: &dyn Objective,
-        x0: Vec<f64>,
-        stopping: &Stopping,
-        preconditioner: Option<&dyn Preconditioner>,
-        observers: &mut [&mut dyn Observer],
-    ) -> Result<Minimum, OptimError> {
-        check(
-            "initial_radius",
-            self.initial_radius,
-            self.initial_radius > 0.0 && self.initial_radius <= self.max_radius,
-            "0 < initial_radius <= max_radius",
-        )?;
-        check(
-            "eta",
-            self.eta,
-            self.eta >= 0.0 && self.eta < 0.25,
-            "0 <= eta < 0.25",
-        )?;
-        let m: &dyn Preconditioner = preconditioner.unwrap_or(&IdentityPreconditioner);
-        let mut progress = Progress::new(stopping, observers);
-        let mut it = start(obj, x0, &mut progress)?;
+    fn run(&self, run: Run<'_, '_, '_>) -> Result<Minimum, OptimError> {
+        let Run {
+            obj,
+            m,
+            mut it,
+            mut progress,
+        } = run;
         let n = it.x.len();
-        if let Some(r) = progress.check_point(&it.g) {
-            return Ok(progress.finish(it.x, it.f, it.g, r));
-        }
         let mut radius = self.initial_radius;
         let mut p = vec![0.0; n];
         let mut trial_x = vec![0.0; n];
@@ -228,5 +209,30 @@ impl CgWork {
             d: vec![0.0; n],
             hd: vec![0.0; n],
         }
+    }
+}
+
+impl Minimizer for TrustRegionNewtonCg {
+    fn validate(&self) -> Result<(), OptimError> {
+        check(
+            "initial_radius",
+            self.initial_radius,
+            self.initial_radius > 0.0 && self.initial_radius <= self.max_radius,
+            "0 < initial_radius <= max_radius",
+        )?;
+        check(
+            "eta",
+            self.eta,
+            self.eta >= 0.0 && self.eta < 0.25,
+            "0 <= eta < 0.25",
+        )
+    }
+
+    fn uses_hessian(&self) -> bool {
+        true
+    }
+
+    fn iterate(&self, run: Run<'_, '_, '_>) -> Result<Minimum, OptimError> {
+        self.run(run)
     }
 }

@@ -6,24 +6,13 @@ use std::ops::ControlFlow;
 
 use common::{Barrier, Quadratic, Rosenbrock, TwoWellChain};
 use optim::{
-    BetaRule, History, IterationState, Lbfgs, LineSearch, Method, MoreThuente, NonlinearCg,
-    Objective, Observer, OptimError, SparseCholeskyPreconditioner, Stopping, TerminationReason,
-    TrustRegionNewtonCg,
+    BetaRule, History, IterationState, Lbfgs, LineSearch, Method, Minimizer, MoreThuente,
+    NonlinearCg, Objective, Observer, OptimError, SparseCholeskyPreconditioner, Stopping,
+    TerminationReason, TrustRegionNewtonCg,
 };
 
 fn methods() -> Vec<(&'static str, Method)> {
-    let mut v = vec![
-        (
-            "PR+ CG",
-            Method::NonlinearCg(NonlinearCg::polak_ribiere_plus()),
-        ),
-        ("HZ CG", Method::NonlinearCg(NonlinearCg::hager_zhang())),
-        ("L-BFGS m=10", Method::Lbfgs(Lbfgs::default())),
-        (
-            "TR Newton-CG",
-            Method::TrustRegion(TrustRegionNewtonCg::default()),
-        ),
-    ];
+    let mut v = common::standard_methods();
     for beta in [
         BetaRule::FletcherReeves,
         BetaRule::HestenesStiefel,

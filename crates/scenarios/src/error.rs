@@ -1,4 +1,10 @@
-/// Errors of a scenario: bad input (parse, validation) or a failed run.
+//! Errors of a scenario: bad input (parse, validation, a geometry that cannot be meshed) or a
+//! failed run, each with the error that caused it as its source.
+
+use energy::EnergyError;
+use fem::FemError;
+use optim::OptimError;
+
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ScenarioError {
     #[error("scenario file: {0}")]
@@ -13,13 +19,57 @@ pub enum ScenarioError {
     },
     #[error("unknown scenario '{0}': see `cli scenarios` for the list")]
     UnknownPreset(String),
-    #[error("run failed: {0}")]
-    Failed(String),
+    /// `[geometry]` fails validation.
+    #[error(transparent)]
+    Geometry(FemError),
+    /// `[material]` gives no valid density.
+    #[error("material")]
+    Material(#[source] EnergyError),
+    /// The geometry is valid but cannot be meshed at the sizes asked.
+    #[error("mesh")]
+    Mesh(#[source] FemError),
+    /// The mesh is not one the energy can be built on (an inverted cell, a particle without
+    /// boundary edges).
+    #[error("building the energy functional")]
+    Discretisation(#[source] FemError),
+    #[error("reference-stiffness preconditioner")]
+    Preconditioner(#[source] OptimError),
+    #[error("polyconvex initial guess")]
+    InitialGuess(#[source] OptimError),
+    #[error("load step {step}")]
+    Solve {
+        step: usize,
+        #[source]
+        source: OptimError,
+    },
+    #[error("load step {step}: the energy is not finite")]
+    NotFinite { step: usize },
 }
 
 impl ScenarioError {
     /// Whether the error is the user's input (exit code 2) rather than a failed run (1).
     pub fn is_input(&self) -> bool {
-        !matches!(self, ScenarioError::Failed(_))
+        matches!(
+            self,
+            ScenarioError::Parse(_)
+                | ScenarioError::Invalid(_)
+                | ScenarioError::OutOfRange { .. }
+                | ScenarioError::UnknownPreset(_)
+                | ScenarioError::Geometry(_)
+                | ScenarioError::Material(_)
+                | ScenarioError::Mesh(_)
+        )
+    }
+
+    /// The message with every source, joined by ": " (what `{:#}` prints through anyhow).
+    pub fn chain(&self) -> String {
+        let mut text = self.to_string();
+        let mut source = std::error::Error::source(self);
+        while let Some(s) = source {
+            text.push_str(": ");
+            text.push_str(&s.to_string());
+            source = s.source();
+        }
+        text
     }
 }

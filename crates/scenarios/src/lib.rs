@@ -1,22 +1,29 @@
 //! The paper's cases as data (tether pair, reference pair, ...), the quasi-static solve of a
 //! scenario, and the analysis of its solution (MODEL.md §6–7).
 //!
-//! A [`Scenario`] is plain data read from TOML and validated field by field; [`solve`] meshes
-//! it, builds only the energy terms it needs (no centre unknowns when centres are fixed, no
-//! Hessian for a gradient-only method), steps the contraction quasi-statically and returns a
-//! [`Solution`]; [`analyse`] turns that into the numbers of MODEL.md §7.
+//! A [`Scenario`] is plain data read from TOML and validated field by field; [`solve`] runs
+//! the named stages of `solve.rs` — [`mesh`], the space, [`functional`] (only the energy terms
+//! the scene needs: no centre unknowns when centres are fixed, no G_ε when ε = 0),
+//! [`initial_guess`], [`preconditioner`], [`load_steps`] (the load changed in place between
+//! steps) — and returns a [`Solution`]; [`analyse`] turns that into the numbers of MODEL.md §7.
 
 mod analysis;
 mod error;
+mod objective;
 mod presets;
 mod scenario;
 mod solve;
 
 pub use analysis::{Analysis, analyse, analyse_fields, cell_fields, densified_threshold};
 pub use error::ScenarioError;
+/// The particle model of a scenario is the one of `fem` (one home for particles).
+pub use fem::ParticleModel;
 pub use presets::{PRESETS, preset, reference_pair, tether_pair};
 pub use scenario::{
-    Discretisation, Loading, Material, MethodName, OuterBoundary, ParticleModel, Particles,
-    PreconditionerName, Scenario, Solver,
+    Discretisation, Loading, Material, MethodName, OuterBoundary, Particles, PreconditionerName,
+    Scenario, Solver,
 };
-pub use solve::{Event, HistoryRow, Solution, StepRecord, solve};
+pub use solve::{
+    Event, HistoryRow, InitialGuess, LoadSteps, Solution, StepRecord, functional, initial_guess,
+    load_at, load_factors, load_steps, mesh, outer_dofs, particle_set, preconditioner, solve,
+};

@@ -1,11 +1,11 @@
 //! The paper's cases as ready-made scenarios (MODEL.md §6).
 
 use energy::Preset;
-use fem::{Circle, Geometry, LocalSize, MeshSizing};
+use fem::{Circle, Geometry, LocalSize, MeshSizing, ParticleModel};
 
 use crate::error::ScenarioError;
 use crate::scenario::{
-    Discretisation, Loading, Material, OuterBoundary, ParticleModel, Particles, Scenario, Solver,
+    Discretisation, Loading, Material, OuterBoundary, Particles, Scenario, Solver,
 };
 
 /// (name, one-line description) of every preset.

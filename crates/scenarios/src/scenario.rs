@@ -2,7 +2,7 @@
 //! and solver, read from TOML and validated field by field.
 
 use energy::{FibreParameters, Preset};
-use fem::{Degree, Geometry, MeshSizing};
+use fem::{Degree, Geometry, MeshSizing, ParticleModel};
 use serde::{Deserialize, Serialize};
 
 use crate::error::ScenarioError;
@@ -82,17 +82,6 @@ impl Material {
             penalty_b: self.penalty_b.unwrap_or(p.penalty_b),
         }
     }
-}
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum ParticleModel {
-    /// Eq. 5.5, active PNIPAAm particles (k = 10 in the paper).
-    StiffParticle,
-    /// Eq. 2.5, cell clusters and acini (k = 1).
-    SoftCluster,
-    /// Radial displacement −u0 (x − z̄)/R imposed on Γ_i; centres fixed.
-    Prescribed,
 }
 
 /// The particles are the holes of the geometry, in order.
@@ -221,9 +210,7 @@ impl Scenario {
         if self.name.trim().is_empty() {
             return Err(ScenarioError::Invalid("name must not be empty".into()));
         }
-        self.geometry
-            .validate()
-            .map_err(|e| ScenarioError::Invalid(e.to_string()))?;
+        self.geometry.validate().map_err(ScenarioError::Geometry)?;
         range("mesh.h", self.mesh.h, self.mesh.h > 0.0, "> 0")?;
         let q = self.discretisation.quadrature_degree as f64;
         range(
@@ -233,8 +220,7 @@ impl Scenario {
             "1 to 10",
         )?;
         let p = self.material.parameters();
-        energy::presets::fibre_density(&p)
-            .map_err(|e| ScenarioError::Invalid(format!("material: {e}")))?;
+        energy::presets::fibre_density(&p).map_err(ScenarioError::Material)?;
         let n = self.geometry.holes.len();
         if n == 0 {
             return Err(ScenarioError::Invalid(
@@ -274,7 +260,7 @@ impl Scenario {
         }
         range("epsilon", self.epsilon, self.epsilon >= 0.0, ">= 0")?;
         range("dg_alpha", self.dg_alpha, self.dg_alpha > 0.0, "> 0")?;
-        if self.epsilon > 0.0 && self.discretisation.degree != Degree::P2 {
+        if fem::check_higher_gradient(self.discretisation.degree, self.epsilon).is_err() {
             return Err(ScenarioError::Invalid(
                 "epsilon > 0 needs discretisation.degree = \"p2\": P1 cannot carry the higher-gradient term".into(),
             ));

@@ -1,5 +1,6 @@
 //! Scenarios as data, their validation, and the physics the paper reports for a pair.
 
+use fem::Parallelism;
 use scenarios::{Scenario, ScenarioError, analyse, preset, solve, tether_pair};
 
 /// The tether pair on a mesh 2.5 times coarser, in two load steps: seconds, same physics.
@@ -12,7 +13,7 @@ fn coarse_pair() -> Scenario {
 
 #[test]
 fn tether_forms_between_two_contracting_particles() {
-    let sol = solve(&coarse_pair(), &mut |_| {}).unwrap();
+    let sol = solve(&coarse_pair(), Parallelism::Rayon, &mut |_| {}).unwrap();
     assert!(sol.steps.iter().all(|s| s.converged), "{:?}", sol.steps);
     let a = analyse(&sol);
     assert!(a.tether, "{a:?}");
@@ -34,7 +35,7 @@ fn tether_forms_between_two_contracting_particles() {
 fn no_tether_forms_at_small_contraction() {
     let mut s = coarse_pair();
     s.set_contraction_percent(5.0);
-    let a = analyse(&solve(&s, &mut |_| {}).unwrap());
+    let a = analyse(&solve(&s, Parallelism::Rayon, &mut |_| {}).unwrap());
     assert!(!a.tether && a.densified_area_fraction == 0.0, "{a:?}");
     assert!(a.max_density_ratio < 1.2);
 }
@@ -120,7 +121,7 @@ fn p2_with_the_higher_gradient_term_runs_and_reports_its_energy() {
     s.epsilon = 0.05;
     s.loading.steps = 1;
     s.set_contraction_percent(20.0);
-    let sol = solve(&s, &mut |_| {}).unwrap();
+    let sol = solve(&s, Parallelism::Rayon, &mut |_| {}).unwrap();
     assert!(sol.steps[0].converged, "{:?}", sol.steps);
     let a = analyse(&sol);
     assert!(
@@ -141,7 +142,7 @@ fn a_reversed_loading_returns_to_zero_contraction() {
         steps: 2,
         reverse: true,
     };
-    let sol = solve(&s, &mut |_| {}).unwrap();
+    let sol = solve(&s, Parallelism::Rayon, &mut |_| {}).unwrap();
     let c: Vec<f64> = sol.steps.iter().map(|r| r.contraction_percent).collect();
     assert_eq!(c.len(), 4);
     assert!(c[1] > c[0] && c[2] < c[1] && c[3] == 0.0, "{c:?}");
@@ -160,7 +161,7 @@ fn coarse(name: &str) -> Scenario {
 /// Fig. 4c: a contracting particle grows radial hair-like bands, breaking radial symmetry.
 #[test]
 fn a_contracting_particle_grows_radial_bands() {
-    let a = analyse(&solve(&coarse("single-particle"), &mut |_| {}).unwrap());
+    let a = analyse(&solve(&coarse("single-particle"), Parallelism::Rayon, &mut |_| {}).unwrap());
     assert!(a.radial_bands[0] >= 8, "{:?}", a.radial_bands);
     assert!(a.ring_coverage[0] < 0.8, "{:?}", a.ring_coverage);
     assert!(a.max_density_ratio > 4.0);
@@ -170,7 +171,14 @@ fn a_contracting_particle_grows_radial_bands() {
 /// symmetry kept.
 #[test]
 fn an_expanding_particle_is_enveloped_by_a_densified_ring() {
-    let a = analyse(&solve(&coarse("expanding-particle"), &mut |_| {}).unwrap());
+    let a = analyse(
+        &solve(
+            &coarse("expanding-particle"),
+            Parallelism::Rayon,
+            &mut |_| {},
+        )
+        .unwrap(),
+    );
     assert!(a.ring_coverage[0] > 0.95, "{:?}", a.ring_coverage);
     assert_eq!(a.radial_bands[0], 1, "one closed ring, not separate bands");
 }

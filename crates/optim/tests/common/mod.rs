@@ -229,10 +229,9 @@ pub fn reference_stiffness(chain: &TwoWellChain) -> SparseCholeskyPreconditioner
     SparseCholeskyPreconditioner::new(n, &t).unwrap()
 }
 
-/// The methods the comparison and the bench run: (name, method, with the reference-stiffness
-/// preconditioner).
-pub fn compared_methods() -> Vec<(&'static str, Method, bool)> {
-    let base = [
+/// The four methods with their default settings, by name.
+pub fn standard_methods() -> Vec<(&'static str, Method)> {
+    vec![
         (
             "PR+ CG",
             Method::NonlinearCg(NonlinearCg::polak_ribiere_plus()),
@@ -243,7 +242,13 @@ pub fn compared_methods() -> Vec<(&'static str, Method, bool)> {
             "TR Newton-CG",
             Method::TrustRegion(TrustRegionNewtonCg::default()),
         ),
-    ];
+    ]
+}
+
+/// The methods the comparison and the bench run: (name, method, with the reference-stiffness
+/// preconditioner).
+pub fn compared_methods() -> Vec<(&'static str, Method, bool)> {
+    let base = standard_methods();
     let names = [
         "PR+ CG + Cholesky",
         "HZ CG + Cholesky",

@@ -8,10 +8,111 @@
 //! quadratic form ½ ε² Σ_i u_iᵀ K u_i acting on each displacement component alike. K is
 //! assembled once from the interior-edge list; evaluations are then one sparse product.
 
+use crate::dofs::{DofMap, DofRef};
+use crate::error::{FemError, positive};
 use crate::geometry::Point;
 use crate::mesh::Mesh;
 use crate::quadrature::line_rule;
 use crate::space::{Degree, Space};
+
+use super::cells::CellGeometry;
+
+/// Whether a space of this degree can carry G_ε with this ε: ε ≥ 0 always; ε > 0 only on P2.
+/// The one place the rule lives (scenario validation asks it too).
+pub fn check_higher_gradient(degree: Degree, epsilon: f64) -> Result<(), FemError> {
+    if !(epsilon >= 0.0 && epsilon.is_finite()) {
+        return Err(FemError::OutOfRange {
+            field: "epsilon".into(),
+            value: epsilon,
+            allowed: ">= 0",
+        });
+    }
+    if epsilon > 0.0 && degree != Degree::P2 {
+        return Err(FemError::HigherGradientNeedsP2);
+    }
+    Ok(())
+}
+
+/// G_ε as ½ ε² Σ_i u_iᵀ K u_i with K in CSR over space nodes.
+pub(crate) struct HigherGradient {
+    epsilon2: f64,
+    row_start: Vec<usize>,
+    cols: Vec<u32>,
+    vals: Vec<f64>,
+    /// The dofs of each node's two components.
+    node_dofs: Vec<[DofRef; 2]>,
+}
+
+impl HigherGradient {
+    /// The term with length `epsilon` > 0 and interior-penalty parameter `alpha`.
+    pub(crate) fn new(
+        mesh: &Mesh,
+        space: &Space,
+        cells: &CellGeometry,
+        dofs: &DofMap,
+        epsilon: f64,
+        alpha: f64,
+    ) -> Result<Self, FemError> {
+        check_higher_gradient(space.degree, epsilon)?;
+        positive("DG penalty alpha", alpha)?;
+        let t = assemble_dg(mesh, space, cells, alpha);
+        let n = space.n_nodes();
+        let mut row_start = vec![0usize; n + 1];
+        for &(r, _, _) in &t {
+            row_start[r as usize + 1] += 1;
+        }
+        for k in 0..n {
+            row_start[k + 1] += row_start[k];
+        }
+        let node_dofs = (0..n)
+            .map(|v| [dofs.dof_ref(2 * v), dofs.dof_ref(2 * v + 1)])
+            .collect();
+        Ok(Self {
+            epsilon2: epsilon * epsilon,
+            row_start,
+            cols: t.iter().map(|e| e.1).collect(),
+            vals: t.iter().map(|e| e.2).collect(),
+            node_dofs,
+        })
+    }
+
+    /// G_ε(x), adding ε² K u to `gradient` (free dofs) when given.
+    pub(crate) fn energy(&self, x: &[f64], dofs: &DofMap, mut gradient: Option<&mut [f64]>) -> f64 {
+        let mut energy = 0.0;
+        for r in 0..self.node_dofs.len() {
+            // One pass over row r serves both components: K acts on each alike.
+            let mut ku = [0.0; 2];
+            for k in self.row_start[r]..self.row_start[r + 1] {
+                let col = self.node_dofs[self.cols[k] as usize];
+                ku[0] += self.vals[k] * dofs.value(x, col[0]);
+                ku[1] += self.vals[k] * dofs.value(x, col[1]);
+            }
+            for c in 0..2 {
+                let d = self.node_dofs[r][c];
+                energy += 0.5 * self.epsilon2 * dofs.value(x, d) * ku[c];
+                if let (Some(g), Some(k)) = (gradient.as_deref_mut(), d.free()) {
+                    g[k] += self.epsilon2 * ku[c];
+                }
+            }
+        }
+        energy
+    }
+
+    /// Calls `push(i, j, ε² K_ij)` for every free pair.
+    pub(crate) fn hessian(&self, push: &mut dyn FnMut(usize, usize, f64)) {
+        for r in 0..self.node_dofs.len() {
+            for k in self.row_start[r]..self.row_start[r + 1] {
+                let col = self.cols[k] as usize;
+                for c in 0..2 {
+                    let (di, dj) = (self.node_dofs[r][c], self.node_dofs[col][c]);
+                    if let (Some(i), Some(j)) = (di.free(), dj.free()) {
+                        push(i, j, self.epsilon2 * self.vals[k]);
+                    }
+                }
+            }
+        }
+    }
+}
 
 /// Reference Hessians of the six P2 shape functions (constant): (∂ξξ, ∂ξη, ∂ηη).
 fn p2_reference_hessians() -> [[f64; 3]; 6] {
@@ -27,7 +128,7 @@ fn p2_reference_hessians() -> [[f64; 3]; 6] {
 }
 
 /// Physical Hessian H = J⁻ᵀ Ĥ J⁻¹ as a symmetric 2×2 [[h00, h01], [h01, h11]].
-fn physical_hessian(h: [f64; 3], ji: &[[f64; 2]; 2]) -> [[f64; 2]; 2] {
+fn physical_hessian(h: [f64; 3], ji: &[f64; 4]) -> [[f64; 2]; 2] {
     let hat = [[h[0], h[1]], [h[1], h[2]]];
     let mut out = [[0.0; 2]; 2];
     for j in 0..2 {
@@ -35,7 +136,7 @@ fn physical_hessian(h: [f64; 3], ji: &[[f64; 2]; 2]) -> [[f64; 2]; 2] {
             let mut s = 0.0;
             for a in 0..2 {
                 for b in 0..2 {
-                    s += ji[a][j] * hat[a][b] * ji[b][k];
+                    s += ji[2 * a + j] * hat[a][b] * ji[2 * b + k];
                 }
             }
             out[j][k] = s;
@@ -44,49 +145,43 @@ fn physical_hessian(h: [f64; 3], ji: &[[f64; 2]; 2]) -> [[f64; 2]; 2] {
     out
 }
 
-struct CellGeometry {
+/// What the edge terms need of a cell beyond the shared J⁻¹.
+struct EdgeCell<'a> {
     x0: Point,
-    /// J⁻¹ as rows: ξ = J⁻¹ (x − x0).
-    ji: [[f64; 2]; 2],
+    /// J⁻¹ row-major, shared with the bulk term: ξ = J⁻¹ (x − x0).
+    ji: &'a [f64; 4],
     area: f64,
     circumdiameter: f64,
 }
 
-fn cell_geometry(mesh: &Mesh, t: usize) -> CellGeometry {
+fn edge_cell<'a>(mesh: &Mesh, cells: &'a CellGeometry, t: usize) -> EdgeCell<'a> {
     let p = mesh.corners(t);
-    let (a, b, c) = (
-        [p[1][0] - p[0][0], p[1][1] - p[0][1]],
-        [p[2][0] - p[0][0], p[2][1] - p[0][1]],
-        [p[2][0] - p[1][0], p[2][1] - p[1][1]],
-    );
-    let det = a[0] * b[1] - b[0] * a[1];
-    let ji = [[b[1] / det, -b[0] / det], [-a[1] / det, a[0] / det]];
-    let la = a[0].hypot(a[1]);
-    let lb = b[0].hypot(b[1]);
-    let lc = c[0].hypot(c[1]);
-    let area = 0.5 * det;
-    CellGeometry {
+    let la = (p[1][0] - p[0][0]).hypot(p[1][1] - p[0][1]);
+    let lb = (p[2][0] - p[0][0]).hypot(p[2][1] - p[0][1]);
+    let lc = (p[2][0] - p[1][0]).hypot(p[2][1] - p[1][1]);
+    let area = 0.5 * cells.det[t];
+    EdgeCell {
         x0: p[0],
-        ji,
+        ji: &cells.jinv[t],
         area,
         circumdiameter: la * lb * lc / (2.0 * area),
     }
 }
 
 /// Physical gradients of the six P2 shape functions at x in cell g.
-fn gradients_at(g: &CellGeometry, x: Point) -> [[f64; 2]; 6] {
+fn gradients_at(g: &EdgeCell, x: Point) -> [[f64; 2]; 6] {
     let d = [x[0] - g.x0[0], x[1] - g.x0[1]];
     let xi = [
-        g.ji[0][0] * d[0] + g.ji[0][1] * d[1],
-        g.ji[1][0] * d[0] + g.ji[1][1] * d[1],
+        g.ji[0] * d[0] + g.ji[1] * d[1],
+        g.ji[2] * d[0] + g.ji[3] * d[1],
     ];
     let r = Degree::P2.shape_gradients(xi);
     let mut out = [[0.0; 2]; 6];
     for a in 0..6 {
         // ∇N = J⁻ᵀ ∇̂N
         out[a] = [
-            g.ji[0][0] * r[a][0] + g.ji[1][0] * r[a][1],
-            g.ji[0][1] * r[a][0] + g.ji[1][1] * r[a][1],
+            g.ji[0] * r[a][0] + g.ji[2] * r[a][1],
+            g.ji[1] * r[a][0] + g.ji[3] * r[a][1],
         ];
     }
     out
@@ -94,15 +189,19 @@ fn gradients_at(g: &CellGeometry, x: Point) -> [[f64; 2]; 6] {
 
 /// The scalar node matrix K of the interior-penalty form, as sorted, merged (row, col, value)
 /// triplets over space nodes.
-pub(crate) fn assemble_dg(mesh: &Mesh, space: &Space, alpha: f64) -> Vec<(u32, u32, f64)> {
-    assert_eq!(space.degree, Degree::P2, "the DG term needs P2");
-    let geo: Vec<CellGeometry> = (0..mesh.triangles.len())
-        .map(|t| cell_geometry(mesh, t))
+fn assemble_dg(
+    mesh: &Mesh,
+    space: &Space,
+    cells: &CellGeometry,
+    alpha: f64,
+) -> Vec<(u32, u32, f64)> {
+    let geo: Vec<EdgeCell> = (0..cells.len())
+        .map(|t| edge_cell(mesh, cells, t))
         .collect();
     let ref_h = p2_reference_hessians();
     let hess: Vec<[[[f64; 2]; 2]; 6]> = geo
         .iter()
-        .map(|g| std::array::from_fn(|a| physical_hessian(ref_h[a], &g.ji)))
+        .map(|g| std::array::from_fn(|a| physical_hessian(ref_h[a], g.ji)))
         .collect();
     let mut t: Vec<(u32, u32, f64)> = Vec::new();
     // ½ Σ_K ∫_K |∇∇u|²: the form's matrix is area · H_a : H_b.

@@ -1,0 +1,94 @@
+//! The element loop every cell term runs on: fixed chunks of cells (in parallel with rayon,
+//! or serially) write their local vectors into a per-cell buffer and their energies into
+//! per-chunk partials; a second pass sums every free unknown's entries in cell order. Results
+//! are therefore bitwise identical whatever the thread count. The buffer is the caller's
+//! [`Workspace`], so nothing is allocated per evaluation and no lock is hidden inside.
+
+use rayon::prelude::*;
+
+use crate::dofs::CellDofs;
+
+/// Cells per chunk of the element loop.
+const CHUNK: usize = 1024;
+
+/// Whether element loops run on the rayon pool or on the calling thread only (for example
+/// inside a parallel sweep, where the points are the parallel work).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Parallelism {
+    #[default]
+    Rayon,
+    Serial,
+}
+
+/// Scratch space of evaluations: one local vector per cell. Made by
+/// [`super::EnergyFunctional::workspace`] at the size the functional needs; one evaluation at
+/// a time uses it.
+#[derive(Debug, Clone, Default)]
+pub struct Workspace {
+    pub parallelism: Parallelism,
+    cells: Vec<f64>,
+}
+
+impl Workspace {
+    pub(crate) fn with_len(parallelism: Parallelism, len: usize) -> Self {
+        Self {
+            parallelism,
+            cells: vec![0.0; len],
+        }
+    }
+}
+
+/// Runs `kernel(cell, local)` over every cell into the workspace; returns the chunk-ordered
+/// sum of the values it returns.
+pub(crate) fn element_pass(
+    ws: &mut Workspace,
+    n_cells: usize,
+    stride: usize,
+    kernel: &(dyn Fn(usize, &mut [f64]) -> f64 + Sync),
+) -> f64 {
+    ws.cells.resize(n_cells * stride, 0.0);
+    let chunk_len = CHUNK * stride;
+    let run = |(c, chunk): (usize, &mut [f64])| -> f64 {
+        let first = c * CHUNK;
+        let mut sum = 0.0;
+        for (k, out) in chunk.chunks_mut(stride).enumerate() {
+            sum += kernel(first + k, out);
+        }
+        sum
+    };
+    let partials: Vec<f64> = match ws.parallelism {
+        Parallelism::Rayon => ws
+            .cells
+            .par_chunks_mut(chunk_len)
+            .enumerate()
+            .map(run)
+            .collect(),
+        Parallelism::Serial => ws
+            .cells
+            .chunks_mut(chunk_len)
+            .enumerate()
+            .map(run)
+            .collect(),
+    };
+    partials.iter().sum()
+}
+
+/// out[k] = Σ of free unknown k's entries in the workspace, for every k < out.len().
+pub(crate) fn gather_pass(ws: &Workspace, dofs: &CellDofs, out: &mut [f64]) {
+    let buffer = &ws.cells;
+    let fill = |(k, o): (usize, &mut f64)| {
+        let mut s = 0.0;
+        for &pos in dofs.occurrences(k) {
+            s += buffer[pos as usize];
+        }
+        *o = s;
+    };
+    match ws.parallelism {
+        Parallelism::Rayon => out
+            .par_iter_mut()
+            .enumerate()
+            .with_min_len(4096)
+            .for_each(fill),
+        Parallelism::Serial => out.iter_mut().enumerate().for_each(fill),
+    }
+}

@@ -1,0 +1,105 @@
+//! Second derivatives of the whole functional: Hessian–vector products (matrix-free, on the
+//! element driver), Hessian triplets and the sparse Hessian (serial, from cell-matrix
+//! columns; meant for once-per-run preconditioners).
+
+use energy::StrainEnergy;
+
+use super::EnergyFunctional;
+use super::bulk::cell_hessian_vector;
+use super::driver::{Workspace, element_pass, gather_pass};
+use crate::error::FemError;
+use crate::space::Degree;
+
+impl<S: StrainEnergy> EnergyFunctional<S> {
+    /// The local Hessian–vector product of one cell at x applied to v.
+    #[inline]
+    fn bulk_hv_kernel<const N: usize>(&self, x: &[f64], v: &[f64], cell: usize, out: &mut [f64]) {
+        let dofs = self.cell_dofs.of(cell);
+        let u = self.cell_values(x, cell);
+        let mut dv = [0.0; 12];
+        for (k, &d) in dofs.iter().enumerate() {
+            dv[k] = d.free().map_or(0.0, |i| v[i]);
+        }
+        cell_hessian_vector::<S, N>(
+            &self.density,
+            &self.quadrature,
+            &self.cells.jinv[cell],
+            self.cells.det[cell],
+            &u,
+            &dv,
+            out,
+        );
+    }
+
+    fn bulk_hv(&self, x: &[f64], v: &[f64], cell: usize, out: &mut [f64]) {
+        match self.degree {
+            Degree::P1 => self.bulk_hv_kernel::<3>(x, v, cell, out),
+            Degree::P2 => self.bulk_hv_kernel::<6>(x, v, cell, out),
+        }
+    }
+
+    /// Calls `push(i, j, value)` for the entries of the spring and higher-gradient terms.
+    fn boundary_and_gradient_terms(&self, x: &[f64], push: &mut dyn FnMut(usize, usize, f64)) {
+        if let Some((springs, centres)) = self.centre_view() {
+            springs.hessian(x, &self.dofs, &centres, push);
+        }
+        if let Some(h) = &self.higher_gradient {
+            h.hessian(push);
+        }
+    }
+
+    /// Writes H(x) v into `out`.
+    pub fn hessian_vector(&self, x: &[f64], v: &[f64], out: &mut [f64], ws: &mut Workspace) {
+        let (n, stride) = (self.cells.len(), self.cell_dofs.stride);
+        element_pass(ws, n, stride, &|c, o| {
+            self.bulk_hv(x, v, c, o);
+            0.0
+        });
+        let n_free = self.dofs.n_free;
+        gather_pass(ws, &self.cell_dofs, &mut out[..n_free]);
+        out[n_free..].fill(0.0);
+        self.boundary_and_gradient_terms(x, &mut |i, j, h| out[i] += h * v[j]);
+    }
+
+    /// The Hessian at x as (row, column, value) triplets over the unknowns (duplicates to be
+    /// summed), both triangles.
+    pub fn hessian_triplets(&self, x: &[f64]) -> Vec<(usize, usize, f64)> {
+        let n = self.cell_dofs.stride;
+        let mut t = Vec::with_capacity(self.cells.len() * n * n);
+        let mut e = vec![0.0; self.dim()];
+        let mut col = vec![0.0; 12];
+        for cell in 0..self.cells.len() {
+            let dofs = self.cell_dofs.of(cell);
+            // Column b of the cell matrix is the cell Hv with the unit vector of local dof b.
+            for &db in dofs {
+                let Some(b) = db.free() else { continue };
+                e[b] = 1.0;
+                self.bulk_hv(x, &e, cell, &mut col);
+                e[b] = 0.0;
+                for (a, &da) in dofs.iter().enumerate() {
+                    if let Some(i) = da.free() {
+                        if col[a] != 0.0 {
+                            t.push((i, b, col[a]));
+                        }
+                    }
+                }
+            }
+        }
+        self.boundary_and_gradient_terms(x, &mut |i, j, h| t.push((i, j, h)));
+        t
+    }
+
+    /// The Hessian at x as a faer sparse matrix (column-compressed, duplicates summed).
+    pub fn hessian_matrix(
+        &self,
+        x: &[f64],
+    ) -> Result<faer::sparse::SparseColMat<usize, f64>, FemError> {
+        let t: Vec<faer::sparse::Triplet<usize, usize, f64>> = self
+            .hessian_triplets(x)
+            .into_iter()
+            .map(|(i, j, v)| faer::sparse::Triplet::new(i, j, v))
+            .collect();
+        faer::sparse::SparseColMat::try_new_from_triplets(self.dim(), self.dim(), &t)
+            .map_err(|e| FemError::SparseMatrix(format!("{e:?}")))
+    }
+}

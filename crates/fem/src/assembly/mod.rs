@@ -1,0 +1,382 @@
+//! The discrete energy Π(x) = ∫_Ω W(I + ∇u) + Σ_i ∫_{Γ_i} c(y, z_i) + G_ε(u) over the free
+//! unknowns x, as one functional composed of separate terms over one element driver:
+//!
+//! | module | owns |
+//! |---|---|
+//! | `cells` | J⁻¹ and det J per cell, computed once per mesh and shared by every term |
+//! | `driver` | the chunked, deterministic element loop, the gather pass, [`Workspace`] |
+//! | `bulk` | the cell kernels of ∫ W(F): energy + gradient, Hessian–vector product |
+//! | `springs` | the particle springs on Γ_i, with free or held centres |
+//! | `higher_gradient` | G_ε by symmetric interior penalty on P2 (a fixed sparse form) |
+//! | `hessian` | Hessian–vector products, triplets and the sparse Hessian of the sum |
+//!
+//! Only the terms a scene needs exist: no spring edges without springs, no centre unknowns
+//! when centres are held, no G_ε matrix when ε = 0. The load (contractions, held centres,
+//! prescribed particle values) is a parameter: [`EnergyFunctional::set_load`] changes it
+//! without rebuilding anything that depends on the mesh.
+
+mod bulk;
+mod cells;
+mod driver;
+mod hessian;
+mod higher_gradient;
+mod springs;
+
+use energy::StrainEnergy;
+use nalgebra::Matrix2;
+use serde::Serialize;
+
+use crate::dofs::{CellDofs, DofMap};
+use crate::error::FemError;
+use crate::geometry::Point;
+use crate::mesh::{BoundaryTag, Mesh};
+use crate::particles::{Load, ParticleModel, ParticleSet};
+use crate::space::{Degree, Space};
+
+use bulk::{BulkQuadrature, cell_energy_gradient, deformation_gradient};
+use cells::CellGeometry;
+pub use driver::{Parallelism, Workspace};
+use driver::{element_pass, gather_pass};
+use higher_gradient::HigherGradient;
+pub use higher_gradient::check_higher_gradient;
+use springs::{Centres, Springs};
+
+/// Energy parts at a state.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct EnergyParts {
+    pub bulk: f64,
+    pub springs: f64,
+    /// G_ε (0 when ε = 0).
+    pub higher_gradient: f64,
+    pub total: f64,
+}
+
+/// The particles of a functional with their current load.
+struct Loaded {
+    set: ParticleSet,
+    load: Load,
+    /// Nodes of each prescribed particle's boundary (empty unless prescribed).
+    prescribed_nodes: Vec<Vec<usize>>,
+}
+
+/// The assembled discrete energy over a fixed mesh, space and free set.
+pub struct EnergyFunctional<S> {
+    density: S,
+    degree: Degree,
+    cells: CellGeometry,
+    quadrature: BulkQuadrature,
+    dofs: DofMap,
+    cell_dofs: CellDofs,
+    /// Node positions, for the prescribed values a new load sets.
+    nodes: Vec<Point>,
+    particles: Option<Loaded>,
+    springs: Option<Springs>,
+    higher_gradient: Option<HigherGradient>,
+}
+
+/// Builds an [`EnergyFunctional`]: the bulk density on a mesh and space, then whatever else
+/// the scene has.
+pub struct FunctionalBuilder<'m, S> {
+    mesh: &'m Mesh,
+    space: &'m Space,
+    density: S,
+    dofs: Option<DofMap>,
+    quadrature_degree: usize,
+    particles: Option<(ParticleSet, Load)>,
+    higher_gradient: Option<(f64, f64)>,
+}
+
+impl<'m, S: StrainEnergy> FunctionalBuilder<'m, S> {
+    /// Prescribed dofs other than the particles' (for example the outer boundary); default:
+    /// every dof free.
+    pub fn dofs(mut self, dofs: DofMap) -> Self {
+        self.dofs = Some(dofs);
+        self
+    }
+
+    /// Degree of the triangle rule for P2 (default 2; P1 has constant F and uses one point).
+    pub fn quadrature_degree(mut self, degree: usize) -> Self {
+        self.quadrature_degree = degree;
+        self
+    }
+
+    /// The particles on the holes, under `load`: springs for stiff particles and soft
+    /// clusters, fixed boundary dofs for prescribed ones.
+    pub fn particles(mut self, set: ParticleSet, load: Load) -> Self {
+        self.particles = Some((set, load));
+        self
+    }
+
+    /// The higher-gradient term G_ε with interior-penalty parameter `alpha`; ε = 0 builds
+    /// nothing.
+    pub fn higher_gradient(mut self, epsilon: f64, alpha: f64) -> Self {
+        self.higher_gradient = Some((epsilon, alpha));
+        self
+    }
+
+    pub fn build(self) -> Result<EnergyFunctional<S>, FemError> {
+        let FunctionalBuilder {
+            mesh,
+            space,
+            density,
+            dofs,
+            quadrature_degree,
+            particles,
+            higher_gradient,
+        } = self;
+        let mut dofs = dofs.unwrap_or_else(|| DofMap::all_free(space));
+        dofs.check(space)?;
+        let particles = match particles {
+            None => None,
+            Some((set, load)) => {
+                set.validate()?;
+                load.validate(&set)?;
+                let mut prescribed_nodes = vec![Vec::new(); set.particles.len()];
+                if set.model == ParticleModel::Prescribed {
+                    for (i, p) in set.particles.iter().enumerate() {
+                        let nodes = space.nodes_on(mesh, BoundaryTag::Hole(p.hole));
+                        if nodes.is_empty() {
+                            return Err(FemError::NoParticleEdges {
+                                particle: i,
+                                hole: p.hole,
+                            });
+                        }
+                        let u0 = load.contraction[i];
+                        dofs.fix_nodes(space, &nodes, |x| p.prescribed_displacement(u0, x));
+                        prescribed_nodes[i] = nodes;
+                    }
+                }
+                Some(Loaded {
+                    set,
+                    load,
+                    prescribed_nodes,
+                })
+            }
+        };
+        let cells = CellGeometry::new(mesh)?;
+        let springs = match &particles {
+            Some(p) if p.set.model.has_springs() => Some(Springs::new(mesh, space, &dofs, &p.set)?),
+            _ => None,
+        };
+        let higher_gradient = match higher_gradient {
+            Some((epsilon, alpha)) => {
+                check_higher_gradient(space.degree, epsilon)?;
+                if epsilon > 0.0 {
+                    Some(HigherGradient::new(
+                        mesh, space, &cells, &dofs, epsilon, alpha,
+                    )?)
+                } else {
+                    None
+                }
+            }
+            None => None,
+        };
+        Ok(EnergyFunctional {
+            density,
+            degree: space.degree,
+            quadrature: BulkQuadrature::new(space.degree, quadrature_degree),
+            cell_dofs: CellDofs::new(space, &dofs),
+            cells,
+            dofs,
+            nodes: space.nodes.clone(),
+            particles,
+            springs,
+            higher_gradient,
+        })
+    }
+}
+
+impl<S: StrainEnergy> EnergyFunctional<S> {
+    /// Starts a functional with the bulk density on `mesh` and `space`.
+    pub fn builder<'m>(mesh: &'m Mesh, space: &'m Space, density: S) -> FunctionalBuilder<'m, S> {
+        FunctionalBuilder {
+            mesh,
+            space,
+            density,
+            dofs: None,
+            quadrature_degree: 2,
+            particles: None,
+            higher_gradient: None,
+        }
+    }
+
+    /// Changes the load: contractions, held centres and the prescribed values of prescribed
+    /// particles. The free set, and so every unknown's index, stays as it is.
+    pub fn set_load(&mut self, load: &Load) -> Result<(), FemError> {
+        let Some(p) = &mut self.particles else {
+            return Err(FemError::LoadLength {
+                what: "contraction",
+                got: load.contraction.len(),
+                particles: 0,
+            });
+        };
+        load.validate(&p.set)?;
+        for (i, nodes) in p.prescribed_nodes.iter().enumerate() {
+            let part = &p.set.particles[i];
+            let u0 = load.contraction[i];
+            for &n in nodes {
+                let v = part.prescribed_displacement(u0, self.nodes[n]);
+                for c in 0..2 {
+                    self.dofs.fixed_values[2 * n + c] = v[c];
+                }
+            }
+        }
+        p.load = load.clone();
+        Ok(())
+    }
+
+    /// The current load, when the functional has particles.
+    pub fn load(&self) -> Option<&Load> {
+        self.particles.as_ref().map(|p| &p.load)
+    }
+
+    /// The particles, when the functional has any.
+    pub fn particles(&self) -> Option<&ParticleSet> {
+        self.particles.as_ref().map(|p| &p.set)
+    }
+
+    /// Scratch space for evaluations, sized for this functional.
+    pub fn workspace(&self, parallelism: Parallelism) -> Workspace {
+        Workspace::with_len(parallelism, self.cells.len() * self.cell_dofs.stride)
+    }
+
+    pub fn density(&self) -> &S {
+        &self.density
+    }
+
+    /// The dof map with the prescribed values of the current load.
+    pub fn dofs(&self) -> &DofMap {
+        &self.dofs
+    }
+
+    /// Unknowns: free displacement dofs, then two per particle when centres are free.
+    pub fn dim(&self) -> usize {
+        self.dofs.n_free + self.n_centre_unknowns()
+    }
+
+    pub fn n_free_displacements(&self) -> usize {
+        self.dofs.n_free
+    }
+
+    fn n_centre_unknowns(&self) -> usize {
+        self.particles
+            .as_ref()
+            .map_or(0, |p| p.set.n_centre_unknowns())
+    }
+
+    pub fn n_cells(&self) -> usize {
+        self.cells.len()
+    }
+
+    /// The centres z_i at x: the centre unknowns, or where the load holds them.
+    pub fn centres(&self, x: &[f64]) -> Vec<Point> {
+        let Some(p) = &self.particles else {
+            return Vec::new();
+        };
+        if p.set.free_centres {
+            x[self.dofs.n_free..]
+                .chunks(2)
+                .map(|c| [c[0], c[1]])
+                .collect()
+        } else {
+            (0..p.set.particles.len())
+                .map(|i| p.load.centre(&p.set, i))
+                .collect()
+        }
+    }
+
+    fn centre_view(&self) -> Option<(&Springs, Centres<'_>)> {
+        let springs = self.springs.as_ref()?;
+        let p = self.particles.as_ref()?;
+        Some((
+            springs,
+            Centres {
+                set: &p.set,
+                load: &p.load,
+                first: self.dofs.n_free,
+            },
+        ))
+    }
+
+    /// Nodal displacements of one cell (2 × nodes per cell, components interleaved).
+    #[inline]
+    fn cell_values(&self, x: &[f64], cell: usize) -> [f64; 12] {
+        let mut u = [0.0; 12];
+        for (k, &d) in self.cell_dofs.of(cell).iter().enumerate() {
+            u[k] = self.dofs.value(x, d);
+        }
+        u
+    }
+
+    #[inline]
+    fn bulk_kernel<const N: usize>(&self, x: &[f64], cell: usize, out: &mut [f64]) -> f64 {
+        let u = self.cell_values(x, cell);
+        cell_energy_gradient::<S, N>(
+            &self.density,
+            &self.quadrature,
+            &self.cells.jinv[cell],
+            self.cells.det[cell],
+            &u,
+            out,
+        )
+    }
+
+    /// Π(x), writing ∇Π(x) into `gradient`. +∞ when some quadrature point has det F ≤ 0 (or
+    /// beyond the density's barrier); the gradient is then unspecified.
+    pub fn value_and_gradient(&self, x: &[f64], gradient: &mut [f64], ws: &mut Workspace) -> f64 {
+        let (n, stride) = (self.cells.len(), self.cell_dofs.stride);
+        let bulk = match self.degree {
+            Degree::P1 => element_pass(ws, n, stride, &|c, out| self.bulk_kernel::<3>(x, c, out)),
+            Degree::P2 => element_pass(ws, n, stride, &|c, out| self.bulk_kernel::<6>(x, c, out)),
+        };
+        if !bulk.is_finite() {
+            return f64::INFINITY;
+        }
+        let n_free = self.dofs.n_free;
+        gather_pass(ws, &self.cell_dofs, &mut gradient[..n_free]);
+        gradient[n_free..].fill(0.0);
+        let springs = self.spring_energy(x, Some(gradient));
+        bulk + springs + self.higher_gradient_energy(x, Some(gradient))
+    }
+
+    fn spring_energy(&self, x: &[f64], gradient: Option<&mut [f64]>) -> f64 {
+        self.centre_view()
+            .map_or(0.0, |(s, c)| s.energy(x, &self.dofs, &c, gradient))
+    }
+
+    fn higher_gradient_energy(&self, x: &[f64], gradient: Option<&mut [f64]>) -> f64 {
+        self.higher_gradient
+            .as_ref()
+            .map_or(0.0, |h| h.energy(x, &self.dofs, gradient))
+    }
+
+    /// The bulk, spring and higher-gradient parts of Π(x). For reports: it makes its own
+    /// workspace.
+    pub fn energy_parts(&self, x: &[f64]) -> EnergyParts {
+        let mut g = vec![0.0; self.dim()];
+        let total = self.value_and_gradient(x, &mut g, &mut self.workspace(Parallelism::Rayon));
+        let springs = self.spring_energy(x, None);
+        let higher_gradient = self.higher_gradient_energy(x, None);
+        EnergyParts {
+            bulk: total - springs - higher_gradient,
+            springs,
+            higher_gradient,
+            total,
+        }
+    }
+
+    /// F at the centroid of every cell.
+    pub fn cell_deformation_gradients(&self, x: &[f64]) -> Vec<Matrix2<f64>> {
+        let grads = self.degree.shape_gradients([1.0 / 3.0, 1.0 / 3.0]);
+        (0..self.cells.len())
+            .map(|cell| {
+                let u = self.cell_values(x, cell);
+                let ji = &self.cells.jinv[cell];
+                match self.degree {
+                    Degree::P1 => deformation_gradient::<3>(&u, &grads, ji),
+                    Degree::P2 => deformation_gradient::<6>(&u, &grads, ji),
+                }
+            })
+            .collect()
+    }
+}

@@ -1,0 +1,85 @@
+//! The energy functional as the optimiser sees it, and the observer that turns iterations into
+//! progress events and the history.
+
+use std::ops::ControlFlow;
+use std::sync::Mutex;
+
+use energy::StrainEnergy;
+use fem::{EnergyFunctional, Parallelism, Workspace};
+use optim::{IterationState, LinearOperator, Objective, Observer};
+
+use crate::solve::{Event, HistoryRow};
+
+/// [`Objective`] over a functional, with the caller's workspace. The optimiser evaluates
+/// through `&self`, one evaluation at a time: the lock is never contended.
+pub(crate) struct FeObjective<'a, S> {
+    functional: &'a EnergyFunctional<S>,
+    workspace: Mutex<Workspace>,
+}
+
+impl<'a, S: StrainEnergy> FeObjective<'a, S> {
+    pub(crate) fn new(functional: &'a EnergyFunctional<S>, parallelism: Parallelism) -> Self {
+        Self {
+            functional,
+            workspace: Mutex::new(functional.workspace(parallelism)),
+        }
+    }
+}
+
+struct FeHessian<'a, 'f, S> {
+    objective: &'a FeObjective<'f, S>,
+    x: Vec<f64>,
+}
+
+impl<S: StrainEnergy> LinearOperator for FeHessian<'_, '_, S> {
+    fn apply(&self, v: &[f64], out: &mut [f64]) {
+        let mut ws = self.objective.workspace.lock().unwrap();
+        self.objective
+            .functional
+            .hessian_vector(&self.x, v, out, &mut ws);
+    }
+}
+
+impl<S: StrainEnergy> Objective for FeObjective<'_, S> {
+    fn dim(&self) -> usize {
+        self.functional.dim()
+    }
+    fn value_and_gradient(&self, x: &[f64], g: &mut [f64]) -> f64 {
+        let mut ws = self.workspace.lock().unwrap();
+        self.functional.value_and_gradient(x, g, &mut ws)
+    }
+    fn hessian(&self, x: &[f64]) -> Option<Box<dyn LinearOperator + '_>> {
+        Some(Box::new(FeHessian {
+            objective: self,
+            x: x.to_vec(),
+        }))
+    }
+}
+
+/// Forwards iterations to the caller's progress and records the history.
+pub(crate) struct Reporter<'a> {
+    pub step: usize,
+    pub history: &'a mut Vec<HistoryRow>,
+    pub progress: &'a mut dyn FnMut(Event),
+    pub every: usize,
+}
+
+impl Observer for Reporter<'_> {
+    fn every(&self) -> usize {
+        self.every
+    }
+    fn observe(&mut self, s: &IterationState) -> ControlFlow<()> {
+        self.history.push(HistoryRow {
+            step: self.step,
+            iteration: s.iteration,
+            evaluations: s.evaluations,
+            energy: s.value,
+            grad_inf_norm: s.grad_inf_norm,
+        });
+        (self.progress)(Event::Iteration {
+            step: self.step,
+            state: *s,
+        });
+        ControlFlow::Continue(())
+    }
+}
