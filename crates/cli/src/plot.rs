@@ -3,12 +3,14 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, anyhow};
-use energy::{StrainEnergy, UniaxialPoint, knowles_sternberg, principal_energy, uniaxial_point};
+use energy::{
+    Landscape, StrainEnergy, UNIAXIAL_RANGE, UniaxialPoint, knowles_sternberg, principal_energy,
+    uniaxial_point,
+};
 use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use plotters::style::colors::colormaps::{ColorMap, ViridisRGB};
 
-use crate::energy_cmd::{Landscape, UNIAXIAL_RANGE};
 use crate::output::write_atomically;
 
 const SIZE: (u32, u32) = (900, 700);

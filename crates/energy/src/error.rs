@@ -1,4 +1,5 @@
-/// Errors of the energy crate: a parameter outside the range where the model is defined.
+/// Errors of the energy crate: a parameter outside the range where the model is defined, or a
+/// state where the energy is not finite.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum EnergyError {
     #[error("{field} = {value} is out of range: allowed {allowed}")]
@@ -7,6 +8,8 @@ pub enum EnergyError {
         value: f64,
         allowed: &'static str,
     },
+    #[error("stretches ({l1}, {l2}): the energy is infinite there")]
+    InfiniteAt { l1: f64, l2: f64 },
 }
 
 /// Returns `Ok(value)` when `ok` holds, otherwise an [`EnergyError::OutOfRange`] naming `field`.

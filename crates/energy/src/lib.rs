@@ -8,8 +8,9 @@
 //! presets ([`presets`]), principal stretches ([`principal_stretches`]), strong ellipticity
 //! ([`knowles_sternberg`], [`min_acoustic_eigenvalue`]), energy wells and their rank-one
 //! compatibility with the undeformed state ([`find_wells`]), the uniaxial stress–stretch
-//! analysis ([`analyse_uniaxial`]) and the deformed fibre orientation density
-//! ([`fibre_orientation_density`]).
+//! analysis ([`analyse_uniaxial`]), the deformed fibre orientation density
+//! ([`fibre_orientation_density`]), and densities built from their parts with the landscape
+//! report of them ([`DensitySpec`], [`landscape`]).
 //!
 //! Energies are per unit reference area, dimensionless (the fibre stiffness is the unit). The
 //! averaged densities use the exact average, so Ŵ(I) = w(1) = 0; the paper's printed W̃ is
@@ -21,6 +22,7 @@ mod error;
 mod fibre;
 mod invariant;
 mod kinematics;
+mod landscape;
 mod orientation;
 pub mod presets;
 mod uniaxial;
@@ -41,7 +43,13 @@ pub use invariant::{
     VolumePenalty,
 };
 pub use kinematics::{PrincipalStretches, principal_stretches, rotation};
+pub use landscape::{
+    Density, DensityParameters, DensitySpec, EllipticityPoint, FibreLawKind, Landscape, landscape,
+};
 pub use orientation::fibre_orientation_density;
 pub use presets::{FibreDensity, FibreParameters, Preset};
-pub use uniaxial::{Maxwell, UniaxialAnalysis, UniaxialPoint, analyse_uniaxial, uniaxial_point};
+pub use uniaxial::{
+    Maxwell, UNIAXIAL_RANGE, UNIAXIAL_SAMPLES, UniaxialAnalysis, UniaxialPoint, analyse_uniaxial,
+    standard_uniaxial_analysis, uniaxial_point,
+};
 pub use wells::{RankOneConnection, Well, WellSearch, find_wells, rank_one_connection};

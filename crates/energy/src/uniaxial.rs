@@ -88,6 +88,16 @@ fn roots(g: &dyn Fn(f64) -> f64, lo: f64, hi: f64, samples: usize) -> Vec<f64> {
     out
 }
 
+/// The uniaxial scan range of the reports and analyses: λ1 in (0.05, 1.5].
+pub const UNIAXIAL_RANGE: (f64, f64) = (0.05, 1.5);
+/// Scan points over [`UNIAXIAL_RANGE`].
+pub const UNIAXIAL_SAMPLES: usize = 2000;
+
+/// [`analyse_uniaxial`] over [`UNIAXIAL_RANGE`] with [`UNIAXIAL_SAMPLES`] points.
+pub fn standard_uniaxial_analysis<S: StrainEnergy + ?Sized>(s: &S) -> UniaxialAnalysis {
+    analyse_uniaxial(s, UNIAXIAL_RANGE.0, UNIAXIAL_RANGE.1, UNIAXIAL_SAMPLES)
+}
+
 /// Analyses S1 on lo < λ1 ≤ hi with `samples` scan points.
 pub fn analyse_uniaxial<S: StrainEnergy + ?Sized>(
     s: &S,

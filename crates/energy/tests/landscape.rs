@@ -1,8 +1,8 @@
 //! The energy-landscape statements of the paper (MODEL.md §2, Fig. 2, Supplementary Figs S2, S3).
 
 use energy::{
-    CubicLaw, NumericalAverage, Preset, StrainEnergy, WellSearch, analyse_uniaxial, find_wells,
-    knowles_sternberg, min_acoustic_eigenvalue, presets, rotation, uniaxial_point,
+    CubicLaw, NumericalAverage, Preset, StrainEnergy, WellSearch, find_wells, knowles_sternberg,
+    min_acoustic_eigenvalue, presets, rotation, standard_uniaxial_analysis, uniaxial_point,
 };
 use nalgebra::Matrix2;
 
@@ -67,7 +67,7 @@ fn rank_one_connection_joins_the_densified_well_to_the_identity() {
 
 #[test]
 fn averaged_cubic_law_loses_uniaxial_stability_below_about_0_45() {
-    let u = analyse_uniaxial(&cubic_without_penalty(), 0.05, 1.5, 2000);
+    let u = standard_uniaxial_analysis(&cubic_without_penalty());
     assert_eq!(u.unstable.len(), 1, "{u:?}");
     let [lo, hi] = u.unstable[0];
     assert_eq!(lo, 0.05);
@@ -79,7 +79,7 @@ fn averaged_cubic_law_loses_uniaxial_stability_below_about_0_45() {
 #[test]
 fn bistable_uniaxial_curve_has_two_stable_stress_free_states() {
     let s = presets::bistable();
-    let u = analyse_uniaxial(&s, 0.05, 1.5, 2000);
+    let u = standard_uniaxial_analysis(&s);
     assert_eq!(u.zero_stress.len(), 3, "{u:?}");
     let slopes: Vec<f64> = u
         .zero_stress
@@ -97,7 +97,7 @@ fn bistable_uniaxial_curve_has_two_stable_stress_free_states() {
 #[test]
 fn monostable_uniaxial_curve_has_a_maxwell_stress_in_compression() {
     let s = presets::monostable();
-    let u = analyse_uniaxial(&s, 0.05, 1.5, 2000);
+    let u = standard_uniaxial_analysis(&s);
     assert_eq!(u.unstable.len(), 1);
     assert_eq!(u.zero_stress.len(), 1);
     let m = u.maxwell.expect("a Maxwell construction");

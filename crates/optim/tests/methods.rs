@@ -140,7 +140,7 @@ fn indefinite_matrix_is_shifted_before_factorisation() {
 
 /// Maxwell data of the bistable uniaxial density.
 fn maxwell() -> energy::Maxwell {
-    energy::analyse_uniaxial(&energy::presets::bistable(), 0.05, 1.5, 2000)
+    energy::standard_uniaxial_analysis(&energy::presets::bistable())
         .maxwell
         .unwrap()
 }

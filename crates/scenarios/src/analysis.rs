@@ -1,6 +1,6 @@
 //! Numbers that characterise a solution (MODEL.md §7).
 
-use energy::{WellSearch, analyse_uniaxial, find_wells};
+use energy::{WellSearch, find_wells, standard_uniaxial_analysis};
 use fem::EnergyParts;
 use fem::io::CellFields;
 use serde::Serialize;
@@ -38,7 +38,7 @@ pub struct Analysis {
 
 /// The middle of the uniaxial unstable interval, or 0.5 when the density has none.
 pub fn densified_threshold(preset_density: &energy::FibreDensity) -> f64 {
-    let u = analyse_uniaxial(preset_density, 0.05, 1.5, 2000);
+    let u = standard_uniaxial_analysis(preset_density);
     u.unstable.first().map_or(0.5, |[a, b]| 0.5 * (a + b))
 }
 
