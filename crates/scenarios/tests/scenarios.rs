@@ -96,7 +96,9 @@ fn every_validation_error_names_its_field() {
         change(&mut s);
         let e = s.validate().unwrap_err();
         assert!(e.is_input());
-        assert!(e.to_string().contains(needle), "`{needle}` not in `{e}`");
+        // The message with its sources, as the command line prints it.
+        let text = e.chain();
+        assert!(text.contains(needle), "`{needle}` not in `{text}`");
     }
     let e = Scenario::from_toml("name = 'x'\nbogus = 1\n").unwrap_err();
     assert!(matches!(e, ScenarioError::Parse(_)), "{e}");
