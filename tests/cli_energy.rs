@@ -1,14 +1,10 @@
 //! End-to-end checks of `cli energy`: the JSON contract, the plots and every input-error path.
 
-use std::path::PathBuf;
-use std::process::{Command, Output};
+mod common;
 
-fn cli(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_cli"))
-        .args(args)
-        .output()
-        .expect("the cli binary runs")
-}
+use std::path::PathBuf;
+
+use common::cli;
 
 fn json(args: &[&str]) -> serde_json::Value {
     let out = cli(args);
@@ -21,20 +17,13 @@ fn json(args: &[&str]) -> serde_json::Value {
 }
 
 fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("cli-energy-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
+    let dir = common::scratch("cli-energy", name);
     std::fs::create_dir_all(&dir).unwrap();
     dir
 }
 
 fn expect_input_error(args: &[&str], needle: &str) {
-    let out = cli(args);
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
-    assert!(
-        stderr.contains(needle),
-        "{args:?}: `{needle}` not in {stderr}"
-    );
+    let out = common::expect_input_error(args, needle);
     assert!(out.stdout.is_empty(), "{args:?}: no output on error");
 }
 

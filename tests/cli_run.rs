@@ -1,29 +1,13 @@
 //! End-to-end runs of the scenario commands: outputs, their contents, and input errors.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
 
-fn cli(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_cli"))
-        .args(args)
-        .output()
-        .expect("the cli binary runs")
-}
+use std::path::{Path, PathBuf};
+
+use common::{cli, expect_input_error};
 
 fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("cli-run-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    dir
-}
-
-fn expect_input_error(args: &[&str], needle: &str) {
-    let out = cli(args);
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
-    assert!(
-        stderr.contains(needle),
-        "{args:?}: `{needle}` not in {stderr}"
-    );
+    common::scratch("cli-run", name)
 }
 
 #[test]
@@ -158,34 +142,49 @@ fn listing_and_showing_presets() {
 fn bad_input_exits_with_code_2_and_writes_nothing() {
     let dir = scratch("bad");
     let d = dir.to_str().unwrap();
-    expect_input_error(
-        &["run", "no-such-scenario", "--out", d],
-        "unknown scenario 'no-such-scenario'",
+    let cases: [(&[&str], &str); 7] = [
+        (
+            &["run", "no-such-scenario"],
+            "unknown scenario 'no-such-scenario'",
+        ),
+        (&["run", "/nonexistent/x.toml"], "cannot read scenario file"),
+        (
+            &["tether-pair", "--contraction", "150"],
+            "--contraction = 150 is out of range",
+        ),
+        (
+            &["tether-pair", "--mesh-scale", "0"],
+            "--mesh-scale = 0 is out of range",
+        ),
+        (
+            &["tether-pair", "--threads", "0"],
+            "--threads = 0 is out of range",
+        ),
+        (
+            &["tether-pair", "--tolerance=-1"],
+            "solver.gradient_tolerance = -1",
+        ),
+        (&["tether-pair", "--steps", "0"], "loading.steps = 0"),
+    ];
+    for (args, needle) in cases {
+        let mut args = args.to_vec();
+        args.extend(["--out", d]);
+        expect_input_error(&args, needle);
+    }
+    // An error with a source is printed with it: the field, then what is wrong with it.
+    let toml = String::from_utf8(cli(&["scenario", "show", "reference-pair"]).stdout).unwrap();
+    let bad_material = toml.replace(
+        "preset = \"monostable\"",
+        "preset = \"monostable\"\npenalty_b = 2.0",
     );
+    assert_ne!(bad_material, toml);
+    let file = dir.with_extension("material.toml");
+    std::fs::write(&file, bad_material).unwrap();
     expect_input_error(
-        &["run", "/nonexistent/x.toml", "--out", d],
-        "cannot read scenario file",
+        &["run", file.to_str().unwrap(), "--out", d],
+        "material: penalty b = 2 is out of range: allowed 0 < b < 1",
     );
-    expect_input_error(
-        &["tether-pair", "--contraction", "150", "--out", d],
-        "--contraction = 150 is out of range",
-    );
-    expect_input_error(
-        &["tether-pair", "--mesh-scale", "0", "--out", d],
-        "--mesh-scale = 0 is out of range",
-    );
-    expect_input_error(
-        &["tether-pair", "--threads", "0", "--out", d],
-        "--threads = 0 is out of range",
-    );
-    expect_input_error(
-        &["tether-pair", "--tolerance=-1", "--out", d],
-        "solver.gradient_tolerance = -1",
-    );
-    expect_input_error(
-        &["tether-pair", "--steps", "0", "--out", d],
-        "loading.steps = 0",
-    );
+    let _ = std::fs::remove_file(&file);
     expect_input_error(&["scenario", "show", "nope"], "unknown scenario 'nope'");
     let file = std::env::temp_dir().join(format!("cli-run-{}-broken.toml", std::process::id()));
     std::fs::write(&file, "name = \"broken\"\n[geometry]\nouter = { kind = \"disk\", centre = [0, 0], radius = 15.0 }\n").unwrap();

@@ -40,6 +40,14 @@ pub struct Geometry {
     pub cuts: Vec<Cut>,
 }
 
+/// The centroid of a triangle.
+pub fn centroid(p: [Point; 3]) -> Point {
+    [
+        (p[0][0] + p[1][0] + p[2][0]) / 3.0,
+        (p[0][1] + p[1][1] + p[2][1]) / 3.0,
+    ]
+}
+
 pub(crate) fn dist(a: Point, b: Point) -> f64 {
     (a[0] - b[0]).hypot(a[1] - b[1])
 }
@@ -96,6 +104,24 @@ impl Geometry {
             holes,
             cuts: Vec::new(),
         }
+    }
+
+    /// A disk of `radius` with two holes on the x axis, centred at (∓`half_distance`, 0), of
+    /// radii `radii[0]` (left) and `radii[1]` (right): the geometry of every particle pair.
+    pub fn disk_with_pair(radius: f64, half_distance: f64, radii: [f64; 2]) -> Self {
+        Self::disk_with_holes(
+            radius,
+            vec![
+                Circle {
+                    centre: [-half_distance, 0.0],
+                    radius: radii[0],
+                },
+                Circle {
+                    centre: [half_distance, 0.0],
+                    radius: radii[1],
+                },
+            ],
+        )
     }
 
     /// Checks sizes, that holes lie strictly inside the outer boundary and apart from each
@@ -173,19 +199,7 @@ mod tests {
     use super::*;
 
     fn pair() -> Geometry {
-        Geometry::disk_with_holes(
-            15.0,
-            vec![
-                Circle {
-                    centre: [-4.0, 0.0],
-                    radius: 2.0,
-                },
-                Circle {
-                    centre: [4.0, 0.0],
-                    radius: 2.0,
-                },
-            ],
-        )
+        Geometry::disk_with_pair(15.0, 4.0, [2.0, 2.0])
     }
 
     #[test]

@@ -14,7 +14,7 @@ use spade::{
 };
 
 use crate::error::{FemError, positive};
-use crate::geometry::{Geometry, Outer, Point, dist, segment_distance};
+use crate::geometry::{Geometry, Outer, Point, centroid, dist, segment_distance};
 use crate::mesh::{BoundaryEdge, BoundaryTag, Mesh, signed_area};
 
 /// A region that asks for a finer mesh.
@@ -332,11 +332,8 @@ pub fn mesh_geometry(geometry: &Geometry, sizing: &MeshSizing) -> Result<Mesh, F
     for face in cdt.inner_faces() {
         let vs = face.vertices();
         let p: [Point; 3] = vs.map(|v| [v.position().x, v.position().y]);
-        let centroid = [
-            (p[0][0] + p[1][0] + p[2][0]) / 3.0,
-            (p[0][1] + p[1][1] + p[2][1]) / 3.0,
-        ];
-        if !g.contains(centroid) {
+        let mid = centroid(p);
+        if !g.contains(mid) {
             continue;
         }
         let mut tri = [0usize; 3];
@@ -397,11 +394,8 @@ fn split_along_cuts(
                 continue;
             }
             let p = tri.map(|v| vertices[v]);
-            let centroid = [
-                (p[0][0] + p[1][0] + p[2][0]) / 3.0,
-                (p[0][1] + p[1][1] + p[2][1]) / 3.0,
-            ];
-            if cross(cut.a, cut.b, centroid) < 0.0 {
+            let mid = centroid(p);
+            if cross(cut.a, cut.b, mid) < 0.0 {
                 for v in tri.iter_mut() {
                     if on_cut.contains(v) {
                         *v = *twin.entry(*v).or_insert_with(|| {
@@ -435,10 +429,7 @@ fn tag_boundary(g: &Geometry, vertices: &[Point], triangles: &[[usize; 3]]) -> V
             let (pa, pb) = (vertices[a], vertices[b]);
             let m = [0.5 * (pa[0] + pb[0]), 0.5 * (pa[1] + pb[1])];
             let p = tri.map(|v| vertices[v]);
-            let centroid = [
-                (p[0][0] + p[1][0] + p[2][0]) / 3.0,
-                (p[0][1] + p[1][1] + p[2][1]) / 3.0,
-            ];
+            let mid = centroid(p);
             let hole = g
                 .holes
                 .iter()
@@ -451,7 +442,7 @@ fn tag_boundary(g: &Geometry, vertices: &[Point], triangles: &[[usize; 3]]) -> V
                 .enumerate()
                 .find(|(_, c)| segment_distance(m, c.a, c.b) < 1e-9 * dist(c.a, c.b));
             let tag = if let Some((c, cutg)) = cut {
-                let side = if cross(cutg.a, cutg.b, centroid) > 0.0 {
+                let side = if cross(cutg.a, cutg.b, mid) > 0.0 {
                     1
                 } else {
                     -1
@@ -479,19 +470,7 @@ mod tests {
     use crate::geometry::{Circle, Cut};
 
     fn pair() -> Geometry {
-        Geometry::disk_with_holes(
-            15.0,
-            vec![
-                Circle {
-                    centre: [-4.0, 0.0],
-                    radius: 2.0,
-                },
-                Circle {
-                    centre: [4.0, 0.0],
-                    radius: 2.0,
-                },
-            ],
-        )
+        Geometry::disk_with_pair(15.0, 4.0, [2.0, 2.0])
     }
 
     #[test]
@@ -542,10 +521,7 @@ mod tests {
         let mut near = Vec::new();
         for t in 0..m.triangles.len() {
             let p = m.corners(t);
-            let c = [
-                (p[0][0] + p[1][0] + p[2][0]) / 3.0,
-                (p[0][1] + p[1][1] + p[2][1]) / 3.0,
-            ];
+            let c = centroid(p);
             if c[0].abs() < 1.0 && c[1].abs() < 0.5 {
                 near.push(dist(p[0], p[1]));
             }

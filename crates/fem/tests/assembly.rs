@@ -3,25 +3,13 @@
 
 use energy::{StrainEnergy, presets};
 use fem::{
-    BoundaryTag, Circle, Degree, DofMap, EnergyFunctional, Geometry, Load, MeshSizing, Outer,
-    Parallelism, Particle, ParticleModel, ParticleSet, Space, mesh_geometry,
+    BoundaryTag, Degree, DofMap, EnergyFunctional, Geometry, Load, MeshSizing, Outer, Parallelism,
+    Particle, ParticleModel, ParticleSet, Space, mesh_geometry,
 };
 use nalgebra::Matrix2;
 
 fn pair_geometry() -> Geometry {
-    Geometry::disk_with_holes(
-        8.0,
-        vec![
-            Circle {
-                centre: [-3.0, 0.0],
-                radius: 1.0,
-            },
-            Circle {
-                centre: [3.0, 0.0],
-                radius: 1.2,
-            },
-        ],
-    )
+    Geometry::disk_with_pair(8.0, 3.0, [1.0, 1.2])
 }
 
 fn particles(model: ParticleModel, free: bool) -> ParticleSet {

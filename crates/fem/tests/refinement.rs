@@ -1,22 +1,12 @@
 //! Uniform and marked refinement keep meshes conforming, tagged and well shaped; every paper
 //! geometry meshes with its boundaries tagged.
 
-use fem::{BoundaryTag, Circle, Cut, Geometry, LocalSize, MeshSizing, Outer, mesh_geometry};
+use fem::{
+    BoundaryTag, Circle, Cut, Geometry, LocalSize, MeshSizing, Outer, centroid, mesh_geometry,
+};
 
 fn pair() -> Geometry {
-    Geometry::disk_with_holes(
-        10.0,
-        vec![
-            Circle {
-                centre: [-3.0, 0.0],
-                radius: 1.5,
-            },
-            Circle {
-                centre: [3.0, 0.0],
-                radius: 1.5,
-            },
-        ],
-    )
+    Geometry::disk_with_pair(10.0, 3.0, [1.5, 1.5])
 }
 
 #[test]
@@ -56,10 +46,7 @@ fn marked_refinement_is_conforming_local_and_keeps_angles_bounded() {
         let marked: Vec<bool> = (0..m.triangles.len())
             .map(|t| {
                 let p = m.corners(t);
-                let c = [
-                    (p[0][0] + p[1][0] + p[2][0]) / 3.0,
-                    (p[0][1] + p[1][1] + p[2][1]) / 3.0,
-                ];
+                let c = centroid(p);
                 (c[0] - 1.0).hypot(c[1] - 1.0) < 0.5
             })
             .collect();

@@ -1,8 +1,8 @@
 //! Numbers that characterise a solution (MODEL.md §7).
 
 use energy::{WellSearch, find_wells, standard_uniaxial_analysis};
-use fem::EnergyParts;
 use fem::io::CellFields;
+use fem::{EnergyParts, centroid};
 use serde::Serialize;
 
 use crate::solve::Solution;
@@ -172,10 +172,7 @@ pub fn analyse_fields(sol: &Solution, fields: &CellFields, wells: Vec<(f64, f64)
     let mut touching: Vec<Vec<usize>> = vec![Vec::new(); holes];
     for (t, _) in densified.iter().enumerate().filter(|(_, d)| **d) {
         let p = mesh.corners(t);
-        let c = [
-            (p[0][0] + p[1][0] + p[2][0]) / 3.0,
-            (p[0][1] + p[1][1] + p[2][1]) / 3.0,
-        ];
+        let c = centroid(p);
         for (i, h) in holes_g.iter().enumerate() {
             if (c[0] - h.centre[0]).hypot(c[1] - h.centre[1]) - h.radius < 0.25 * h.radius {
                 let r = root(&mut parent, t);

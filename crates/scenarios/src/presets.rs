@@ -51,19 +51,7 @@ pub fn tether_pair() -> Scenario {
     Scenario {
         name: "tether-pair".into(),
         description: PRESETS[0].1.into(),
-        geometry: Geometry::disk_with_holes(
-            15.0,
-            vec![
-                Circle {
-                    centre: [-0.5 * d, 0.0],
-                    radius: r1,
-                },
-                Circle {
-                    centre: [0.5 * d, 0.0],
-                    radius: r2,
-                },
-            ],
-        ),
+        geometry: Geometry::disk_with_pair(15.0, 0.5 * d, [r1, r2]),
         mesh: MeshSizing {
             h: 1.0,
             local: vec![
@@ -103,19 +91,7 @@ pub fn reference_pair() -> Scenario {
     Scenario {
         name: "reference-pair".into(),
         description: PRESETS[1].1.into(),
-        geometry: Geometry::disk_with_holes(
-            15.0,
-            vec![
-                Circle {
-                    centre: [-4.0, 0.0],
-                    radius: 2.0,
-                },
-                Circle {
-                    centre: [4.0, 0.0],
-                    radius: 2.0,
-                },
-            ],
-        ),
+        geometry: Geometry::disk_with_pair(15.0, 4.0, [2.0, 2.0]),
         // h = 0.3175 gives 24 276 triangles, the count of the authors' mshr mesh at resolution 80 (24 377).
         mesh: MeshSizing::uniform(0.3175),
         discretisation: Discretisation::default(),
