@@ -12,12 +12,12 @@ use crate::geometry::Point;
 #[serde(rename_all = "kebab-case")]
 pub enum ParticleModel {
     /// Stiff active particle (eq. 5.5, PNIPAAm beads, k = 10 in the paper):
-    /// (k/2)|y − z_i − (1 − u0/R_i)(x − z̄_i)|².
+    /// (k/2)|y − z_i − (1 − u0/R_i)(x − z̄_i)|² = (k/2)|u − u*|², u* the boundary displacement.
     StiffParticle,
     /// Soft cluster (eq. 2.5, cell clusters and acini, k = 1): (k/2)(|y − z_i| − (R_i − u0))².
     SoftCluster,
-    /// The radial displacement −u0 (x − z̄_i)/R_i imposed on Γ_i as a Dirichlet condition;
-    /// centres do not move.
+    /// The displacement (z_i − z̄_i) − u0 (x − z̄_i)/R_i imposed on Γ_i as a Dirichlet condition,
+    /// z_i the centre where the load holds it (the reference centre unless moved).
     Prescribed,
 }
 
@@ -140,35 +140,35 @@ impl Load {
 }
 
 impl Particle {
-    /// The prescribed displacement u = −u0 (x − z̄)/R at a point x of Γ_i.
-    pub fn prescribed_displacement(&self, u0: f64, x: Point) -> [f64; 2] {
-        let (c, r) = (self.centre, self.radius);
-        [-u0 * (x[0] - c[0]) / r, -u0 * (x[1] - c[1]) / r]
-    }
-
-    /// The decaying radial field −u0 R (x − z̄)/|x − z̄|² (|x − z̄| clamped to ≥ R), which is
-    /// the prescribed displacement on Γ_i, and the distance of x from Γ_i.
-    pub(crate) fn radial_field(&self, u0: f64, x: Point) -> ([f64; 2], f64) {
-        let d = [x[0] - self.centre[0], x[1] - self.centre[1]];
-        let r2 = (d[0] * d[0] + d[1] * d[1]).max(self.radius * self.radius);
-        let gap = (r2.sqrt() - self.radius).max(0.0);
-        (
-            [-u0 * self.radius * d[0] / r2, -u0 * self.radius * d[1] / r2],
-            gap,
-        )
+    /// The displacement the particle imposes at a point x of Γ_i when it has contracted by u0
+    /// and its centre is at z: the motion of the centre and the radial contraction,
+    /// u*(x) = (z − z̄) − (u0/R)(x − z̄). The one formula of a particle's boundary target: the
+    /// prescribed dofs are u*, the stiff-particle spring (eq. 5.5) is (k/2)|u − u*|², and the
+    /// starting field spreads u* into the matrix.
+    pub fn boundary_displacement(&self, u0: f64, z: Point, x: Point) -> [f64; 2] {
+        let s = u0 / self.radius;
+        let (c, d) = (self.centre, [x[0] - self.centre[0], x[1] - self.centre[1]]);
+        [z[0] - c[0] - s * d[0], z[1] - c[1] - s * d[1]]
     }
 }
 
-/// The starting displacement at x: each particle's contraction spread into the matrix as its
-/// decaying radial field, blended by inverse distance to the particle boundaries so that it is
-/// exactly the prescribed displacement on each Γ_i. A start with no inverted cell, even where
-/// P2 cells between close particles are small.
+/// The starting displacement at x: each particle's boundary displacement spread into the
+/// matrix as a decaying field, u*_i(x) R_i²/|x − z̄_i|² (|x − z̄_i| clamped to ≥ R_i), blended by
+/// inverse distance to the particle boundaries so that it is exactly u*_i on each Γ_i. A start
+/// with no inverted cell, even where P2 cells between close particles are small.
 pub fn starting_displacement(set: &ParticleSet, load: &Load, x: Point) -> [f64; 2] {
     let fields: Vec<([f64; 2], f64)> = set
         .particles
         .iter()
-        .zip(&load.contraction)
-        .map(|(p, &u0)| p.radial_field(u0, x))
+        .enumerate()
+        .map(|(i, p)| {
+            let d = [x[0] - p.centre[0], x[1] - p.centre[1]];
+            let r2 = (d[0] * d[0] + d[1] * d[1]).max(p.radius * p.radius);
+            let gap = (r2.sqrt() - p.radius).max(0.0);
+            let decay = p.radius * p.radius / r2;
+            let u = p.boundary_displacement(load.contraction[i], load.centre(set, i), x);
+            ([decay * u[0], decay * u[1]], gap)
+        })
         .collect();
     if let Some(&(f, _)) = fields.iter().find(|(_, g)| *g <= 1e-12) {
         return f;
@@ -180,4 +180,75 @@ pub fn starting_displacement(set: &ParticleSet, load: &Load, x: Point) -> [f64; 
         u[1] += f[1] / g / total;
     }
     u
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn pair() -> ParticleSet {
+        ParticleSet {
+            model: ParticleModel::StiffParticle,
+            k: 10.0,
+            free_centres: false,
+            particles: vec![
+                Particle {
+                    hole: 0,
+                    centre: [-3.0, 0.0],
+                    radius: 1.0,
+                },
+                Particle {
+                    hole: 1,
+                    centre: [3.0, 0.5],
+                    radius: 1.5,
+                },
+            ],
+        }
+    }
+
+    #[test]
+    fn the_boundary_displacement_moves_the_centre_and_contracts_radially() {
+        let p = pair().particles[1];
+        let (u0, z) = (0.3, [3.2, 0.4]);
+        for k in 0..8 {
+            let t = k as f64 * std::f64::consts::FRAC_PI_4;
+            let n = [t.cos(), t.sin()];
+            let x = [p.centre[0] + p.radius * n[0], p.centre[1] + p.radius * n[1]];
+            let u = p.boundary_displacement(u0, z, x);
+            // y = x + u lies on the circle of radius R − u0 about z.
+            let y = [x[0] + u[0] - z[0], x[1] + u[1] - z[1]];
+            assert!((y[0].hypot(y[1]) - (p.radius - u0)).abs() < 1e-14);
+            assert!((y[0] * n[1] - y[1] * n[0]).abs() < 1e-14, "radial");
+        }
+    }
+
+    #[test]
+    fn the_starting_field_is_the_boundary_displacement_on_each_boundary_and_decays() {
+        let set = pair();
+        let load = Load {
+            contraction: vec![0.2, -0.4],
+            centres: Some(vec![[-3.1, 0.0], [3.0, 0.6]]),
+        };
+        for (i, p) in set.particles.iter().enumerate() {
+            let x = [p.centre[0], p.centre[1] + p.radius];
+            let expected = p.boundary_displacement(load.contraction[i], load.centre(&set, i), x);
+            assert_eq!(starting_displacement(&set, &load, x), expected);
+        }
+        // Far away each field is at most |u0| R/r + |z − z̄| R²/r², and the blend a mean.
+        let x = [0.0, 40.0];
+        let bound = set
+            .particles
+            .iter()
+            .enumerate()
+            .map(|(i, p)| {
+                let r = (x[0] - p.centre[0]).hypot(x[1] - p.centre[1]);
+                let z = load.centre(&set, i);
+                let shift = (z[0] - p.centre[0]).hypot(z[1] - p.centre[1]);
+                load.contraction[i].abs() * p.radius / r + shift * p.radius * p.radius / (r * r)
+            })
+            .fold(0.0, f64::max);
+        let far = starting_displacement(&set, &load, x);
+        assert!(far[0].hypot(far[1]) <= bound, "{far:?} vs {bound}");
+        assert!(bound < 0.02);
+    }
 }

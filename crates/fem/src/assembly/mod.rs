@@ -141,8 +141,8 @@ impl<'m, S: StrainEnergy> FunctionalBuilder<'m, S> {
                                 hole: p.hole,
                             });
                         }
-                        let u0 = load.contraction[i];
-                        dofs.fix_nodes(space, &nodes, |x| p.prescribed_displacement(u0, x));
+                        let (u0, z) = (load.contraction[i], load.centre(&set, i));
+                        dofs.fix_nodes(space, &nodes, |x| p.boundary_displacement(u0, z, x));
                         prescribed_nodes[i] = nodes;
                     }
                 }
@@ -213,9 +213,9 @@ impl<S: StrainEnergy> EnergyFunctional<S> {
         load.validate(&p.set)?;
         for (i, nodes) in p.prescribed_nodes.iter().enumerate() {
             let part = &p.set.particles[i];
-            let u0 = load.contraction[i];
+            let (u0, z) = (load.contraction[i], load.centre(&p.set, i));
             for &n in nodes {
-                let v = part.prescribed_displacement(u0, self.nodes[n]);
+                let v = part.boundary_displacement(u0, z, self.nodes[n]);
                 for c in 0..2 {
                     self.dofs.fixed_values[2 * n + c] = v[c];
                 }

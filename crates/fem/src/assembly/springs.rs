@@ -21,12 +21,13 @@ struct SpringEdge {
     b: Point,
 }
 
-/// One quadrature point of a spring edge: weight × length, trace shape values, reference and
-/// deformed positions.
+/// One quadrature point of a spring edge: weight × length, trace shape values, reference
+/// position, displacement and deformed position.
 struct SpringPoint {
     wl: f64,
     n: [f64; 3],
     x: Point,
+    u: [f64; 2],
     y: Point,
 }
 
@@ -117,16 +118,17 @@ impl Springs {
                 e.a[0] + t * (e.b[0] - e.a[0]),
                 e.a[1] + t * (e.b[1] - e.a[1]),
             ];
-            let mut y = xq;
+            let mut u = [0.0; 2];
             for a in 0..e.nodes {
-                y[0] += n[a] * dofs.value(x, e.dofs[2 * a]);
-                y[1] += n[a] * dofs.value(x, e.dofs[2 * a + 1]);
+                u[0] += n[a] * dofs.value(x, e.dofs[2 * a]);
+                u[1] += n[a] * dofs.value(x, e.dofs[2 * a + 1]);
             }
             SpringPoint {
                 wl: w * len,
                 n,
                 x: xq,
-                y,
+                u,
+                y: [xq[0] + u[0], xq[1] + u[1]],
             }
         })
     }
@@ -145,8 +147,9 @@ impl Springs {
             let part = &set.particles[e.particle];
             let u0 = centres.load.contraction[e.particle];
             let z = centres.of(x, e.particle);
-            for SpringPoint { wl, n, x: xq, y } in self.points(x, dofs, e) {
-                let (value, dy) = spring_point(set, part, u0, xq, y, z);
+            for q in self.points(x, dofs, e) {
+                let (wl, n) = (q.wl, q.n);
+                let (value, dy) = spring_point(set, part, u0, &q, z);
                 energy += wl * value;
                 if let Some(g) = gradient.as_deref_mut() {
                     for a in 0..e.nodes {
@@ -213,26 +216,23 @@ impl Springs {
     }
 }
 
-/// (c, ∂c/∂y) of the spring density at one boundary point x with deformed position y.
+/// (c, ∂c/∂y) of the spring density at one boundary quadrature point, centre at z.
 fn spring_point(
     set: &ParticleSet,
     p: &Particle,
     u0: f64,
-    x: Point,
-    y: Point,
+    q: &SpringPoint,
     z: Point,
 ) -> (f64, [f64; 2]) {
     let k = set.k;
     match set.model {
         ParticleModel::StiffParticle => {
-            let scale = 1.0 - u0 / p.radius;
-            let r = [
-                y[0] - z[0] - scale * (x[0] - p.centre[0]),
-                y[1] - z[1] - scale * (x[1] - p.centre[1]),
-            ];
+            let target = p.boundary_displacement(u0, z, q.x);
+            let r = [q.u[0] - target[0], q.u[1] - target[1]];
             (0.5 * k * (r[0] * r[0] + r[1] * r[1]), [k * r[0], k * r[1]])
         }
         ParticleModel::SoftCluster => {
+            let y = q.y;
             let d = [y[0] - z[0], y[1] - z[1]];
             let l = d[0].hypot(d[1]);
             let e = l - (p.radius - u0);
