@@ -2,19 +2,10 @@
 //! about 10⁴ and 10⁵ cells (10⁶ with ASSEMBLY_BENCH_LARGE=1), one thread and all threads.
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
-use fem::{
-    Degree, EnergyFunctional, Geometry, MeshSizing, Outer, Parallelism, Space, mesh_geometry,
-};
+use fem::{Degree, EnergyFunctional, Geometry, MeshSizing, Parallelism, Space, mesh_geometry};
 
 fn functional(h: f64, degree: Degree) -> (EnergyFunctional<energy::FibreDensity>, Vec<f64>) {
-    let g = Geometry {
-        outer: Outer::Rectangle {
-            min: [0.0, 0.0],
-            max: [10.0, 10.0],
-        },
-        holes: vec![],
-        cuts: vec![],
-    };
+    let g = Geometry::rectangle([0.0, 0.0], [10.0, 10.0]);
     let mesh = mesh_geometry(&g, &MeshSizing::uniform(h)).unwrap();
     let space = Space::new(&mesh, degree);
     let f = EnergyFunctional::builder(&mesh, &space, energy::presets::bistable())

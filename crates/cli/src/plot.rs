@@ -114,6 +114,26 @@ fn uniaxial_curve(s: &dyn StrainEnergy, value: fn(&UniaxialPoint) -> f64) -> Vec
         .collect()
 }
 
+type PlaneChart<'a, 'b> =
+    ChartContext<'a, BitMapBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+/// The legend of every chart: a framed box over a light background, at `position` (plotters'
+/// default when `None`).
+fn legend<'a, 'b: 'a>(
+    chart: &mut PlaneChart<'a, 'b>,
+    position: Option<SeriesLabelPosition>,
+) -> anyhow::Result<()> {
+    let mut labels = chart.configure_series_labels();
+    labels
+        .label_font((FONT, 16))
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK);
+    if let Some(p) = position {
+        labels.position(p);
+    }
+    labels.draw().map_err(plot_err)
+}
+
 /// A λ1-axis chart over the uniaxial range.
 fn curve_chart<'a, 'b>(
     root: &'a DrawingArea<BitMapBackend<'b>, plotters::coord::Shift>,
@@ -207,14 +227,7 @@ fn uniaxial_stress(path: &Path, s: &dyn StrainEnergy, l: &Landscape) -> anyhow::
             Circle::new((z, 0.0), 6, c.filled())
         }))
         .map_err(plot_err)?;
-    chart
-        .configure_series_labels()
-        .label_font((FONT, 16))
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .position(SeriesLabelPosition::UpperLeft)
-        .draw()
-        .map_err(plot_err)?;
+    legend(&mut chart, Some(SeriesLabelPosition::UpperLeft))?;
     root.present().map_err(plot_err)
 }
 
@@ -246,13 +259,7 @@ fn uniaxial_energy(path: &Path, s: &dyn StrainEnergy, l: &Landscape) -> anyhow::
                     .map(|x| Circle::new((x, uniaxial_point(s, x).energy), 6, GREEN.filled())),
             )
             .map_err(plot_err)?;
-        chart
-            .configure_series_labels()
-            .label_font((FONT, 16))
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .draw()
-            .map_err(plot_err)?;
+        legend(&mut chart, None)?;
     }
     root.present().map_err(plot_err)
 }
@@ -292,9 +299,6 @@ fn contour_segments(
     }
     segs
 }
-
-type PlaneChart<'a, 'b> =
-    ChartContext<'a, BitMapBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
 
 fn plane_chart<'a, 'b>(
     root: &'a DrawingArea<BitMapBackend<'b>, plotters::coord::Shift>,
@@ -400,12 +404,6 @@ fn ellipticity(path: &Path, s: &dyn StrainEnergy, _l: &Landscape) -> anyhow::Res
         .map_err(plot_err)?
         .label("undeformed state")
         .legend(|(x, y)| Circle::new((x + 10, y), 5, BLACK.filled()));
-    chart
-        .configure_series_labels()
-        .label_font((FONT, 16))
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .draw()
-        .map_err(plot_err)?;
+    legend(&mut chart, None)?;
     root.present().map_err(plot_err)
 }

@@ -170,6 +170,13 @@ impl CellDofs {
         &self.refs[cell * self.stride..(cell + 1) * self.stride]
     }
 
+    /// The dof references of cell `cell` of a space with N nodes per cell (= stride / 2): the
+    /// length is a constant, so kernels' loops over it unroll and need no bounds checks.
+    #[inline]
+    pub(crate) fn of_cell<const N: usize>(&self, cell: usize) -> &[DofRef] {
+        &self.refs[cell * 2 * N..(cell + 1) * 2 * N]
+    }
+
     /// The positions in a per-cell buffer where free unknown k occurs.
     #[inline]
     pub(crate) fn occurrences(&self, k: usize) -> &[u32] {

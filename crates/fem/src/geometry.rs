@@ -106,6 +106,15 @@ impl Geometry {
         }
     }
 
+    /// The rectangle [min, max] with no holes or cuts.
+    pub fn rectangle(min: Point, max: Point) -> Self {
+        Self {
+            outer: Outer::Rectangle { min, max },
+            holes: Vec::new(),
+            cuts: Vec::new(),
+        }
+    }
+
     /// A disk of `radius` with two holes on the x axis, centred at (∓`half_distance`, 0), of
     /// radii `radii[0]` (left) and `radii[1]` (right): the geometry of every particle pair.
     pub fn disk_with_pair(radius: f64, half_distance: f64, radii: [f64; 2]) -> Self {
@@ -251,14 +260,7 @@ mod tests {
             b: [1.0, 0.0],
         });
         assert!(g.validate().unwrap_err().to_string().contains("cross"));
-        let g = Geometry {
-            outer: Outer::Rectangle {
-                min: [0.0, 0.0],
-                max: [0.0, 1.0],
-            },
-            holes: vec![],
-            cuts: vec![],
-        };
+        let g = Geometry::rectangle([0.0, 0.0], [0.0, 1.0]);
         assert!(g.validate().unwrap_err().to_string().contains("width"));
     }
 }

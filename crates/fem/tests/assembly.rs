@@ -3,7 +3,7 @@
 
 use energy::{StrainEnergy, presets};
 use fem::{
-    BoundaryTag, Degree, DofMap, EnergyFunctional, Geometry, Load, MeshSizing, Outer, Parallelism,
+    BoundaryTag, Degree, DofMap, EnergyFunctional, Geometry, Load, MeshSizing, Parallelism,
     Particle, ParticleModel, ParticleSet, Space, mesh_geometry,
 };
 use nalgebra::Matrix2;
@@ -193,14 +193,7 @@ fn serial_and_parallel_assembly_agree_bitwise() {
 fn affine_displacements_pass_the_patch_test() {
     // On a rectangle with every boundary node on the affine map, u = (A − I) x gives F = A in
     // every cell: Π = W(A)·area exactly and a vanishing gradient at the interior nodes.
-    let g = Geometry {
-        outer: Outer::Rectangle {
-            min: [0.0, 0.0],
-            max: [3.0, 2.0],
-        },
-        holes: vec![],
-        cuts: vec![],
-    };
+    let g = Geometry::rectangle([0.0, 0.0], [3.0, 2.0]);
     let a = Matrix2::new(1.1, 0.2, -0.05, 0.9);
     let affine = |p: [f64; 2]| {
         [

@@ -10,8 +10,8 @@ use std::sync::Mutex;
 use energy::{InvariantDensity, PolyconvexGuess, StrainEnergy};
 use fem::quadrature::triangle_rule;
 use fem::{
-    BoundaryTag, Degree, DofMap, EnergyFunctional, Geometry, Mesh, MeshSizing, Outer, Parallelism,
-    Space, Workspace, mesh_geometry,
+    BoundaryTag, Degree, DofMap, EnergyFunctional, Geometry, Mesh, MeshSizing, Parallelism, Space,
+    Workspace, mesh_geometry,
 };
 use nalgebra::Matrix2;
 use optim::{
@@ -186,14 +186,7 @@ fn solve_and_measure(mesh: &Mesh, degree: Degree, quadrature: usize) -> (f64, f6
 }
 
 fn rates(degree: Degree, quadrature: usize) -> (Vec<(f64, f64)>, f64, f64) {
-    let g = Geometry {
-        outer: Outer::Rectangle {
-            min: [0.0, 0.0],
-            max: [1.0, 1.0],
-        },
-        holes: vec![],
-        cuts: vec![],
-    };
+    let g = Geometry::rectangle([0.0, 0.0], [1.0, 1.0]);
     let mut mesh = mesh_geometry(&g, &MeshSizing::uniform(0.25)).unwrap();
     let mut errors = Vec::new();
     for _ in 0..3 {

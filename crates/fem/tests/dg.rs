@@ -1,18 +1,9 @@
 //! The interior-penalty higher-gradient term G_ε.
 
-use fem::{
-    Degree, EnergyFunctional, Geometry, MeshSizing, Outer, Parallelism, Space, mesh_geometry,
-};
+use fem::{Degree, EnergyFunctional, Geometry, MeshSizing, Parallelism, Space, mesh_geometry};
 
 fn rectangle() -> (fem::Mesh, Geometry) {
-    let g = Geometry {
-        outer: Outer::Rectangle {
-            min: [0.0, 0.0],
-            max: [2.0, 1.0],
-        },
-        holes: vec![],
-        cuts: vec![],
-    };
+    let g = Geometry::rectangle([0.0, 0.0], [2.0, 1.0]);
     (mesh_geometry(&g, &MeshSizing::uniform(0.25)).unwrap(), g)
 }
 

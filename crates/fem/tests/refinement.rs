@@ -32,14 +32,7 @@ fn uniform_refinement_quadruples_and_stays_on_the_circles() {
 
 #[test]
 fn marked_refinement_is_conforming_local_and_keeps_angles_bounded() {
-    let g = Geometry {
-        outer: Outer::Rectangle {
-            min: [0.0, 0.0],
-            max: [4.0, 3.0],
-        },
-        holes: vec![],
-        cuts: vec![],
-    };
+    let g = Geometry::rectangle([0.0, 0.0], [4.0, 3.0]);
     let mut m = mesh_geometry(&g, &MeshSizing::uniform(0.5)).unwrap();
     let min0 = m.quality().min_angle_deg;
     for _ in 0..4 {

@@ -50,12 +50,7 @@ impl Lbfgs {
     }
 
     fn run(&self, run: Run<'_, '_, '_>) -> Result<Minimum, OptimError> {
-        let Run {
-            obj,
-            m: preconditioner,
-            mut it,
-            mut progress,
-        } = run;
+        let Run(obj, preconditioner, mut it, mut progress) = run;
         let n = it.x.len();
         let m = self.memory;
         let mut pairs = Pairs {
@@ -69,7 +64,7 @@ impl Lbfgs {
         let mut alpha_tmp = vec![0.0; m];
         let mut x_old = vec![0.0; n];
         let mut g_old = vec![0.0; n];
-        let mut stepper = LineStepper::new(n);
+        let mut stepper = LineStepper::new(obj, &self.line_search, n);
         let mut first = true;
         let mut reset = false;
         loop {
@@ -89,15 +84,7 @@ impl Lbfgs {
             x_old.copy_from_slice(&it.x);
             g_old.copy_from_slice(&it.g);
             let f_old = it.f;
-            let step = stepper.step(
-                obj,
-                &self.line_search,
-                &mut it,
-                &d,
-                slope,
-                alpha0,
-                &mut progress,
-            );
+            let step = stepper.step(&mut it, &d, slope, alpha0, &mut progress);
             if !step.accepted {
                 if pairs.len == 0 {
                     return Ok(progress.finish(

@@ -9,12 +9,12 @@ use crate::stepper::{Iterate, start};
 /// What [`Minimizer::minimize`] hands a method once the start is evaluated and not yet
 /// converged: the objective, the preconditioner (M = I when none is given), the iterate and
 /// the counters with the stopping rules. Opaque outside this crate.
-pub struct Run<'r, 'a, 'o> {
-    pub(crate) obj: &'r dyn Objective,
-    pub(crate) m: &'r dyn Preconditioner,
-    pub(crate) it: Iterate,
-    pub(crate) progress: Progress<'a, 'o>,
-}
+pub struct Run<'r, 'a, 'o>(
+    pub(crate) &'r dyn Objective,
+    pub(crate) &'r dyn Preconditioner,
+    pub(crate) Iterate,
+    pub(crate) Progress<'a, 'o>,
+);
 
 /// A minimisation method.
 pub trait Minimizer {
@@ -45,11 +45,7 @@ pub trait Minimizer {
         if let Some(r) = progress.check_point(&it.g) {
             return Ok(progress.finish(it.x, it.f, it.g, r));
         }
-        self.iterate(Run {
-            obj,
-            m: preconditioner.unwrap_or(&IdentityPreconditioner),
-            it,
-            progress,
-        })
+        let m = preconditioner.unwrap_or(&IdentityPreconditioner);
+        self.iterate(Run(obj, m, it, progress))
     }
 }

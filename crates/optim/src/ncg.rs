@@ -57,12 +57,7 @@ impl NonlinearCg {
     }
 
     fn run(&self, run: Run<'_, '_, '_>) -> Result<Minimum, OptimError> {
-        let Run {
-            obj,
-            m,
-            mut it,
-            mut progress,
-        } = run;
+        let Run(obj, m, mut it, mut progress) = run;
         let n = it.x.len();
         let mut z = vec![0.0; n];
         m.apply(&it.g, &mut z);
@@ -70,7 +65,7 @@ impl NonlinearCg {
         let mut g_old = vec![0.0; n];
         let mut z_old = vec![0.0; n];
         let mut y = vec![0.0; n];
-        let mut stepper = LineStepper::new(n);
+        let mut stepper = LineStepper::new(obj, &self.line_search, n);
         let mut previous: Option<(f64, f64)> = None; // (α, slope) of the last step
         let mut since_restart = 0usize;
         let mut restarted = true;
@@ -93,15 +88,7 @@ impl NonlinearCg {
             g_old.copy_from_slice(&it.g);
             z_old.copy_from_slice(&z);
             let f_old = it.f;
-            let step = stepper.step(
-                obj,
-                &self.line_search,
-                &mut it,
-                &d,
-                slope,
-                alpha0,
-                &mut progress,
-            );
+            let step = stepper.step(&mut it, &d, slope, alpha0, &mut progress);
             if !step.accepted {
                 if restarted {
                     return Ok(progress.finish(

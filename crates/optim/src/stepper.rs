@@ -6,7 +6,10 @@ use crate::linesearch::{LinePoint, LineSearch};
 use crate::objective::Objective;
 use crate::vecops::{dot, offset};
 
-pub(crate) struct LineStepper {
+/// A line search bound to its objective, with the buffers of its trials.
+pub(crate) struct LineStepper<'a> {
+    obj: &'a dyn Objective,
+    search: &'a LineSearch,
     trial_x: Vec<f64>,
     trial_g: Vec<f64>,
 }
@@ -24,26 +27,26 @@ pub(crate) struct Step {
     pub alpha: f64,
 }
 
-impl LineStepper {
-    pub fn new(n: usize) -> Self {
+impl<'a> LineStepper<'a> {
+    pub fn new(obj: &'a dyn Objective, search: &'a LineSearch, n: usize) -> Self {
         Self {
+            obj,
+            search,
             trial_x: vec![0.0; n],
             trial_g: vec![0.0; n],
         }
     }
 
     /// Searches along `d` (slope0 = ∇f·d < 0) from `alpha0` and moves `it` to the accepted point.
-    #[allow(clippy::too_many_arguments)]
     pub fn step(
         &mut self,
-        obj: &dyn Objective,
-        ls: &LineSearch,
         it: &mut Iterate,
         d: &[f64],
         slope0: f64,
         alpha0: f64,
         progress: &mut Progress,
     ) -> Step {
+        let (obj, ls) = (self.obj, self.search);
         let mut last_alpha = f64::NAN;
         let (trial_x, trial_g) = (&mut self.trial_x, &mut self.trial_g);
         let x = &it.x;

@@ -46,12 +46,7 @@ struct ModelStep {
 
 impl TrustRegionNewtonCg {
     fn run(&self, run: Run<'_, '_, '_>) -> Result<Minimum, OptimError> {
-        let Run {
-            obj,
-            m,
-            mut it,
-            mut progress,
-        } = run;
+        let Run(obj, m, mut it, mut progress) = run;
         let n = it.x.len();
         let mut radius = self.initial_radius;
         let mut p = vec![0.0; n];
@@ -143,21 +138,11 @@ impl TrustRegionNewtonCg {
             products += 1;
             let kappa = dot(&w.d, &w.hd);
             let dr = dot(&w.d, &w.r);
-            if !(kappa > 0.0) {
-                // Negative (or zero) curvature: go to the boundary along d.
-                let tau = to_boundary(pp, pd, dd);
-                axpy(tau, &w.d, p);
-                model += tau * dr + 0.5 * tau * tau * kappa;
-                return ModelStep {
-                    predicted: model,
-                    norm: radius,
-                    on_boundary: true,
-                    products,
-                };
-            }
             let alpha = rz / kappa;
             let pp_next = pp + 2.0 * alpha * pd + alpha * alpha * dd;
-            if pp_next >= radius * radius {
+            if !(kappa > 0.0) || pp_next >= radius * radius {
+                // Negative (or zero) curvature, or a CG step past the boundary: stop on the
+                // boundary along d.
                 let tau = to_boundary(pp, pd, dd);
                 axpy(tau, &w.d, p);
                 model += tau * dr + 0.5 * tau * tau * kappa;

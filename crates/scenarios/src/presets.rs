@@ -43,16 +43,49 @@ pub fn preset(name: &str) -> Result<Scenario, ScenarioError> {
     }
 }
 
+/// A preset of active particles (stiff, k = 10, free centres) with `contraction` per hole, in a
+/// fixed outer boundary, P1, ε = 0, the default solver, `steps` load steps.
+fn active_particles(
+    (name, description): (&str, &str),
+    geometry: Geometry,
+    mesh: MeshSizing,
+    material: Preset,
+    contraction: Vec<f64>,
+    steps: usize,
+) -> Scenario {
+    Scenario {
+        name: name.into(),
+        description: description.into(),
+        geometry,
+        mesh,
+        discretisation: Discretisation::default(),
+        material: Material::of(material),
+        particles: Particles {
+            model: ParticleModel::StiffParticle,
+            k: 10.0,
+            free_centres: true,
+            contraction,
+        },
+        outer_boundary: OuterBoundary::Fixed,
+        epsilon: 0.0,
+        dg_alpha: 24.0,
+        loading: Loading {
+            steps,
+            reverse: false,
+        },
+        solver: Solver::default(),
+    }
+}
+
 /// Table S2, Fig. 3a,b: radii 75.8 and 72.6 µm, centre distance 227.7 µm, contracted radii 52
 /// and 49.6 µm, scaled so that the mean radius is 2.
 pub fn tether_pair() -> Scenario {
     let s = scale(&[75.8, 72.6]);
     let (r1, r2, d) = (75.8 * s, 72.6 * s, 227.7 * s);
-    Scenario {
-        name: "tether-pair".into(),
-        description: PRESETS[0].1.into(),
-        geometry: Geometry::disk_with_pair(15.0, 0.5 * d, [r1, r2]),
-        mesh: MeshSizing {
+    active_particles(
+        PRESETS[0],
+        Geometry::disk_with_pair(15.0, 0.5 * d, [r1, r2]),
+        MeshSizing {
             h: 1.0,
             local: vec![
                 LocalSize::NearHoles {
@@ -67,88 +100,47 @@ pub fn tether_pair() -> Scenario {
                 },
             ],
         },
-        discretisation: Discretisation::default(),
-        material: Material::of(Preset::Bistable),
-        particles: Particles {
-            model: ParticleModel::StiffParticle,
-            k: 10.0,
-            free_centres: true,
-            contraction: vec![(75.8 - 52.0) * s, (72.6 - 49.6) * s],
-        },
-        outer_boundary: OuterBoundary::Fixed,
-        epsilon: 0.0,
-        dg_alpha: 24.0,
-        loading: Loading {
-            steps: 4,
-            reverse: false,
-        },
-        solver: Solver::default(),
-    }
+        Preset::Bistable,
+        vec![(75.8 - 52.0) * s, (72.6 - 49.6) * s],
+        4,
+    )
 }
 
 /// The authors' `example.py` (outer radius 15 fixed, particles of radius 2 at (±4, 0), u0 = 1).
 pub fn reference_pair() -> Scenario {
-    Scenario {
-        name: "reference-pair".into(),
-        description: PRESETS[1].1.into(),
-        geometry: Geometry::disk_with_pair(15.0, 4.0, [2.0, 2.0]),
+    active_particles(
+        PRESETS[1],
+        Geometry::disk_with_pair(15.0, 4.0, [2.0, 2.0]),
         // h = 0.3175 gives 24 276 triangles, the count of the authors' mshr mesh at resolution 80 (24 377).
-        mesh: MeshSizing::uniform(0.3175),
-        discretisation: Discretisation::default(),
-        material: Material::of(Preset::Monostable),
-        particles: Particles {
-            model: ParticleModel::StiffParticle,
-            k: 10.0,
-            free_centres: true,
-            contraction: vec![1.0, 1.0],
-        },
-        outer_boundary: OuterBoundary::Fixed,
-        epsilon: 0.0,
-        dg_alpha: 24.0,
-        loading: Loading {
-            steps: 1,
-            reverse: false,
-        },
-        solver: Solver::default(),
-    }
+        MeshSizing::uniform(0.3175),
+        Preset::Monostable,
+        vec![1.0, 1.0],
+        1,
+    )
 }
 
 /// One particle of radius `from_um` whose radius becomes `to_um` (Table S2), scaled to radius 2,
 /// centred in a fixed disk of radius 15.
-fn single_particle((name, description): (&str, &str), from_um: f64, to_um: f64) -> Scenario {
+fn single_particle(preset: (&str, &str), from_um: f64, to_um: f64) -> Scenario {
     let s = scale(&[from_um]);
-    Scenario {
-        name: name.into(),
-        description: description.into(),
-        geometry: Geometry::disk_with_holes(
+    active_particles(
+        preset,
+        Geometry::disk_with_holes(
             15.0,
             vec![Circle {
                 centre: [0.0, 0.0],
                 radius: 2.0,
             }],
         ),
-        mesh: MeshSizing {
+        MeshSizing {
             h: 1.0,
             local: vec![LocalSize::NearHoles {
                 h: 0.1,
                 distance: 2.0,
             }],
         },
-        discretisation: Discretisation::default(),
-        material: Material::of(Preset::Bistable),
-        particles: Particles {
-            model: ParticleModel::StiffParticle,
-            k: 10.0,
-            free_centres: true,
-            contraction: vec![(from_um - to_um) * s],
-        },
-        outer_boundary: OuterBoundary::Fixed,
-        epsilon: 0.0,
-        dg_alpha: 24.0,
-        loading: Loading {
-            steps: 4,
-            reverse: false,
-        },
-        solver: Solver::default(),
-    }
+        Preset::Bistable,
+        vec![(from_um - to_um) * s],
+        4,
+    )
 }

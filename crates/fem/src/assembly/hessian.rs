@@ -14,8 +14,8 @@ impl<S: StrainEnergy> EnergyFunctional<S> {
     /// The local Hessian–vector product of one cell at x applied to v.
     #[inline]
     fn bulk_hv_kernel<const N: usize>(&self, x: &[f64], v: &[f64], cell: usize, out: &mut [f64]) {
-        let dofs = self.cell_dofs.of(cell);
-        let u = self.cell_values(x, cell);
+        let dofs = self.cell_dofs.of_cell::<N>(cell);
+        let u = self.cell_values::<N>(x, cell);
         let mut dv = [0.0; 12];
         for (k, &d) in dofs.iter().enumerate() {
             dv[k] = d.free().map_or(0.0, |i| v[i]);

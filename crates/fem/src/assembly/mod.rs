@@ -298,11 +298,11 @@ impl<S: StrainEnergy> EnergyFunctional<S> {
         ))
     }
 
-    /// Nodal displacements of one cell (2 × nodes per cell, components interleaved).
+    /// Nodal displacements of one cell with N nodes (components interleaved).
     #[inline]
-    fn cell_values(&self, x: &[f64], cell: usize) -> [f64; 12] {
+    fn cell_values<const N: usize>(&self, x: &[f64], cell: usize) -> [f64; 12] {
         let mut u = [0.0; 12];
-        for (k, &d) in self.cell_dofs.of(cell).iter().enumerate() {
+        for (k, &d) in self.cell_dofs.of_cell::<N>(cell).iter().enumerate() {
             u[k] = self.dofs.value(x, d);
         }
         u
@@ -310,7 +310,7 @@ impl<S: StrainEnergy> EnergyFunctional<S> {
 
     #[inline]
     fn bulk_kernel<const N: usize>(&self, x: &[f64], cell: usize, out: &mut [f64]) -> f64 {
-        let u = self.cell_values(x, cell);
+        let u = self.cell_values::<N>(x, cell);
         cell_energy_gradient::<S, N>(
             &self.density,
             &self.quadrature,
@@ -370,11 +370,14 @@ impl<S: StrainEnergy> EnergyFunctional<S> {
         let grads = self.degree.shape_gradients([1.0 / 3.0, 1.0 / 3.0]);
         (0..self.cells.len())
             .map(|cell| {
-                let u = self.cell_values(x, cell);
                 let ji = &self.cells.jinv[cell];
                 match self.degree {
-                    Degree::P1 => deformation_gradient::<3>(&u, &grads, ji),
-                    Degree::P2 => deformation_gradient::<6>(&u, &grads, ji),
+                    Degree::P1 => {
+                        deformation_gradient::<3>(&self.cell_values::<3>(x, cell), &grads, ji)
+                    }
+                    Degree::P2 => {
+                        deformation_gradient::<6>(&self.cell_values::<6>(x, cell), &grads, ji)
+                    }
                 }
             })
             .collect()
