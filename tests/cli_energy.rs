@@ -166,4 +166,12 @@ fn bad_input_names_the_field_and_exits_with_code_2() {
         &["energy", "--stretches", csv.to_str().unwrap()],
         "header must be `l1,l2`",
     );
+    // Stretches where the penalty is infinite are an input error, not a panic.
+    for tiny in ["1e-20", "1e-300"] {
+        std::fs::write(&csv, format!("l1,l2\n{tiny},1\n")).unwrap();
+        expect_input_error(
+            &["energy", "--stretches", csv.to_str().unwrap(), "--json"],
+            "the energy is infinite there",
+        );
+    }
 }

@@ -5,32 +5,11 @@
 use energy::StrainEnergy;
 
 use super::EnergyFunctional;
-use super::bulk::cell_hessian_vector;
 use super::driver::{Workspace, element_pass, gather_pass};
 use crate::error::FemError;
 use crate::space::Degree;
 
 impl<S: StrainEnergy> EnergyFunctional<S> {
-    /// The local Hessian–vector product of one cell at x applied to v.
-    #[inline]
-    fn bulk_hv_kernel<const N: usize>(&self, x: &[f64], v: &[f64], cell: usize, out: &mut [f64]) {
-        let dofs = self.cell_dofs.of_cell::<N>(cell);
-        let u = self.cell_values::<N>(x, cell);
-        let mut dv = [0.0; 12];
-        for (k, &d) in dofs.iter().enumerate() {
-            dv[k] = d.free().map_or(0.0, |i| v[i]);
-        }
-        cell_hessian_vector::<S, N>(
-            &self.density,
-            &self.quadrature,
-            &self.cells.jinv[cell],
-            self.cells.det[cell],
-            &u,
-            &dv,
-            out,
-        );
-    }
-
     fn bulk_hv(&self, x: &[f64], v: &[f64], cell: usize, out: &mut [f64]) {
         match self.degree {
             Degree::P1 => self.bulk_hv_kernel::<3>(x, v, cell, out),

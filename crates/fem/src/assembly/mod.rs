@@ -33,7 +33,7 @@ use crate::mesh::{BoundaryTag, Mesh};
 use crate::particles::{Load, ParticleModel, ParticleSet};
 use crate::space::{Degree, Space};
 
-use bulk::{BulkQuadrature, cell_energy_gradient, deformation_gradient};
+use bulk::{BulkQuadrature, deformation_gradient};
 use cells::CellGeometry;
 pub use driver::{Parallelism, Workspace};
 use driver::{element_pass, gather_pass};
@@ -296,29 +296,6 @@ impl<S: StrainEnergy> EnergyFunctional<S> {
                 first: self.dofs.n_free,
             },
         ))
-    }
-
-    /// Nodal displacements of one cell with N nodes (components interleaved).
-    #[inline]
-    fn cell_values<const N: usize>(&self, x: &[f64], cell: usize) -> [f64; 12] {
-        let mut u = [0.0; 12];
-        for (k, &d) in self.cell_dofs.of_cell::<N>(cell).iter().enumerate() {
-            u[k] = self.dofs.value(x, d);
-        }
-        u
-    }
-
-    #[inline]
-    fn bulk_kernel<const N: usize>(&self, x: &[f64], cell: usize, out: &mut [f64]) -> f64 {
-        let u = self.cell_values::<N>(x, cell);
-        cell_energy_gradient::<S, N>(
-            &self.density,
-            &self.quadrature,
-            &self.cells.jinv[cell],
-            self.cells.det[cell],
-            &u,
-            out,
-        )
     }
 
     /// Π(x), writing ∇Π(x) into `gradient`. +∞ when some quadrature point has det F ≤ 0 (or
