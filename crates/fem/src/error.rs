@@ -23,8 +23,14 @@ pub enum FemError {
         "epsilon > 0 needs P2: the element Hessians of P1 vanish, so P1 cannot carry the higher-gradient term"
     )]
     HigherGradientNeedsP2,
-    #[error("prescribed particles do not move: their centres cannot be unknowns")]
+    #[error("prescribed particles follow the load: their centres cannot be unknowns")]
     PrescribedCentresFree,
+    #[error("the load holds centres that are unknowns: give centres only when they are not free")]
+    HeldCentresButFree,
+    #[error(
+        "the functional has no particles: a load of {contractions} contractions has nothing to act on"
+    )]
+    NoParticles { contractions: usize },
     #[error("the load has {got} {what} for {particles} particles: give one per particle")]
     LoadLength {
         what: &'static str,

@@ -85,6 +85,17 @@ impl Mesh {
         self.triangles[t].map(|v| self.vertices[v])
     }
 
+    /// J = [p1 − p0, p2 − p0] of triangle t: the affine map from the reference triangle.
+    pub fn jacobian(&self, t: usize) -> nalgebra::Matrix2<f64> {
+        let p = self.corners(t);
+        nalgebra::Matrix2::new(
+            p[1][0] - p[0][0],
+            p[2][0] - p[0][0],
+            p[1][1] - p[0][1],
+            p[2][1] - p[0][1],
+        )
+    }
+
     pub fn area(&self, t: usize) -> f64 {
         signed_area(self.corners(t))
     }

@@ -5,7 +5,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::error::{FemError, positive};
-use crate::geometry::Point;
+use crate::geometry::{Circle, Point};
 
 /// How a particle boundary Γ_i is loaded.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -49,6 +49,24 @@ pub struct ParticleSet {
 }
 
 impl ParticleSet {
+    /// One particle on each hole, in order (particle i on hole i).
+    pub fn on_holes(holes: &[Circle], model: ParticleModel, k: f64, free_centres: bool) -> Self {
+        Self {
+            model,
+            k,
+            free_centres,
+            particles: holes
+                .iter()
+                .enumerate()
+                .map(|(hole, h)| Particle {
+                    hole,
+                    centre: h.centre,
+                    radius: h.radius,
+                })
+                .collect(),
+        }
+    }
+
     pub(crate) fn validate(&self) -> Result<(), FemError> {
         if self.model.has_springs() {
             positive("spring stiffness k", self.k)?;
@@ -78,7 +96,8 @@ impl ParticleSet {
 }
 
 /// What changes between load steps: each particle's radius contraction u0 (> 0 contracts) and,
-/// when centres are not unknowns, where they are held.
+/// when centres are not unknowns, where they are held (held centres with free centres are an
+/// error: the unknowns decide where free centres are).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Load {
     pub contraction: Vec<f64>,
@@ -110,6 +129,9 @@ impl Load {
             });
         }
         if let Some(c) = &self.centres {
+            if set.free_centres {
+                return Err(FemError::HeldCentresButFree);
+            }
             if c.len() != n {
                 return Err(FemError::LoadLength {
                     what: "centres",
@@ -187,23 +209,17 @@ mod tests {
     use super::*;
 
     fn pair() -> ParticleSet {
-        ParticleSet {
-            model: ParticleModel::StiffParticle,
-            k: 10.0,
-            free_centres: false,
-            particles: vec![
-                Particle {
-                    hole: 0,
-                    centre: [-3.0, 0.0],
-                    radius: 1.0,
-                },
-                Particle {
-                    hole: 1,
-                    centre: [3.0, 0.5],
-                    radius: 1.5,
-                },
-            ],
-        }
+        let holes = [
+            Circle {
+                centre: [-3.0, 0.0],
+                radius: 1.0,
+            },
+            Circle {
+                centre: [3.0, 0.5],
+                radius: 1.5,
+            },
+        ];
+        ParticleSet::on_holes(&holes, ParticleModel::StiffParticle, 10.0, false)
     }
 
     #[test]

@@ -4,7 +4,7 @@
 use energy::{StrainEnergy, presets};
 use fem::{
     BoundaryTag, Degree, DofMap, EnergyFunctional, Geometry, Load, MeshSizing, Parallelism,
-    Particle, ParticleModel, ParticleSet, Space, mesh_geometry,
+    ParticleModel, ParticleSet, Space, mesh_geometry,
 };
 use nalgebra::Matrix2;
 
@@ -13,23 +13,7 @@ fn pair_geometry() -> Geometry {
 }
 
 fn particles(model: ParticleModel, free: bool) -> ParticleSet {
-    ParticleSet {
-        model,
-        k: 10.0,
-        particles: vec![
-            Particle {
-                hole: 0,
-                centre: [-3.0, 0.0],
-                radius: 1.0,
-            },
-            Particle {
-                hole: 1,
-                centre: [3.0, 0.0],
-                radius: 1.2,
-            },
-        ],
-        free_centres: free,
-    }
+    ParticleSet::on_holes(&pair_geometry().holes, model, 10.0, free)
 }
 
 fn load() -> Load {
@@ -256,26 +240,38 @@ fn evaluate_bits(f: &EnergyFunctional<energy::FibreDensity>, x: &[f64]) -> Vec<u
 
 #[test]
 fn a_new_load_gives_the_functional_built_with_that_load() {
-    let later = Load::contraction(vec![0.55, -0.1]);
+    let held = vec![[-3.02, 0.01], [2.99, -0.01]];
     for degree in [Degree::P1, Degree::P2] {
-        for model in [
-            ParticleModel::StiffParticle,
-            ParticleModel::SoftCluster,
-            ParticleModel::Prescribed,
+        for (model, free) in [
+            (ParticleModel::StiffParticle, true),
+            (ParticleModel::StiffParticle, false),
+            (ParticleModel::SoftCluster, true),
+            (ParticleModel::SoftCluster, false),
+            (ParticleModel::Prescribed, false),
         ] {
-            let free = model != ParticleModel::Prescribed;
+            // Held centres (and so moved prescribed boundaries) where centres are not unknowns.
+            let later = Load {
+                contraction: vec![0.12, -0.08],
+                centres: (!free).then(|| held.clone()),
+            };
             let (mut f, _) = setup(degree, model, free);
             let (fresh, x) = setup_with(degree, model, free, &later);
             f.set_load(&later).unwrap();
-            assert_eq!(
-                f.dofs(),
-                fresh.dofs(),
-                "{degree:?} {model:?}: prescribed values"
-            );
+            let case = format!("{degree:?} {model:?} free = {free}");
+            // A state inside the domain of the energy, so every comparison below is of numbers.
+            let e = f64::from_bits(evaluate_bits(&fresh, &x)[0]);
+            assert!(e.is_finite(), "{case}: energy {e}");
+            assert_eq!(f.dofs(), fresh.dofs(), "{case}: prescribed values");
+            assert_eq!(f.centres(&x), fresh.centres(&x), "{case}: centres");
             assert_eq!(
                 evaluate_bits(&f, &x),
                 evaluate_bits(&fresh, &x),
-                "{degree:?} {model:?}: energy and gradient"
+                "{case}: energy and gradient"
+            );
+            assert_eq!(
+                f.hessian_triplets(&x),
+                fresh.hessian_triplets(&x),
+                "{case}: Hessian"
             );
         }
     }
@@ -313,4 +309,15 @@ fn a_load_of_the_wrong_length_or_range_is_refused() {
     );
     let e = f.set_load(&Load::contraction(vec![0.1, 1.5])).unwrap_err();
     assert!(e.to_string().contains("particle 1 contraction"), "{e}");
+    // Free centres are unknowns: the load cannot hold them too.
+    let e = f
+        .set_load(&Load {
+            contraction: vec![0.1, 0.1],
+            centres: Some(vec![[-3.0, 0.0], [3.0, 0.0]]),
+        })
+        .unwrap_err();
+    assert!(
+        e.to_string().contains("holds centres that are unknowns"),
+        "{e}"
+    );
 }

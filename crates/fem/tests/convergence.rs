@@ -151,12 +151,7 @@ fn solve_and_measure(mesh: &Mesh, degree: Degree, quadrature: usize) -> (f64, f6
     let (mut l2, mut h1) = (0.0, 0.0);
     for (t, nodes) in space.cell_nodes.iter().enumerate() {
         let p = mesh.corners(t);
-        let j = Matrix2::new(
-            p[1][0] - p[0][0],
-            p[2][0] - p[0][0],
-            p[1][1] - p[0][1],
-            p[2][1] - p[0][1],
-        );
+        let j = mesh.jacobian(t);
         let ji = j.try_inverse().unwrap();
         let det = j.determinant().abs();
         for (q, w) in rule.points.iter().zip(&rule.weights) {

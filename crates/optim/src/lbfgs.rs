@@ -62,17 +62,32 @@ impl Lbfgs {
         };
         let mut d = vec![0.0; n];
         let mut alpha_tmp = vec![0.0; m];
+        let mut hy = vec![0.0; n];
         let mut x_old = vec![0.0; n];
         let mut g_old = vec![0.0; n];
         let mut stepper = LineStepper::new(obj, &self.line_search, n);
         let mut first = true;
         let mut reset = false;
         loop {
-            self.direction(&pairs, &it.g, preconditioner, &mut alpha_tmp, &mut d);
+            self.direction(
+                &pairs,
+                &it.g,
+                preconditioner,
+                &mut alpha_tmp,
+                &mut hy,
+                &mut d,
+            );
             let mut slope = dot(&it.g, &d);
             if !(slope < 0.0) {
                 pairs.len = 0;
-                self.direction(&pairs, &it.g, preconditioner, &mut alpha_tmp, &mut d);
+                self.direction(
+                    &pairs,
+                    &it.g,
+                    preconditioner,
+                    &mut alpha_tmp,
+                    &mut hy,
+                    &mut d,
+                );
                 slope = dot(&it.g, &d);
                 reset = true;
             }
@@ -129,6 +144,7 @@ impl Lbfgs {
         g: &[f64],
         preconditioner: &dyn Preconditioner,
         alpha: &mut [f64],
+        hy: &mut [f64],
         d: &mut [f64],
     ) {
         let m = self.memory;
@@ -142,9 +158,8 @@ impl Lbfgs {
         if pairs.len > 0 {
             let k = pairs.newest;
             let y = &pairs.y[k];
-            let mut hy = vec![0.0; y.len()];
-            preconditioner.apply(y, &mut hy);
-            let yhy = dot(y, &hy);
+            preconditioner.apply(y, hy);
+            let yhy = dot(y, hy);
             let gamma = 1.0 / (pairs.rho[k] * yhy);
             for v in d.iter_mut() {
                 *v *= gamma;

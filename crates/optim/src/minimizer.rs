@@ -16,7 +16,10 @@ pub struct Run<'r, 'a, 'o>(
     pub(crate) Progress<'a, 'o>,
 );
 
-/// A minimisation method.
+/// A minimisation method: this crate's [`crate::NonlinearCg`], [`crate::Lbfgs`],
+/// [`crate::TrustRegionNewtonCg`] and the run-time choice [`crate::Method`]. Callers need the
+/// trait in scope (`use optim::Minimizer`) to call `minimize`. [`Run`] is opaque, so the trait
+/// is for calling methods, not for implementing new ones outside this crate.
 pub trait Minimizer {
     /// Checks the method's own parameters.
     fn validate(&self) -> Result<(), OptimError>;

@@ -16,8 +16,10 @@ mod solve;
 
 pub use analysis::{Analysis, analyse, analyse_fields, cell_fields, densified_threshold};
 pub use error::ScenarioError;
-/// The particle model of a scenario is the one of `fem` (one home for particles).
-pub use fem::ParticleModel;
+/// The particle model of a scenario is the one of `fem` (one home for particles); how element
+/// loops run is `fem`'s too.
+pub use fem::{Parallelism, ParticleModel};
+pub use objective::FeObjective;
 pub use presets::{PRESETS, preset, reference_pair, tether_pair};
 pub use scenario::{
     Discretisation, Loading, Material, MethodName, OuterBoundary, Particles, PreconditionerName,

@@ -10,15 +10,16 @@ use optim::{IterationState, LinearOperator, Objective, Observer};
 
 use crate::solve::{Event, HistoryRow};
 
-/// [`Objective`] over a functional, with the caller's workspace. The optimiser evaluates
-/// through `&self`, one evaluation at a time: the lock is never contended.
-pub(crate) struct FeObjective<'a, S> {
+/// The energy functional as an [`Objective`] for any `optim` method, with a workspace of the
+/// caller's parallelism. The optimiser evaluates through `&self`, one evaluation at a time, so
+/// the workspace sits behind a lock that is never contended.
+pub struct FeObjective<'a, S> {
     functional: &'a EnergyFunctional<S>,
     workspace: Mutex<Workspace>,
 }
 
 impl<'a, S: StrainEnergy> FeObjective<'a, S> {
-    pub(crate) fn new(functional: &'a EnergyFunctional<S>, parallelism: Parallelism) -> Self {
+    pub fn new(functional: &'a EnergyFunctional<S>, parallelism: Parallelism) -> Self {
         Self {
             functional,
             workspace: Mutex::new(functional.workspace(parallelism)),

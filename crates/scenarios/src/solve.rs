@@ -9,8 +9,8 @@ use std::time::Instant;
 
 use energy::{FibreDensity, InvariantDensity, PolyconvexGuess};
 use fem::{
-    BoundaryTag, DofMap, EnergyFunctional, Load, Mesh, Parallelism, Particle, ParticleModel,
-    ParticleSet, Space, mesh_geometry, starting_displacement,
+    BoundaryTag, DofMap, EnergyFunctional, Load, Mesh, Parallelism, ParticleModel, ParticleSet,
+    Space, mesh_geometry, starting_displacement,
 };
 use optim::{
     IterationState, Lbfgs, Method, Minimizer, NonlinearCg, Preconditioner,
@@ -117,22 +117,8 @@ pub fn mesh(s: &Scenario) -> Result<Mesh, ScenarioError> {
 
 /// The particles of the scenario (its holes, in order) under `model`.
 pub fn particle_set(s: &Scenario, model: ParticleModel) -> ParticleSet {
-    ParticleSet {
-        model,
-        k: s.particles.k,
-        free_centres: s.particles.free_centres && model.has_springs(),
-        particles: s
-            .geometry
-            .holes
-            .iter()
-            .enumerate()
-            .map(|(i, h)| Particle {
-                hole: i,
-                centre: h.centre,
-                radius: h.radius,
-            })
-            .collect(),
-    }
+    let free_centres = s.particles.free_centres && model.has_springs();
+    ParticleSet::on_holes(&s.geometry.holes, model, s.particles.k, free_centres)
 }
 
 /// The load factor of each step: 1/n, 2/n, ..., 1, then back down to 0 when reversing.
@@ -232,8 +218,21 @@ pub fn initial_guess(
     parallelism: Parallelism,
     progress: &mut dyn FnMut(Event),
 ) -> Result<InitialGuess, ScenarioError> {
-    let load = f.load().cloned().unwrap_or_else(|| load_at(s, 0.0));
-    let prescribed = particle_set(s, ParticleModel::Prescribed);
+    // The particles and load of `f`, with the particles' displacement prescribed.
+    let (prescribed, load) = match (f.particles(), f.load()) {
+        (Some(p), Some(l)) => (
+            ParticleSet {
+                model: ParticleModel::Prescribed,
+                free_centres: false,
+                ..p.clone()
+            },
+            l.clone(),
+        ),
+        _ => (
+            particle_set(s, ParticleModel::Prescribed),
+            load_at(s, load_factors(s)[0]),
+        ),
+    };
     let radial: Vec<f64> = space
         .nodes
         .iter()
@@ -317,10 +316,10 @@ pub fn load_steps(
     let mut history = Vec::new();
     for (k, &t) in factors.iter().enumerate() {
         let step = k + 1;
-        if k > 0 {
-            f.set_load(&load_at(s, t))
-                .map_err(ScenarioError::Discretisation)?;
-        }
+        // Every step sets its load, so the stage can run again (a cycle, a restart) on a
+        // functional left at any load.
+        f.set_load(&load_at(s, t))
+            .map_err(ScenarioError::Discretisation)?;
         progress(Event::StepStarted {
             step,
             steps: factors.len(),

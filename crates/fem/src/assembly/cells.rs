@@ -1,8 +1,6 @@
 //! Per-cell geometry computed once per mesh and shared by every energy term: the inverse
 //! Jacobian J⁻¹ of the affine map from the reference triangle and |det J| (twice the area).
 
-use nalgebra::Matrix2;
-
 use crate::error::FemError;
 use crate::mesh::Mesh;
 
@@ -19,13 +17,7 @@ impl CellGeometry {
         let mut jinv = Vec::with_capacity(n);
         let mut det = Vec::with_capacity(n);
         for t in 0..n {
-            let p = mesh.corners(t);
-            let j = Matrix2::new(
-                p[1][0] - p[0][0],
-                p[2][0] - p[0][0],
-                p[1][1] - p[0][1],
-                p[2][1] - p[0][1],
-            );
+            let j = mesh.jacobian(t);
             let d = j.determinant();
             if !(d > 0.0) {
                 return Err(FemError::InvertedCell { cell: t, det: d });

@@ -27,6 +27,8 @@ pub enum Parallelism {
 pub struct Workspace {
     pub parallelism: Parallelism,
     cells: Vec<f64>,
+    /// One energy per chunk, summed in chunk order.
+    partials: Vec<f64>,
 }
 
 impl Workspace {
@@ -34,6 +36,7 @@ impl Workspace {
         Self {
             parallelism,
             cells: vec![0.0; len],
+            partials: Vec::new(),
         }
     }
 }
@@ -56,20 +59,19 @@ pub(crate) fn element_pass(
         }
         sum
     };
-    let partials: Vec<f64> = match ws.parallelism {
+    let partials = &mut ws.partials;
+    match ws.parallelism {
         Parallelism::Rayon => ws
             .cells
             .par_chunks_mut(chunk_len)
             .enumerate()
             .map(run)
-            .collect(),
-        Parallelism::Serial => ws
-            .cells
-            .chunks_mut(chunk_len)
-            .enumerate()
-            .map(run)
-            .collect(),
-    };
+            .collect_into_vec(partials),
+        Parallelism::Serial => {
+            partials.clear();
+            partials.extend(ws.cells.chunks_mut(chunk_len).enumerate().map(run));
+        }
+    }
     partials.iter().sum()
 }
 

@@ -44,7 +44,8 @@ pub(crate) struct HigherGradient {
 }
 
 impl HigherGradient {
-    /// The term with length `epsilon` > 0 and interior-penalty parameter `alpha`.
+    /// The term with length `epsilon` > 0 (on a space [`check_higher_gradient`] accepts) and
+    /// interior-penalty parameter `alpha`.
     pub(crate) fn new(
         mesh: &Mesh,
         space: &Space,
@@ -53,9 +54,8 @@ impl HigherGradient {
         epsilon: f64,
         alpha: f64,
     ) -> Result<Self, FemError> {
-        check_higher_gradient(space.degree, epsilon)?;
         positive("DG penalty alpha", alpha)?;
-        let t = assemble_dg(mesh, space, cells, alpha);
+        let t = interior_penalty_matrix(mesh, space, cells, alpha);
         let n = space.n_nodes();
         let mut row_start = vec![0usize; n + 1];
         for &(r, _, _) in &t {
@@ -189,7 +189,7 @@ fn gradients_at(g: &EdgeCell, x: Point) -> [[f64; 2]; 6] {
 
 /// The scalar node matrix K of the interior-penalty form, as sorted, merged (row, col, value)
 /// triplets over space nodes.
-fn assemble_dg(
+fn interior_penalty_matrix(
     mesh: &Mesh,
     space: &Space,
     cells: &CellGeometry,

@@ -204,10 +204,12 @@ impl<S: StrainEnergy> EnergyFunctional<S> {
     /// particles. The free set, and so every unknown's index, stays as it is.
     pub fn set_load(&mut self, load: &Load) -> Result<(), FemError> {
         let Some(p) = &mut self.particles else {
-            return Err(FemError::LoadLength {
-                what: "contraction",
-                got: load.contraction.len(),
-                particles: 0,
+            // Nothing to load: an empty load is a no-op, anything else a mistake.
+            if load.contraction.is_empty() && load.centres.is_none() {
+                return Ok(());
+            }
+            return Err(FemError::NoParticles {
+                contractions: load.contraction.len(),
             });
         };
         load.validate(&p.set)?;
@@ -252,10 +254,6 @@ impl<S: StrainEnergy> EnergyFunctional<S> {
     /// Unknowns: free displacement dofs, then two per particle when centres are free.
     pub fn dim(&self) -> usize {
         self.dofs.n_free + self.n_centre_unknowns()
-    }
-
-    pub fn n_free_displacements(&self) -> usize {
-        self.dofs.n_free
     }
 
     fn n_centre_unknowns(&self) -> usize {
@@ -328,10 +326,10 @@ impl<S: StrainEnergy> EnergyFunctional<S> {
     }
 
     /// The bulk, spring and higher-gradient parts of Π(x). For reports: it makes its own
-    /// workspace.
+    /// workspace and runs on the calling thread.
     pub fn energy_parts(&self, x: &[f64]) -> EnergyParts {
         let mut g = vec![0.0; self.dim()];
-        let total = self.value_and_gradient(x, &mut g, &mut self.workspace(Parallelism::Rayon));
+        let total = self.value_and_gradient(x, &mut g, &mut self.workspace(Parallelism::Serial));
         let springs = self.spring_energy(x, None);
         let higher_gradient = self.higher_gradient_energy(x, None);
         EnergyParts {
