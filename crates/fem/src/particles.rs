@@ -209,23 +209,14 @@ mod tests {
     use super::*;
 
     fn pair() -> ParticleSet {
-        let holes = [
-            Circle {
-                centre: [-3.0, 0.0],
-                radius: 1.0,
-            },
-            Circle {
-                centre: [3.0, 0.5],
-                radius: 1.5,
-            },
-        ];
+        let holes = crate::Geometry::disk_with_pair(10.0, 3.0, [1.0, 1.5]).holes;
         ParticleSet::on_holes(&holes, ParticleModel::StiffParticle, 10.0, false)
     }
 
     #[test]
     fn the_boundary_displacement_moves_the_centre_and_contracts_radially() {
         let p = pair().particles[1];
-        let (u0, z) = (0.3, [3.2, 0.4]);
+        let (u0, z) = (0.3, [3.2, -0.1]);
         for k in 0..8 {
             let t = k as f64 * std::f64::consts::FRAC_PI_4;
             let n = [t.cos(), t.sin()];
@@ -243,7 +234,7 @@ mod tests {
         let set = pair();
         let load = Load {
             contraction: vec![0.2, -0.4],
-            centres: Some(vec![[-3.1, 0.0], [3.0, 0.6]]),
+            centres: Some(vec![[-3.1, 0.0], [3.0, 0.1]]),
         };
         for (i, p) in set.particles.iter().enumerate() {
             let x = [p.centre[0], p.centre[1] + p.radius];

@@ -32,6 +32,13 @@ impl Default for Lbfgs {
     }
 }
 
+/// Reusable buffers of the two-loop recursion: the α of each pair, M⁻¹y and the running q.
+struct TwoLoop {
+    alpha: Vec<f64>,
+    hy: Vec<f64>,
+    q: Vec<f64>,
+}
+
 struct Pairs {
     s: Vec<Vec<f64>>,
     y: Vec<Vec<f64>>,
@@ -61,33 +68,22 @@ impl Lbfgs {
             len: 0,
         };
         let mut d = vec![0.0; n];
-        let mut alpha_tmp = vec![0.0; m];
-        let mut hy = vec![0.0; n];
+        let mut scratch = TwoLoop {
+            alpha: vec![0.0; m],
+            hy: vec![0.0; n],
+            q: vec![0.0; n],
+        };
         let mut x_old = vec![0.0; n];
         let mut g_old = vec![0.0; n];
         let mut stepper = LineStepper::new(obj, &self.line_search, n);
         let mut first = true;
         let mut reset = false;
         loop {
-            self.direction(
-                &pairs,
-                &it.g,
-                preconditioner,
-                &mut alpha_tmp,
-                &mut hy,
-                &mut d,
-            );
+            self.direction(&pairs, &it.g, preconditioner, &mut scratch, &mut d);
             let mut slope = dot(&it.g, &d);
             if !(slope < 0.0) {
                 pairs.len = 0;
-                self.direction(
-                    &pairs,
-                    &it.g,
-                    preconditioner,
-                    &mut alpha_tmp,
-                    &mut hy,
-                    &mut d,
-                );
+                self.direction(&pairs, &it.g, preconditioner, &mut scratch, &mut d);
                 slope = dot(&it.g, &d);
                 reset = true;
             }
@@ -143,18 +139,18 @@ impl Lbfgs {
         pairs: &Pairs,
         g: &[f64],
         preconditioner: &dyn Preconditioner,
-        alpha: &mut [f64],
-        hy: &mut [f64],
+        scratch: &mut TwoLoop,
         d: &mut [f64],
     ) {
+        let TwoLoop { alpha, hy, q } = scratch;
         let m = self.memory;
-        let mut q = g.to_vec();
+        q.copy_from_slice(g);
         for j in 0..pairs.len {
             let k = (pairs.newest + m - j) % m;
-            alpha[k] = pairs.rho[k] * dot(&pairs.s[k], &q);
-            axpy(-alpha[k], &pairs.y[k], &mut q);
+            alpha[k] = pairs.rho[k] * dot(&pairs.s[k], q);
+            axpy(-alpha[k], &pairs.y[k], q);
         }
-        preconditioner.apply(&q, d);
+        preconditioner.apply(q, d);
         if pairs.len > 0 {
             let k = pairs.newest;
             let y = &pairs.y[k];
