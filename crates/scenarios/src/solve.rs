@@ -166,21 +166,6 @@ pub fn functional(
         .map_err(ScenarioError::Discretisation)
 }
 
-/// The unknowns of `f` for a full displacement `u`: its free values, then the reference centres
-/// when centres are unknowns.
-fn unknowns<S>(f: &EnergyFunctional<S>, u: &[f64]) -> Vec<f64>
-where
-    S: energy::StrainEnergy,
-{
-    let mut x = f.dofs().restrict(u);
-    if let Some(p) = f.particles() {
-        if p.free_centres {
-            x.extend(p.reference_centres());
-        }
-    }
-    x
-}
-
 /// The sparse Cholesky factor of the Hessian of `f` in the undeformed state (no load, every
 /// displacement zero, centres at rest): positive definite for the polyconvex density, and the
 /// reference stiffness of the scene's density. The load of `f` is restored.
@@ -193,7 +178,7 @@ fn stiffness_at_rest<S: energy::StrainEnergy>(
         f.set_load(&Load::none(n_particles))
             .map_err(ScenarioError::Discretisation)?;
     }
-    let rest = unknowns(f, &vec![0.0; f.dofs().free_index.len()]);
+    let rest = f.unknowns(&vec![0.0; f.dofs().free_index.len()]);
     let t = f.hessian_triplets(&rest);
     if let Some(load) = load {
         f.set_load(&load).map_err(ScenarioError::Discretisation)?;
@@ -240,7 +225,7 @@ pub fn initial_guess(
         .collect();
     if !s.solver.polyconvex_initial_guess {
         return Ok(InitialGuess {
-            x: unknowns(f, &radial),
+            x: f.unknowns(&radial),
             evaluations: 0,
         });
     }
@@ -271,7 +256,7 @@ pub fn initial_guess(
         evaluations: r.evaluations,
     });
     Ok(InitialGuess {
-        x: unknowns(f, &guess.dofs().expand(&r.x)),
+        x: f.unknowns(&guess.dofs().expand(&r.x)),
         evaluations: r.evaluations,
     })
 }

@@ -55,8 +55,24 @@ pub struct EnergyParts {
 struct Loaded {
     set: ParticleSet,
     load: Load,
-    /// Nodes of each prescribed particle's boundary (empty unless prescribed).
-    prescribed_nodes: Vec<Vec<usize>>,
+    /// The nodes (index, reference position) of each prescribed particle's boundary (empty
+    /// unless prescribed).
+    prescribed_nodes: Vec<Vec<(usize, Point)>>,
+}
+
+impl Loaded {
+    /// Writes the boundary displacement of the current load into the prescribed dofs.
+    fn write_prescribed_values(&self, dofs: &mut DofMap) {
+        for (i, nodes) in self.prescribed_nodes.iter().enumerate() {
+            let part = &self.set.particles[i];
+            let (u0, z) = (self.load.contraction[i], self.load.centre(&self.set, i));
+            for &(n, x) in nodes {
+                let v = part.boundary_displacement(u0, z, x);
+                dofs.fixed_values[2 * n] = v[0];
+                dofs.fixed_values[2 * n + 1] = v[1];
+            }
+        }
+    }
 }
 
 /// The assembled discrete energy over a fixed mesh, space and free set.
@@ -67,8 +83,6 @@ pub struct EnergyFunctional<S> {
     quadrature: BulkQuadrature,
     dofs: DofMap,
     cell_dofs: CellDofs,
-    /// Node positions, for the prescribed values a new load sets.
-    nodes: Vec<Point>,
     particles: Option<Loaded>,
     springs: Option<Springs>,
     higher_gradient: Option<HigherGradient>,
@@ -141,16 +155,18 @@ impl<'m, S: StrainEnergy> FunctionalBuilder<'m, S> {
                                 hole: p.hole,
                             });
                         }
-                        let (u0, z) = (load.contraction[i], load.centre(&set, i));
-                        dofs.fix_nodes(space, &nodes, |x| p.boundary_displacement(u0, z, x));
-                        prescribed_nodes[i] = nodes;
+                        // Fixed here; their values are the load's, written below.
+                        dofs.fix_nodes(space, &nodes, |_| [0.0, 0.0]);
+                        prescribed_nodes[i] = nodes.iter().map(|&n| (n, space.nodes[n])).collect();
                     }
                 }
-                Some(Loaded {
+                let loaded = Loaded {
                     set,
                     load,
                     prescribed_nodes,
-                })
+                };
+                loaded.write_prescribed_values(&mut dofs);
+                Some(loaded)
             }
         };
         let cells = CellGeometry::new(mesh)?;
@@ -178,7 +194,6 @@ impl<'m, S: StrainEnergy> FunctionalBuilder<'m, S> {
             cell_dofs: CellDofs::new(space, &dofs),
             cells,
             dofs,
-            nodes: space.nodes.clone(),
             particles,
             springs,
             higher_gradient,
@@ -213,17 +228,8 @@ impl<S: StrainEnergy> EnergyFunctional<S> {
             });
         };
         load.validate(&p.set)?;
-        for (i, nodes) in p.prescribed_nodes.iter().enumerate() {
-            let part = &p.set.particles[i];
-            let (u0, z) = (load.contraction[i], load.centre(&p.set, i));
-            for &n in nodes {
-                let v = part.boundary_displacement(u0, z, self.nodes[n]);
-                for c in 0..2 {
-                    self.dofs.fixed_values[2 * n + c] = v[c];
-                }
-            }
-        }
         p.load = load.clone();
+        p.write_prescribed_values(&mut self.dofs);
         Ok(())
     }
 
@@ -264,6 +270,19 @@ impl<S: StrainEnergy> EnergyFunctional<S> {
 
     pub fn n_cells(&self) -> usize {
         self.cells.len()
+    }
+
+    /// The unknowns for a full displacement `u` (two entries per node): its free values, then
+    /// the reference centres when centres are unknowns. The inverse of [`Self::centres`] and
+    /// [`DofMap::expand`].
+    pub fn unknowns(&self, u: &[f64]) -> Vec<f64> {
+        let mut x = self.dofs.restrict(u);
+        if let Some(p) = &self.particles {
+            if p.set.free_centres {
+                x.extend(p.set.reference_centres());
+            }
+        }
+        x
     }
 
     /// The centres z_i at x: the centre unknowns, or where the load holds them.
