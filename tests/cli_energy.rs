@@ -136,7 +136,7 @@ fn plot_writes_four_pngs_and_no_temporary_files() {
 fn bad_input_names_the_field_and_exits_with_code_2() {
     expect_input_error(
         &["energy", "--penalty-A", "0"],
-        "penalty A = 0 is out of range: allowed A > 0",
+        "penalty A = 0 is out of range: allowed 0 < A <= 1000",
     );
     expect_input_error(&["energy", "--penalty-b", "1.5"], "penalty b = 1.5");
     expect_input_error(&["energy", "--a", "1.2"], "a = 1.2 is out of range");

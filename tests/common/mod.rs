@@ -20,6 +20,7 @@ pub fn scratch(prefix: &str, name: &str) -> PathBuf {
 }
 
 /// Runs the command and checks it fails as bad input: exit code 2 and `needle` on stderr.
+#[allow(dead_code)] // Not every test crate that shares this module checks input errors.
 pub fn expect_input_error(args: &[&str], needle: &str) -> Output {
     let out = cli(args);
     let stderr = String::from_utf8_lossy(&out.stderr);

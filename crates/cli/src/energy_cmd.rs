@@ -48,19 +48,27 @@ pub struct EnergyArgs {
     #[arg(long = "fiber-law", value_enum, default_value = "paper")]
     fiber_law: FibreLawArg,
     /// Fibre-law parameter a (paper law only), 0 <= a < 1; overrides the preset.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     a: Option<f64>,
-    /// Penalty steepness A > 0 in Φ(J) = exp(A(b − J)); overrides the preset.
-    #[arg(long = "penalty-A", conflicts_with = "no_penalty")]
+    /// Penalty steepness 0 < A <= 1000 in Φ(J) = exp(A(b − J)); overrides the preset.
+    #[arg(
+        long = "penalty-A",
+        conflicts_with = "no_penalty",
+        allow_negative_numbers = true
+    )]
     penalty_a: Option<f64>,
     /// Penalty onset 0 < b < 1 in Φ(J) = exp(A(b − J)); overrides the preset.
-    #[arg(long = "penalty-b", conflicts_with = "no_penalty")]
+    #[arg(
+        long = "penalty-b",
+        conflicts_with = "no_penalty",
+        allow_negative_numbers = true
+    )]
     penalty_b: Option<f64>,
     /// Leave out the volume penalty (Fig. 2b).
     #[arg(long)]
     no_penalty: bool,
-    /// Directions of the numerical orientation average (cubic law), even, >= 4.
-    #[arg(long, default_value_t = 256)]
+    /// Directions of the numerical orientation average (cubic law), even, 4 to 100000.
+    #[arg(long, default_value_t = 256, allow_negative_numbers = true)]
     average_points: usize,
     /// CSV with header `l1,l2`: test strong ellipticity at these principal stretches.
     #[arg(long, value_name = "FILE.csv")]

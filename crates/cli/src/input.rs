@@ -14,9 +14,25 @@ impl std::fmt::Display for InputError {
 
 impl std::error::Error for InputError {}
 
+/// The run was stopped by SIGINT or SIGTERM. Exit code 130 (the shell's for SIGINT).
+#[derive(Debug)]
+pub struct Interrupted(pub String);
+
+impl std::fmt::Display for Interrupted {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for Interrupted {}
+
 pub fn input_error(msg: impl Into<String>) -> anyhow::Error {
     InputError(msg.into()).into()
 }
+
+/// The principal stretches the energy report accepts. Beyond them the densities overflow or
+/// the volume penalty is +∞ at every J of interest: nothing there is a material state.
+pub const STRETCH_RANGE: (f64, f64) = (1e-3, 1e3);
 
 /// Reads a CSV with header `l1,l2` and one pair of positive principal stretches per line.
 pub fn read_stretches(path: &Path) -> anyhow::Result<Vec<(f64, f64)>> {
@@ -59,10 +75,12 @@ fn parse_stretches(text: &str) -> Result<Vec<(f64, f64)>, String> {
             let x: f64 = field
                 .parse()
                 .map_err(|_| format!("line {}: {name} = `{field}` is not a number", k + 1))?;
-            if !(x.is_finite() && x > 0.0) {
+            if !(STRETCH_RANGE.0..=STRETCH_RANGE.1).contains(&x) {
                 return Err(format!(
-                    "line {}: {name} = {x} is out of range: allowed a finite stretch > 0",
-                    k + 1
+                    "line {}: {name} = {field} is out of range: allowed a stretch from {} to {}",
+                    k + 1,
+                    STRETCH_RANGE.0,
+                    STRETCH_RANGE.1
                 ));
             }
             *slot = x;
@@ -96,6 +114,16 @@ mod tests {
             parse_stretches("l1,l2\n-1,1")
                 .unwrap_err()
                 .contains("l1 = -1")
+        );
+        assert!(
+            parse_stretches("l1,l2\n1e-20,1")
+                .unwrap_err()
+                .contains("l1 = 1e-20 is out of range")
+        );
+        assert!(
+            parse_stretches("l1,l2\n1,NaN")
+                .unwrap_err()
+                .contains("l2 = NaN is out of range")
         );
         assert!(parse_stretches("l1,l2\n").unwrap_err().contains("no data"));
         assert!(parse_stretches("").unwrap_err().contains("empty"));

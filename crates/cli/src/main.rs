@@ -1,7 +1,8 @@
 //! `cli`: the command-line front end of the ECM remodelling simulator.
 //!
 //! Parses arguments, turns bad input into a message and exit code 2, runtime failures into exit
-//! code 1, prints reports and writes files (atomically: temporary name, then rename). It holds no
+//! code 1 and SIGINT/SIGTERM into a checkpoint and exit code 130, prints reports and writes
+//! files (each atomically, and a run's directory as a whole: see `run_dir`). It holds no
 //! physics: every number comes from the library crates.
 
 mod density_plot;
@@ -10,6 +11,7 @@ mod input;
 mod output;
 mod plot;
 mod run_cmd;
+mod run_dir;
 
 use std::process::ExitCode;
 
@@ -31,10 +33,14 @@ enum Command {
     Energy(energy_cmd::EnergyArgs),
     /// Two contracting particles and the tether between them (Fig. 3a,b): `run tether-pair`.
     TetherPair(run_cmd::RunArgs),
-    /// Run a preset by name or a scenario file (TOML).
+    /// Run a preset by name or a scenario file (TOML), or continue an unfinished run.
     Run {
         /// Preset name (see `scenarios`) or path to a .toml scenario.
-        scenario: String,
+        #[arg(required_unless_present = "resume", conflicts_with = "resume")]
+        scenario: Option<String>,
+        /// Continue the unfinished run whose output directory is DIR from its last checkpoint.
+        #[arg(long, value_name = "DIR")]
+        resume: Option<std::path::PathBuf>,
         #[command(flatten)]
         args: run_cmd::RunArgs,
     },
@@ -64,7 +70,17 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Energy(args) => energy_cmd::run(&args),
         Command::TetherPair(args) => run_named("tether-pair", &args),
-        Command::Run { scenario, args } => run_named(&scenario, &args),
+        Command::Run {
+            resume: Some(dir),
+            args,
+            ..
+        } => run_cmd::resume_run(&dir, &args).map(|_| ()),
+        Command::Run {
+            scenario: Some(scenario),
+            args,
+            ..
+        } => run_named(&scenario, &args),
+        Command::Run { .. } => unreachable!("clap requires a scenario or --resume"),
         Command::Scenarios => {
             for (name, description) in scenarios::PRESETS {
                 println!("{name:16} {description}");
@@ -83,6 +99,8 @@ fn main() -> ExitCode {
             eprintln!("error: {e:#}");
             if e.downcast_ref::<input::InputError>().is_some() {
                 ExitCode::from(2)
+            } else if e.downcast_ref::<input::Interrupted>().is_some() {
+                ExitCode::from(130)
             } else {
                 ExitCode::from(1)
             }

@@ -2,17 +2,23 @@
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::time::Instant;
+use std::sync::Arc;
+use std::sync::atomic::AtomicBool;
+use std::time::{Duration, Instant};
 
 use anyhow::Context;
 use clap::{Args, ValueEnum};
 use fem::Parallelism;
-use scenarios::{Event, Scenario, ScenarioError, Solution, analyse_fields, cell_fields, preset};
+use scenarios::{
+    Checkpointing, Event, RunEstimate, Scenario, ScenarioError, Solution, analyse_fields,
+    cell_fields, preset,
+};
 use serde::Serialize;
 
 use crate::energy_cmd::PresetArg;
-use crate::input::input_error;
+use crate::input::{Interrupted, input_error};
 use crate::output::write_atomically;
+use crate::run_dir::RunDir;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum DegreeArg {
@@ -35,7 +41,7 @@ pub struct RunArgs {
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Multiply every mesh size by this factor (< 1 is finer), 0.05 to 20.
-    #[arg(long, value_name = "FACTOR")]
+    #[arg(long, value_name = "FACTOR", allow_negative_numbers = true)]
     pub mesh_scale: Option<f64>,
     #[arg(long, value_enum)]
     pub degree: Option<DegreeArg>,
@@ -46,26 +52,40 @@ pub struct RunArgs {
     #[arg(long, value_name = "PERCENT", allow_hyphen_values = true)]
     pub contraction: Option<f64>,
     /// Quasi-static load steps, 1 to 1000.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub steps: Option<usize>,
     #[arg(long, value_enum)]
     pub method: Option<MethodArg>,
     /// Stop each step when max |∂Π/∂x| is below this (> 0).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub tolerance: Option<f64>,
-    /// Worker threads for assembly (default: all cores).
-    #[arg(long)]
+    /// Worker threads for assembly (default: all cores), 1 to 256.
+    #[arg(long, allow_negative_numbers = true)]
     pub threads: Option<usize>,
+    /// Refuse a run whose mesh is estimated above this many cells (default: what 80 % of the
+    /// available memory holds).
+    #[arg(long, value_name = "CELLS", allow_negative_numbers = true)]
+    pub max_cells: Option<usize>,
+    /// Save a checkpoint every this many iterations (default: by time only).
+    #[arg(long, value_name = "ITERATIONS", allow_negative_numbers = true)]
+    pub checkpoint_every: Option<usize>,
+    /// Save a checkpoint when this many seconds have passed since the last, 1 to 86400
+    /// (default 60); checkpoints are also saved at every load step and on SIGINT/SIGTERM.
+    #[arg(long, value_name = "SECONDS", allow_negative_numbers = true)]
+    pub checkpoint_seconds: Option<f64>,
     /// No progress display on stderr.
     #[arg(long)]
     pub quiet: bool,
 }
 
 pub fn apply_overrides(s: &mut Scenario, a: &RunArgs) -> anyhow::Result<()> {
+    // The sizes as written, before a scale factor changes the numbers the user would see.
+    s.validate_mesh_sizes().map_err(scenario_error)?;
     if let Some(f) = a.mesh_scale {
         if !(f.is_finite() && (0.05..=20.0).contains(&f)) {
             return Err(input_error(format!(
-                "--mesh-scale = {f} is out of range: allowed 0.05 to 20"
+                "--mesh-scale = {} is out of range: allowed 0.05 to 20",
+                energy::number(f)
             )));
         }
         s.mesh.scale(f);
@@ -82,7 +102,8 @@ pub fn apply_overrides(s: &mut Scenario, a: &RunArgs) -> anyhow::Result<()> {
     if let Some(p) = a.contraction {
         if !(p.is_finite() && p > -99.0 && p < 99.0) {
             return Err(input_error(format!(
-                "--contraction = {p} is out of range: allowed -99 to 99 (percent)"
+                "--contraction = {} is out of range: allowed -99 to 99 (percent)",
+                energy::number(p)
             )));
         }
         s.set_contraction_percent(p);
@@ -216,15 +237,214 @@ fn progress_printer(quiet: bool) -> impl FnMut(Event) {
     }
 }
 
-/// Solves `s` and writes every output into the run directory. Returns the directory.
+/// The most cells the machine can hold: 80 % of the available memory over the run's bytes
+/// per cell (Linux `/proc/meminfo`; 2·10⁶ cells per estimate where it cannot be read).
+fn default_max_cells(estimate: &RunEstimate) -> usize {
+    let available = std::fs::read_to_string("/proc/meminfo").ok().and_then(|m| {
+        m.lines()
+            .find(|l| l.starts_with("MemAvailable:"))
+            .and_then(|l| l.split_whitespace().nth(1))
+            .and_then(|kb| kb.parse::<f64>().ok())
+            .map(|kb| kb * 1024.0)
+    });
+    match available {
+        Some(bytes) if estimate.cells > 0 => {
+            let per_cell = estimate.memory_bytes as f64 / estimate.cells as f64;
+            (0.8 * bytes / per_cell) as usize
+        }
+        _ => 2_000_000,
+    }
+}
+
+fn gib(bytes: u64) -> f64 {
+    bytes as f64 / (1u64 << 30) as f64
+}
+
+/// Refuses a run above the cell limit, before meshing.
+fn check_budget(s: &Scenario, a: &RunArgs) -> anyhow::Result<RunEstimate> {
+    let e = scenarios::estimate(s).map_err(scenario_error)?;
+    let (limit, from) = match a.max_cells {
+        Some(n) => (n, "--max-cells"),
+        None => (
+            default_max_cells(&e),
+            "the default from 80 % of the available memory",
+        ),
+    };
+    if e.cells > limit {
+        return Err(input_error(format!(
+            "the mesh would have about {} cells ({} unknowns, about {:.1} GiB): more than {limit} ({from}); coarsen it (--mesh-scale > 1, larger mesh sizes) or raise --max-cells",
+            e.cells,
+            e.unknowns,
+            gib(e.memory_bytes)
+        )));
+    }
+    Ok(e)
+}
+
+/// Checks the checkpoint options.
+fn checkpointing_options(a: &RunArgs) -> anyhow::Result<(usize, Option<Duration>)> {
+    let seconds = a.checkpoint_seconds.unwrap_or(60.0);
+    if !(seconds.is_finite() && (1.0..=86_400.0).contains(&seconds)) {
+        return Err(input_error(format!(
+            "--checkpoint-seconds = {} is out of range: allowed 1 to 86400",
+            energy::number(seconds)
+        )));
+    }
+    Ok((
+        a.checkpoint_every.unwrap_or(0),
+        Some(Duration::from_secs_f64(seconds)),
+    ))
+}
+
+/// The options `--resume` cannot take: the run continues its own scenario.
+pub fn reject_overrides_on_resume(a: &RunArgs) -> anyhow::Result<()> {
+    let given = [
+        ("--out", a.out.is_some()),
+        ("--mesh-scale", a.mesh_scale.is_some()),
+        ("--degree", a.degree.is_some()),
+        ("--energy", a.energy.is_some()),
+        ("--contraction", a.contraction.is_some()),
+        ("--steps", a.steps.is_some()),
+        ("--method", a.method.is_some()),
+        ("--tolerance", a.tolerance.is_some()),
+    ];
+    if let Some((name, _)) = given.iter().find(|(_, g)| *g) {
+        return Err(input_error(format!(
+            "{name} cannot be combined with --resume: a resumed run continues with the scenario it was started with"
+        )));
+    }
+    Ok(())
+}
+
+/// Raised by SIGINT or SIGTERM; a second signal ends the process at once.
+fn stop_flag() -> anyhow::Result<Arc<AtomicBool>> {
+    use signal_hook::consts::{SIGINT, SIGTERM};
+    let flag = Arc::new(AtomicBool::new(false));
+    for sig in [SIGINT, SIGTERM] {
+        signal_hook::flag::register_conditional_shutdown(sig, 130, Arc::clone(&flag))
+            .context("cannot install the signal handler")?;
+        signal_hook::flag::register(sig, Arc::clone(&flag))
+            .context("cannot install the signal handler")?;
+    }
+    Ok(flag)
+}
+
+/// Solves `s` into `--out` (default out/<scenario name>): checks the budget and the output
+/// directory before any work, then [`run_in`].
 pub fn run_scenario(s: Scenario, a: &RunArgs) -> anyhow::Result<PathBuf> {
-    let out = a
+    checkpointing_options(a)?;
+    let estimate = check_budget(&s, a)?;
+    let target = a
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("out").join(&s.name));
-    std::fs::create_dir_all(&out)
-        .with_context(|| format!("cannot create output directory {}", out.display()))?;
-    let solve = |parallelism| scenarios::solve(&s, parallelism, &mut progress_printer(a.quiet));
+    let dir = RunDir::create(&target)?;
+    run_in(dir, s, a, None, estimate)
+}
+
+/// Continues the unfinished run in `dir` from its checkpoint.
+pub fn resume_run(dir: &Path, a: &RunArgs) -> anyhow::Result<PathBuf> {
+    reject_overrides_on_resume(a)?;
+    checkpointing_options(a)?;
+    let (run_dir, checkpoint) = RunDir::resume(dir)?;
+    let s = Scenario::from_toml(&checkpoint.scenario).map_err(|e| {
+        input_error(format!(
+            "--resume {}: the checkpoint's scenario: {}",
+            dir.display(),
+            e.chain()
+        ))
+    })?;
+    let estimate = check_budget(&s, a)?;
+    if !a.quiet {
+        eprintln!(
+            "resuming {} at load step {} iteration {} (checkpoint after {:.1} s of run time)",
+            s.name, checkpoint.step, checkpoint.iterations_in_step, checkpoint.wall_time_s
+        );
+    }
+    run_in(run_dir, s, a, Some(checkpoint), estimate)
+}
+
+/// Solves `s` in the staging directory `dir`, checkpointing there, and moves the finished
+/// run into place. On failure the staging directory goes, unless it holds a checkpoint.
+fn run_in(
+    dir: RunDir,
+    s: Scenario,
+    a: &RunArgs,
+    resume: Option<scenarios::Checkpoint>,
+    estimate: RunEstimate,
+) -> anyhow::Result<PathBuf> {
+    match solve_and_write(&dir, &s, a, resume, estimate) {
+        Ok(()) => {
+            let out = dir.commit()?;
+            println!("{}", out.join("summary.json").display());
+            Ok(out)
+        }
+        Err(e) => {
+            let target = dir.target.clone();
+            let staging = dir.staging.clone();
+            let kept = dir.abandon();
+            let interrupted = matches!(
+                e.downcast_ref::<ScenarioError>(),
+                Some(ScenarioError::Interrupted { .. })
+            );
+            if kept {
+                let how = format!(
+                    "the last checkpoint is in {}; continue with `cli run --resume {}`",
+                    staging.display(),
+                    target.display()
+                );
+                if interrupted {
+                    return Err(anyhow::Error::new(Interrupted(format!("{e:#}; {how}"))));
+                }
+                return Err(e.context(how));
+            }
+            if interrupted {
+                return Err(anyhow::Error::new(Interrupted(format!(
+                    "{e:#}; nothing was written"
+                ))));
+            }
+            Err(e)
+        }
+    }
+}
+
+fn solve_and_write(
+    dir: &RunDir,
+    s: &Scenario,
+    a: &RunArgs,
+    resume: Option<scenarios::Checkpoint>,
+    estimate: RunEstimate,
+) -> anyhow::Result<()> {
+    let (every_iterations, every) = checkpointing_options(a)?;
+    if !a.quiet {
+        eprintln!(
+            "estimate: about {} cells, {} unknowns, {:.2} GiB",
+            estimate.cells,
+            estimate.unknowns,
+            gib(estimate.memory_bytes)
+        );
+    }
+    write_atomically(&dir.file("scenario.toml"), |p| {
+        std::fs::write(p, s.to_toml()).map_err(Into::into)
+    })?;
+    let stop = stop_flag()?;
+    let mut save = |c: &scenarios::Checkpoint| dir.save_checkpoint(c).map_err(|e| format!("{e:#}"));
+    let mut checkpointing = Checkpointing {
+        every_iterations,
+        every,
+        save: &mut save,
+        stop: Some(&stop),
+    };
+    let mut printer = progress_printer(a.quiet);
+    let mut solve = |parallelism| {
+        scenarios::solve_with(
+            s,
+            parallelism,
+            &mut printer,
+            resume.clone(),
+            Some(&mut checkpointing),
+        )
+    };
     let sol: Solution = match a.threads {
         Some(1) => solve(Parallelism::Serial),
         Some(n) => rayon::ThreadPoolBuilder::new()
@@ -235,8 +455,21 @@ pub fn run_scenario(s: Scenario, a: &RunArgs) -> anyhow::Result<PathBuf> {
         None => solve(Parallelism::Rayon),
     }
     .map_err(scenario_error)?;
-    let (fields, wells) = cell_fields(&sol);
-    let analysis = analyse_fields(&sol, &fields, wells);
+    write_outputs(dir, s, a, &sol)
+}
+
+/// Writes every output of a finished solve into the staging directory.
+fn write_outputs(dir: &RunDir, s: &Scenario, a: &RunArgs, sol: &Solution) -> anyhow::Result<()> {
+    let (fields, wells) = cell_fields(sol);
+    let analysis = analyse_fields(sol, &fields, wells);
+    if analysis.min_j.is_nan() || analysis.min_j <= 0.0 || !analysis.energy.total.is_finite() {
+        // Never written as a result: the line searches reject +∞, so this is a bug to report.
+        return Err(anyhow::anyhow!(
+            "the final state is not admissible (min det F = {}, energy {}): nothing written",
+            energy::number(analysis.min_j),
+            energy::number(analysis.energy.total)
+        ));
+    }
     let last = sol.steps.last().expect("at least one step");
     let degree = match sol.space.degree {
         fem::Degree::P1 => "p1",
@@ -269,11 +502,18 @@ pub fn run_scenario(s: Scenario, a: &RunArgs) -> anyhow::Result<PathBuf> {
         ring_coverage: &analysis.ring_coverage,
         steps: &sol.steps,
     };
-    fem::io::write_fields(&out, "fields", &sol.mesh, &sol.space, &sol.u, &fields)?;
-    write_atomically(&out.join("density.png"), |p| {
-        crate::density_plot::write_density_png(p, &sol, &fields.density_ratio)
+    fem::io::write_fields(
+        &dir.staging,
+        "fields",
+        &sol.mesh,
+        &sol.space,
+        &sol.u,
+        &fields,
+    )?;
+    write_atomically(&dir.file("density.png"), |p| {
+        crate::density_plot::write_density_png(p, sol, &fields.density_ratio)
     })?;
-    write_atomically(&out.join("history.csv"), |p| {
+    write_atomically(&dir.file("history.csv"), |p| {
         let mut text = String::from("step,iteration,evaluations,energy,grad_inf_norm\n");
         for h in &sol.history {
             text.push_str(&format!(
@@ -283,10 +523,7 @@ pub fn run_scenario(s: Scenario, a: &RunArgs) -> anyhow::Result<PathBuf> {
         }
         std::fs::write(p, text).map_err(Into::into)
     })?;
-    write_atomically(&out.join("scenario.toml"), |p| {
-        std::fs::write(p, s.to_toml()).map_err(Into::into)
-    })?;
-    write_atomically(&out.join("summary.json"), |p| {
+    write_atomically(&dir.file("summary.json"), |p| {
         std::fs::write(p, serde_json::to_string_pretty(&summary)? + "\n").map_err(Into::into)
     })?;
     for r in sol.steps.iter().filter(|r| !r.converged) {
@@ -304,9 +541,8 @@ pub fn run_scenario(s: Scenario, a: &RunArgs) -> anyhow::Result<PathBuf> {
             if analysis.tether { "yes" } else { "no" },
             100.0 * analysis.densified_area_fraction,
             analysis.max_density_ratio,
-            out.display()
+            dir.target.display()
         );
     }
-    println!("{}", out.join("summary.json").display());
-    Ok(out)
+    Ok(())
 }

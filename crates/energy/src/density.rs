@@ -108,15 +108,20 @@ pub struct NumericalAverage<L> {
     penalty: Option<VolumePenalty>,
 }
 
+/// The most directions a numerical average takes: the trapezoidal rule on a smooth periodic
+/// integrand has converged to round-off long before this, and every evaluation costs one law
+/// call per direction.
+pub const MAX_AVERAGE_POINTS: usize = 100_000;
+
 impl<L: FibreLaw> NumericalAverage<L> {
-    /// `points` directions, an even number ≥ 4 so that every other point is also a rule (used by
-    /// [`Self::error_estimate`]).
+    /// `points` directions, an even number from 4 to [`MAX_AVERAGE_POINTS`], so that every
+    /// other point is also a rule (used by [`Self::error_estimate`]).
     pub fn new(law: L, points: usize, penalty: Option<VolumePenalty>) -> Result<Self, EnergyError> {
         require(
             "averaging points",
             points as f64,
-            points >= 4 && points % 2 == 0,
-            "an even number >= 4",
+            (4..=MAX_AVERAGE_POINTS).contains(&points) && points % 2 == 0,
+            "an even number from 4 to 100000",
         )?;
         let directions = (0..points)
             .map(|k| {

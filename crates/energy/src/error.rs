@@ -2,13 +2,13 @@
 /// state where the energy is not finite.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum EnergyError {
-    #[error("{field} = {value} is out of range: allowed {allowed}")]
+    #[error("{field} = {} is out of range: allowed {allowed}", number(*.value))]
     OutOfRange {
         field: &'static str,
         value: f64,
         allowed: &'static str,
     },
-    #[error("stretches ({l1}, {l2}): the energy is infinite there")]
+    #[error("stretches ({}, {}): the energy is infinite there", number(*.l1), number(*.l2))]
     InfiniteAt { l1: f64, l2: f64 },
 }
 
@@ -27,5 +27,32 @@ pub(crate) fn require(
             value,
             allowed,
         })
+    }
+}
+
+/// A number as a message shows it: plain where that is short, in scientific notation where plain
+/// would print hundreds of digits (1e300) or a run of zeros (1e-20). Every crate's errors use it.
+pub fn number(x: f64) -> String {
+    let a = x.abs();
+    if x == 0.0 || !x.is_finite() || (1e-4..1e15).contains(&a) {
+        format!("{x}")
+    } else {
+        format!("{x:e}")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::number;
+
+    #[test]
+    fn numbers_in_messages_stay_short() {
+        assert_eq!(number(2.5), "2.5");
+        assert_eq!(number(-1.0), "-1");
+        assert_eq!(number(2e9), "2000000000");
+        assert_eq!(number(1e300), "1e300");
+        assert_eq!(number(1e-20), "1e-20");
+        assert_eq!(number(f64::NAN), "NaN");
+        assert_eq!(number(f64::INFINITY), "inf");
     }
 }

@@ -161,10 +161,20 @@ pub struct VolumePenalty {
     b: f64,
 }
 
+/// The steepest volume penalty accepted. The paper uses A = 80; far above, Φ is a wall that
+/// overflows to +∞ within round-off of J = b, and a minimiser crawls along it for hours.
+pub const MAX_PENALTY_STEEPNESS: f64 = 1000.0;
+
 impl VolumePenalty {
-    /// `a` (the paper's A) > 0 sets the steepness, 0 < `b` < 1 the volume ratio where it rises.
+    /// `a` (the paper's A), 0 < A ≤ [`MAX_PENALTY_STEEPNESS`], sets the steepness, 0 < `b` < 1
+    /// the volume ratio where it rises.
     pub fn new(a: f64, b: f64) -> Result<Self, EnergyError> {
-        let a = require("penalty A", a, a > 0.0, "A > 0")?;
+        let a = require(
+            "penalty A",
+            a,
+            a > 0.0 && a <= MAX_PENALTY_STEEPNESS,
+            "0 < A <= 1000",
+        )?;
         let b = require("penalty b", b, b > 0.0 && b < 1.0, "0 < b < 1")?;
         Ok(Self { a, b })
     }
@@ -322,6 +332,8 @@ mod tests {
         assert_eq!(p.derivatives(-0.5).0, f64::INFINITY);
         assert!((p.derivatives(0.22).0 - 1.0).abs() < 1e-15);
         assert!(VolumePenalty::new(0.0, 0.1).is_err());
+        assert!(VolumePenalty::new(1e6, 0.1).is_err());
+        assert!(VolumePenalty::new(f64::NAN, 0.1).is_err());
         assert!(VolumePenalty::new(80.0, 1.0).is_err());
         assert_eq!(PolyconvexGuess.value(2.0, -1e-3), f64::INFINITY);
     }

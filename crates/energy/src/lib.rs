@@ -29,18 +29,19 @@ mod uniaxial;
 mod wells;
 
 pub use density::{
-    InvariantDensity, NumericalAverage, StrainEnergy, Tangent, cofactor, flat, principal_energy,
+    InvariantDensity, MAX_AVERAGE_POINTS, NumericalAverage, StrainEnergy, Tangent, cofactor, flat,
+    principal_energy,
 };
 pub use ellipticity::{
     KnowlesSternberg, acoustic_tensor, knowles_sternberg, min_acoustic_eigenvalue,
 };
-pub use error::EnergyError;
+pub use error::{EnergyError, number};
 pub use fibre::{
     CubicLaw, EvenPolynomial, FibreLaw, MAX_EVEN_DEGREE, PaperLaw, collapse_law, snap_through_law,
 };
 pub use invariant::{
-    ClosedFormAverage, InvariantDerivatives, InvariantEnergy, Penalised, PolyconvexGuess,
-    VolumePenalty,
+    ClosedFormAverage, InvariantDerivatives, InvariantEnergy, MAX_PENALTY_STEEPNESS, Penalised,
+    PolyconvexGuess, VolumePenalty,
 };
 pub use kinematics::{PrincipalStretches, principal_stretches, rotation};
 pub use landscape::{

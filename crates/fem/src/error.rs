@@ -3,7 +3,7 @@
 pub enum FemError {
     #[error("geometry: {0}")]
     Geometry(String),
-    #[error("{field} = {value} is out of range: allowed {allowed}")]
+    #[error("{field} = {} is out of range: allowed {allowed}", energy::number(*.value))]
     OutOfRange {
         field: String,
         value: f64,
@@ -13,7 +13,7 @@ pub enum FemError {
     Meshing(String),
     #[error("gmsh file, line {line}: {message}")]
     Gmsh { line: usize, message: String },
-    #[error("cell {cell} is degenerate or clockwise (det J = {det})")]
+    #[error("cell {cell} is degenerate or clockwise (det J = {})", energy::number(*.det))]
     InvertedCell { cell: usize, det: f64 },
     #[error("dof map has {dof_map} dofs, the space {space}")]
     DofCount { dof_map: usize, space: usize },

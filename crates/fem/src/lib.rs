@@ -18,6 +18,7 @@ pub mod io;
 mod mesh;
 mod meshing;
 mod particles;
+mod preflight;
 pub mod quadrature;
 mod space;
 
@@ -30,4 +31,5 @@ pub use geometry::{Circle, Cut, Geometry, Outer, Point, centroid};
 pub use mesh::{BoundaryEdge, BoundaryTag, Edges, Mesh, QualityReport};
 pub use meshing::{LocalSize, MeshSizing, mesh_geometry};
 pub use particles::{Load, Particle, ParticleModel, ParticleSet, starting_displacement};
+pub use preflight::{MeshEstimate, preflight};
 pub use space::{Degree, Space};

@@ -47,6 +47,17 @@ impl LocalSize {
         }
     }
 
+    /// The narrowest extent of the region (its distance, half-width or box side).
+    pub fn thickness(&self) -> f64 {
+        match *self {
+            LocalSize::NearHoles { distance, .. } | LocalSize::NearCutTips { distance, .. } => {
+                distance
+            }
+            LocalSize::BetweenHoles { half_width, .. } => half_width,
+            LocalSize::Box { min, max, .. } => (max[0] - min[0]).min(max[1] - min[1]),
+        }
+    }
+
     fn h_mut(&mut self) -> &mut f64 {
         match self {
             LocalSize::NearHoles { h, .. }
@@ -82,7 +93,8 @@ impl MeshSizing {
         }
     }
 
-    fn validate(&self, g: &Geometry) -> Result<(), FemError> {
+    /// Checks every size is finite and positive and every region names what exists in `g`.
+    pub fn validate(&self, g: &Geometry) -> Result<(), FemError> {
         positive("mesh h", self.h)?;
         for (k, l) in self.local.iter().enumerate() {
             match *l {
@@ -231,6 +243,7 @@ fn region_box(l: &LocalSize, g: &Geometry) -> (Point, Point) {
 pub fn mesh_geometry(geometry: &Geometry, sizing: &MeshSizing) -> Result<Mesh, FemError> {
     geometry.validate()?;
     sizing.validate(geometry)?;
+    crate::preflight::check_hole_clearances(geometry, sizing)?;
     let g = geometry;
     let area = g.area();
     let h_min = sizing

@@ -93,6 +93,22 @@ pub enum TerminationReason {
 }
 
 impl TerminationReason {
+    pub const ALL: [TerminationReason; 8] = [
+        Self::GradientTolerance,
+        Self::EnergyDecrease,
+        Self::MaxIterations,
+        Self::MaxEvaluations,
+        Self::WallTime,
+        Self::LineSearchFailed,
+        Self::TrustRegionCollapsed,
+        Self::StoppedByObserver,
+    ];
+
+    /// The reason whose [`TerminationReason::name`] is `name`.
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|r| r.name() == name)
+    }
+
     pub fn converged(self) -> bool {
         matches!(self, Self::GradientTolerance | Self::EnergyDecrease)
     }
@@ -150,6 +166,12 @@ pub trait Observer {
         1
     }
     fn observe(&mut self, state: &IterationState) -> ControlFlow<()>;
+
+    /// [`Observer::observe`] with the iterate x the state describes, for observers that save
+    /// it (checkpoints). Not called for the final state, which the caller gets as the result.
+    fn observe_at(&mut self, state: &IterationState, _x: &[f64]) -> ControlFlow<()> {
+        self.observe(state)
+    }
 }
 
 /// Records every observed state: the energy/gradient history a run writes out.
@@ -225,11 +247,13 @@ impl<'a, 'o> Progress<'a, 'o> {
         None
     }
 
-    /// After an accepted step from `f_old` to `f_new`: observers, then every stopping rule.
+    /// After an accepted step from `f_old` to `f_new` (now at x with gradient g): observers,
+    /// then every stopping rule.
     pub fn after_iteration(
         &mut self,
         f_old: f64,
         f_new: f64,
+        x: &[f64],
         g: &[f64],
         step_norm: f64,
     ) -> Option<TerminationReason> {
@@ -245,7 +269,7 @@ impl<'a, 'o> Progress<'a, 'o> {
         let mut stop = false;
         for o in self.observers.iter_mut() {
             if self.iterations % o.every().max(1) == 0 {
-                stop |= o.observe(&state).is_break();
+                stop |= o.observe_at(&state, x).is_break();
             }
         }
         if let Some(r) = self.check_point(g) {

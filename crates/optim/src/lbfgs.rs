@@ -127,7 +127,7 @@ impl Lbfgs {
                 pairs.len = (pairs.len + 1).min(m);
             }
             let step_norm = step.alpha * norm2(&d);
-            if let Some(r) = progress.after_iteration(f_old, it.f, &it.g, step_norm) {
+            if let Some(r) = progress.after_iteration(f_old, it.f, &it.x, &it.g, step_norm) {
                 return Ok(progress.finish(it.x, it.f, it.g, r));
             }
         }

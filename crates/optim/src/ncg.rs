@@ -128,7 +128,7 @@ impl NonlinearCg {
             for (di, zi) in d.iter_mut().zip(&z) {
                 *di = beta * *di - zi;
             }
-            if let Some(r) = progress.after_iteration(f_old, it.f, &it.g, step_norm) {
+            if let Some(r) = progress.after_iteration(f_old, it.f, &it.x, &it.g, step_norm) {
                 return Ok(progress.finish(it.x, it.f, it.g, r));
             }
         }

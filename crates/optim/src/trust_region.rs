@@ -85,7 +85,7 @@ impl TrustRegionNewtonCg {
                 std::mem::swap(&mut it.x, &mut trial_x);
                 std::mem::swap(&mut it.g, &mut trial_g);
                 it.f = f_new;
-                if let Some(r) = progress.after_iteration(f_old, it.f, &it.g, norm2(&p)) {
+                if let Some(r) = progress.after_iteration(f_old, it.f, &it.x, &it.g, norm2(&p)) {
                     return Ok(progress.finish(it.x, it.f, it.g, r));
                 }
                 hessian = obj.hessian(&it.x).ok_or(OptimError::HessianUnavailable)?;

@@ -11,7 +11,7 @@ pub enum ScenarioError {
     Parse(String),
     #[error("{0}")]
     Invalid(String),
-    #[error("{field} = {value} is out of range: allowed {allowed}")]
+    #[error("{field} = {} is out of range: allowed {allowed}", energy::number(*.value))]
     OutOfRange {
         field: String,
         value: f64,
@@ -44,6 +44,14 @@ pub enum ScenarioError {
     },
     #[error("load step {step}: the energy is not finite")]
     NotFinite { step: usize },
+    #[error("checkpoint: {0}")]
+    Checkpoint(String),
+    /// The caller's stop flag was raised; the checkpoint was saved unless an error is given.
+    #[error("interrupted in load step {step}{}", match checkpoint_error { Some(e) => format!(" ({e})"), None => String::new() })]
+    Interrupted {
+        step: usize,
+        checkpoint_error: Option<String>,
+    },
 }
 
 impl ScenarioError {

@@ -6,26 +6,32 @@
 //! the scene needs: no centre unknowns when centres are fixed, no G_ε when ε = 0),
 //! [`initial_guess`], [`preconditioner`], [`load_steps`] (the load changed in place between
 //! steps) — and returns a [`Solution`]; [`analyse`] turns that into the numbers of MODEL.md §7.
+//! [`solve_with`] also saves [`Checkpoint`]s and continues from one.
 
 mod analysis;
+mod checkpoint;
 mod error;
 mod objective;
+mod preflight;
 mod presets;
 mod scenario;
 mod solve;
 
 pub use analysis::{Analysis, analyse, analyse_fields, cell_fields, densified_threshold};
+pub use checkpoint::{CHECKPOINT_FORMAT, Checkpoint, Checkpointing};
 pub use error::ScenarioError;
 /// The particle model of a scenario is the one of `fem` (one home for particles); how element
 /// loops run is `fem`'s too.
 pub use fem::{Parallelism, ParticleModel};
 pub use objective::FeObjective;
+pub use preflight::{RunEstimate, estimate};
 pub use presets::{PRESETS, preset, reference_pair, tether_pair};
 pub use scenario::{
     Discretisation, Loading, Material, MethodName, OuterBoundary, Particles, PreconditionerName,
     Scenario, Solver,
 };
 pub use solve::{
-    Event, HistoryRow, InitialGuess, LoadSteps, Solution, StepRecord, functional, initial_guess,
-    load_at, load_factors, load_steps, mesh, outer_dofs, particle_set, preconditioner, solve,
+    Event, HistoryRow, InitialGuess, LoadSteps, Solution, StepRecord, first_step, functional,
+    initial_guess, load_at, load_factors, load_steps, load_steps_from, mesh, outer_dofs,
+    particle_set, preconditioner, solve, solve_with,
 };

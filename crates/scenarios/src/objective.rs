@@ -1,14 +1,10 @@
-//! The energy functional as the optimiser sees it, and the observer that turns iterations into
-//! progress events and the history.
+//! The energy functional as the optimiser sees it.
 
-use std::ops::ControlFlow;
 use std::sync::Mutex;
 
 use energy::StrainEnergy;
 use fem::{EnergyFunctional, Parallelism, Workspace};
-use optim::{IterationState, LinearOperator, Objective, Observer};
-
-use crate::solve::{Event, HistoryRow};
+use optim::{LinearOperator, Objective};
 
 /// The energy functional as an [`Objective`] for any `optim` method, with a workspace of the
 /// caller's parallelism. The optimiser evaluates through `&self`, one evaluation at a time, so
@@ -54,33 +50,5 @@ impl<S: StrainEnergy> Objective for FeObjective<'_, S> {
             objective: self,
             x: x.to_vec(),
         }))
-    }
-}
-
-/// Forwards iterations to the caller's progress and records the history.
-pub(crate) struct Reporter<'a> {
-    pub step: usize,
-    pub history: &'a mut Vec<HistoryRow>,
-    pub progress: &'a mut dyn FnMut(Event),
-    pub every: usize,
-}
-
-impl Observer for Reporter<'_> {
-    fn every(&self) -> usize {
-        self.every
-    }
-    fn observe(&mut self, s: &IterationState) -> ControlFlow<()> {
-        self.history.push(HistoryRow {
-            step: self.step,
-            iteration: s.iteration,
-            evaluations: s.evaluations,
-            energy: s.value,
-            grad_inf_norm: s.grad_inf_norm,
-        });
-        (self.progress)(Event::Iteration {
-            step: self.step,
-            state: *s,
-        });
-        ControlFlow::Continue(())
     }
 }

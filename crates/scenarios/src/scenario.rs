@@ -211,7 +211,7 @@ impl Scenario {
             return Err(ScenarioError::Invalid("name must not be empty".into()));
         }
         self.geometry.validate().map_err(ScenarioError::Geometry)?;
-        range("mesh.h", self.mesh.h, self.mesh.h > 0.0, "> 0")?;
+        self.validate_mesh_sizes()?;
         let q = self.discretisation.quadrature_degree as f64;
         range(
             "discretisation.quadrature_degree",
@@ -277,6 +277,14 @@ impl Scenario {
         let it = self.solver.max_iterations as f64;
         range("solver.max_iterations", it, it >= 1.0, ">= 1")?;
         Ok(())
+    }
+
+    /// Checks the mesh sizes alone (callers that scale them check the sizes as written first).
+    pub fn validate_mesh_sizes(&self) -> Result<(), ScenarioError> {
+        range("mesh.h", self.mesh.h, self.mesh.h > 0.0, "> 0")?;
+        self.mesh
+            .validate(&self.geometry)
+            .map_err(ScenarioError::Geometry)
     }
 
     /// Sets every particle's contraction to `percent` of its radius.

@@ -14,12 +14,15 @@ use fem::{
 };
 use optim::{
     IterationState, Lbfgs, Method, Minimizer, NonlinearCg, Preconditioner,
-    SparseCholeskyPreconditioner, Stopping, TrustRegionNewtonCg,
+    SparseCholeskyPreconditioner, Stopping, TerminationReason, TrustRegionNewtonCg,
 };
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
+use crate::checkpoint::{
+    CHECKPOINT_FORMAT, Checkpoint, Checkpointing, RunRecord, StepObserver, StopCause,
+};
 use crate::error::ScenarioError;
-use crate::objective::{FeObjective, Reporter};
+use crate::objective::FeObjective;
 use crate::scenario::{MethodName, OuterBoundary, PreconditionerName, Scenario};
 
 /// What a long run reports while it works.
@@ -58,13 +61,56 @@ pub struct StepRecord {
     pub iterations: usize,
     pub evaluations: usize,
     pub grad_inf_norm: f64,
+    /// [`optim::TerminationReason::name`] of the step's minimisation.
     pub termination: &'static str,
     pub converged: bool,
     pub wall_time_s: f64,
 }
 
+/// A [`StepRecord`] as a checkpoint stores it: the termination by name.
+#[derive(Deserialize)]
+struct SavedStepRecord {
+    step: usize,
+    contraction_percent: f64,
+    energy: f64,
+    iterations: usize,
+    evaluations: usize,
+    grad_inf_norm: f64,
+    termination: String,
+    converged: bool,
+    wall_time_s: f64,
+}
+
+impl<'de> Deserialize<'de> for StepRecord {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        SavedStepRecord::deserialize(d)?
+            .try_into()
+            .map_err(serde::de::Error::custom)
+    }
+}
+
+impl TryFrom<SavedStepRecord> for StepRecord {
+    type Error = String;
+    fn try_from(r: SavedStepRecord) -> Result<Self, String> {
+        let termination = TerminationReason::from_name(&r.termination)
+            .ok_or_else(|| format!("unknown termination '{}'", r.termination))?
+            .name();
+        Ok(StepRecord {
+            step: r.step,
+            contraction_percent: r.contraction_percent,
+            energy: r.energy,
+            iterations: r.iterations,
+            evaluations: r.evaluations,
+            grad_inf_norm: r.grad_inf_norm,
+            termination,
+            converged: r.converged,
+            wall_time_s: r.wall_time_s,
+        })
+    }
+}
+
 /// One row of the energy/gradient history.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct HistoryRow {
     pub step: usize,
     pub iteration: usize,
@@ -280,27 +326,88 @@ pub struct LoadSteps {
     pub history: Vec<HistoryRow>,
 }
 
+/// The start of the load steps of a fresh run: step 1 from `x`.
+pub fn first_step(s: &Scenario, x: Vec<f64>, initial_guess_evaluations: usize) -> Checkpoint {
+    Checkpoint {
+        format: CHECKPOINT_FORMAT,
+        scenario: s.to_toml(),
+        step: 1,
+        iterations_in_step: 0,
+        evaluations_in_step: 0,
+        x,
+        steps: Vec::new(),
+        history: Vec::new(),
+        initial_guess_evaluations,
+        wall_time_s: 0.0,
+    }
+}
+
 /// Stage 5: one minimisation per load factor, each from the previous state; the load changes
 /// in place (the free set, and so x, is the same at every step).
 pub fn load_steps(
     s: &Scenario,
     f: &mut EnergyFunctional<FibreDensity>,
-    mut x: Vec<f64>,
+    x: Vec<f64>,
     preconditioner: Option<&dyn Preconditioner>,
     parallelism: Parallelism,
     progress: &mut dyn FnMut(Event),
 ) -> Result<LoadSteps, ScenarioError> {
+    load_steps_from(
+        s,
+        f,
+        first_step(s, x, 0),
+        preconditioner,
+        parallelism,
+        progress,
+        None,
+    )
+}
+
+/// [`load_steps`] from a checkpoint (a fresh run's is [`first_step`]), saving checkpoints as
+/// `checkpointing` says: at every step boundary, periodically, and when its stop flag is
+/// raised (then the run ends with [`ScenarioError::Interrupted`]).
+pub fn load_steps_from(
+    s: &Scenario,
+    f: &mut EnergyFunctional<FibreDensity>,
+    start: Checkpoint,
+    preconditioner: Option<&dyn Preconditioner>,
+    parallelism: Parallelism,
+    progress: &mut dyn FnMut(Event),
+    mut checkpointing: Option<&mut Checkpointing<'_>>,
+) -> Result<LoadSteps, ScenarioError> {
     let m = method(s.solver.method);
-    let stopping = Stopping {
-        gradient_tolerance: s.solver.gradient_tolerance,
-        max_iterations: s.solver.max_iterations,
-        ..Default::default()
-    };
     let factors = load_factors(s);
-    let mut steps = Vec::new();
-    let mut history = Vec::new();
-    for (k, &t) in factors.iter().enumerate() {
+    if start.format != CHECKPOINT_FORMAT
+        || start.step == 0
+        || start.step > factors.len()
+        || start.steps.len() != start.step - 1
+        || start.x.len() != f.dim()
+    {
+        return Err(ScenarioError::Checkpoint(format!(
+            "it does not fit this scenario: step {} of {}, {} finished steps, {} unknowns for {}",
+            start.step,
+            factors.len(),
+            start.steps.len(),
+            start.x.len(),
+            f.dim()
+        )));
+    }
+    let scenario_toml = s.to_toml();
+    let started = Instant::now();
+    let Checkpoint {
+        mut x,
+        mut steps,
+        mut history,
+        ..
+    } = start;
+    for (k, &t) in factors.iter().enumerate().skip(start.step - 1) {
         let step = k + 1;
+        let resumed = step == start.step;
+        let (iterations_before, evaluations_before) = if resumed {
+            (start.iterations_in_step, start.evaluations_in_step)
+        } else {
+            (0, 0)
+        };
         // Every step sets its load, so the stage can run again (a cycle, a restart) on a
         // functional left at any load.
         f.set_load(&load_at(s, t))
@@ -310,32 +417,77 @@ pub fn load_steps(
             steps: factors.len(),
             contraction_percent: t * s.contraction_percent(),
         });
+        let stopping = Stopping {
+            gradient_tolerance: s.solver.gradient_tolerance,
+            max_iterations: s.solver.max_iterations.saturating_sub(iterations_before),
+            ..Default::default()
+        };
+        let record = RunRecord {
+            scenario_toml: &scenario_toml,
+            steps: &steps,
+            initial_guess_evaluations: start.initial_guess_evaluations,
+            wall_time_before_s: start.wall_time_s,
+            started,
+        };
         let step_start = Instant::now();
-        let r = {
-            let mut reporter = Reporter {
+        let (r, cause) = {
+            let mut observer = StepObserver {
                 step,
                 history: &mut history,
                 progress: &mut *progress,
                 every: 10,
+                iterations_before,
+                evaluations_before,
+                checkpointing: checkpointing.as_deref_mut(),
+                record: &record,
+                last_save: Instant::now(),
+                since_save: 0,
+                cause: None,
             };
-            m.minimize(
-                &FeObjective::new(f, parallelism),
-                x,
-                &stopping,
-                preconditioner,
-                &mut [&mut reporter],
-            )
-            .map_err(|source| ScenarioError::Solve { step, source })?
+            let r = m
+                .minimize(
+                    &FeObjective::new(f, parallelism),
+                    x,
+                    &stopping,
+                    preconditioner,
+                    &mut [&mut observer],
+                )
+                .map_err(|source| ScenarioError::Solve { step, source })?;
+            (r, observer.cause)
         };
-        if !r.value.is_finite() {
+        match cause {
+            Some(StopCause::Interrupted(saved)) => {
+                return Err(ScenarioError::Interrupted {
+                    step,
+                    checkpoint_error: saved.err(),
+                });
+            }
+            Some(StopCause::SaveFailed(e)) => return Err(ScenarioError::Checkpoint(e)),
+            None => {}
+        }
+        if !r.value.is_finite() || r.x.iter().any(|v| !v.is_finite()) {
             return Err(ScenarioError::NotFinite { step });
+        }
+        let iterations = iterations_before + r.iterations;
+        let evaluations = evaluations_before + r.evaluations;
+        if history
+            .last()
+            .is_none_or(|h| h.step != step || h.iteration != iterations)
+        {
+            history.push(HistoryRow {
+                step,
+                iteration: iterations,
+                evaluations,
+                energy: r.value,
+                grad_inf_norm: r.grad_inf_norm,
+            });
         }
         let record = StepRecord {
             step,
             contraction_percent: t * s.contraction_percent(),
             energy: r.value,
-            iterations: r.iterations,
-            evaluations: r.evaluations,
+            iterations,
+            evaluations,
             grad_inf_norm: r.grad_inf_norm,
             termination: r.termination.name(),
             converged: r.termination.converged(),
@@ -344,6 +496,25 @@ pub fn load_steps(
         progress(Event::StepFinished { step, record });
         steps.push(record);
         x = r.x;
+        if let Some(c) = checkpointing.as_deref_mut() {
+            if step < factors.len() {
+                let boundary = RunRecord {
+                    scenario_toml: &scenario_toml,
+                    steps: &steps,
+                    initial_guess_evaluations: start.initial_guess_evaluations,
+                    wall_time_before_s: start.wall_time_s,
+                    started,
+                };
+                (c.save)(&boundary.checkpoint(step + 1, 0, 0, &x, &history))
+                    .map_err(ScenarioError::Checkpoint)?;
+                if c.stop_requested() {
+                    return Err(ScenarioError::Interrupted {
+                        step: step + 1,
+                        checkpoint_error: None,
+                    });
+                }
+            }
+        }
     }
     Ok(LoadSteps { x, steps, history })
 }
@@ -355,27 +526,63 @@ pub fn solve(
     parallelism: Parallelism,
     progress: &mut dyn FnMut(Event),
 ) -> Result<Solution, ScenarioError> {
+    solve_with(s, parallelism, progress, None, None)
+}
+
+/// [`solve`], continued from `resume` when given (its scenario must be `s`: the initial guess
+/// is skipped, the load steps go on from the checkpoint's), saving checkpoints as
+/// `checkpointing` says.
+pub fn solve_with(
+    s: &Scenario,
+    parallelism: Parallelism,
+    progress: &mut dyn FnMut(Event),
+    resume: Option<Checkpoint>,
+    checkpointing: Option<&mut Checkpointing<'_>>,
+) -> Result<Solution, ScenarioError> {
     s.validate()?;
     let start = Instant::now();
+    let interrupted = |c: &Option<&mut Checkpointing<'_>>, step| {
+        if c.as_ref().is_some_and(|c| c.stop_requested()) {
+            Err(ScenarioError::Interrupted {
+                step,
+                checkpoint_error: Some("interrupted before the first checkpoint".into()),
+            })
+        } else {
+            Ok(())
+        }
+    };
     let mesh = mesh(s)?;
     let space = Space::new(&mesh, s.discretisation.degree);
     let factors = load_factors(s);
-    let mut functional = functional(s, &mesh, &space, load_at(s, factors[0]))?;
+    let first = resume.as_ref().map_or(1, |c| c.step);
+    let mut functional = functional(s, &mesh, &space, load_at(s, factors[first - 1]))?;
     progress(Event::Meshed {
         cells: mesh.triangles.len(),
         vertices: mesh.vertices.len(),
         unknowns: functional.dim(),
         min_angle_deg: mesh.quality().min_angle_deg,
     });
-    let guess = initial_guess(s, &mesh, &space, &functional, parallelism, progress)?;
+    interrupted(&checkpointing, first)?;
+    let from = match resume {
+        Some(c) => c,
+        None => {
+            let guess = initial_guess(s, &mesh, &space, &functional, parallelism, progress)?;
+            first_step(s, guess.x, guess.evaluations)
+        }
+    };
+    interrupted(&checkpointing, first)?;
+    let initial_guess_evaluations = from.initial_guess_evaluations;
+    let wall_time_before = from.wall_time_s;
     let m = preconditioner(s, &mut functional)?;
-    let done = load_steps(
+    interrupted(&checkpointing, first)?;
+    let done = load_steps_from(
         s,
         &mut functional,
-        guess.x,
+        from,
         m.as_ref().map(|p| p as &dyn Preconditioner),
         parallelism,
         progress,
+        checkpointing,
     )?;
     let u = functional.dofs().expand(&done.x);
     let centres = functional.centres(&done.x);
@@ -389,7 +596,7 @@ pub fn solve(
         centres,
         steps: done.steps,
         history: done.history,
-        initial_guess_evaluations: guess.evaluations,
-        wall_time_s: start.elapsed().as_secs_f64(),
+        initial_guess_evaluations,
+        wall_time_s: wall_time_before + start.elapsed().as_secs_f64(),
     })
 }

@@ -1,0 +1,266 @@
+//! The run directory: a run writes into a staging directory beside its target and renames it
+//! into place when every file is written, so the target holds one whole run's files or none.
+//!
+//! Layout for a target `out/NAME`: the staging directory `out/.NAME.partial` holds `run.lock`
+//! (the writer's process id), `scenario.toml` and `checkpoint.json` while the run works, then
+//! the outputs. A run that dies leaves the staging directory with its last checkpoint, which
+//! `run --resume out/NAME` continues; a fresh run into the same target removes it.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::Context;
+use scenarios::Checkpoint;
+
+use crate::input::input_error;
+
+/// A staging directory this process owns.
+pub struct RunDir {
+    pub target: PathBuf,
+    pub staging: PathBuf,
+    /// Ancestors of the target this run created (removed again if the run leaves nothing).
+    created: Vec<PathBuf>,
+}
+
+/// The staging directory of `target`.
+pub fn staging_path(target: &Path) -> PathBuf {
+    let name = target
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "run".into());
+    target.with_file_name(format!(".{name}.partial"))
+}
+
+const LOCK: &str = "run.lock";
+pub const CHECKPOINT: &str = "checkpoint.json";
+
+/// The process id in `staging/run.lock` if that process is alive.
+fn live_writer(staging: &Path) -> Option<u32> {
+    let pid: u32 = std::fs::read_to_string(staging.join(LOCK))
+        .ok()?
+        .trim()
+        .parse()
+        .ok()?;
+    (pid != std::process::id() && Path::new(&format!("/proc/{pid}")).exists()).then_some(pid)
+}
+
+fn refuse_if_busy(staging: &Path, target: &Path) -> anyhow::Result<()> {
+    if let Some(pid) = live_writer(staging) {
+        return Err(input_error(format!(
+            "--out {}: another run (process {pid}) is writing there",
+            target.display()
+        )));
+    }
+    Ok(())
+}
+
+/// Where `target` must go: a path that names a directory to create, not `/` or `..`.
+fn check_target(target: &Path) -> anyhow::Result<()> {
+    if target.file_name().is_none() {
+        return Err(input_error(format!(
+            "--out {}: give a directory name (not the root or ..)",
+            target.display()
+        )));
+    }
+    if target.exists() && !target.is_dir() {
+        return Err(input_error(format!(
+            "--out {}: exists and is not a directory",
+            target.display()
+        )));
+    }
+    Ok(())
+}
+
+fn write_lock(staging: &Path) -> std::io::Result<()> {
+    std::fs::write(staging.join(LOCK), format!("{}\n", std::process::id()))
+}
+
+impl RunDir {
+    /// Creates a fresh staging directory for `target`, removing the unfinished run of a dead
+    /// process there. Every failure is the user's `--out` (exit 2), found before any work.
+    pub fn create(target: &Path) -> anyhow::Result<Self> {
+        check_target(target)?;
+        let staging = staging_path(target);
+        refuse_if_busy(&staging, target)?;
+        let mut created = Vec::new();
+        let mut missing = Vec::new();
+        let mut up = target.parent();
+        while let Some(p) = up.filter(|p| !p.as_os_str().is_empty() && !p.exists()) {
+            missing.push(p.to_path_buf());
+            up = p.parent();
+        }
+        for p in missing.iter().rev() {
+            if let Err(e) = std::fs::create_dir(p) {
+                remove_created(&created);
+                return Err(input_error(format!(
+                    "--out {}: cannot create {}: {e}",
+                    target.display(),
+                    p.display()
+                )));
+            }
+            created.push(p.clone());
+        }
+        remove_dead_leftovers(target);
+        if staging.exists() {
+            eprintln!(
+                "note: removing the unfinished run in {} (continue one with `run --resume {}` instead)",
+                staging.display(),
+                target.display()
+            );
+            std::fs::remove_dir_all(&staging)
+                .map_err(|e| input_error(format!("cannot remove {}: {e}", staging.display())))?;
+        }
+        let made = std::fs::create_dir(&staging).and_then(|()| write_lock(&staging));
+        if let Err(e) = made {
+            let _ = std::fs::remove_dir_all(&staging);
+            remove_created(&created);
+            return Err(input_error(format!(
+                "--out {}: cannot write there: {e}",
+                target.display()
+            )));
+        }
+        Ok(Self {
+            target: target.to_path_buf(),
+            staging,
+            created,
+        })
+    }
+
+    /// Takes over the staging directory of an unfinished run: `dir` is its target or the
+    /// staging directory itself. Returns it with its checkpoint.
+    pub fn resume(dir: &Path) -> anyhow::Result<(Self, Checkpoint)> {
+        let (target, staging) = if dir
+            .file_name()
+            .is_some_and(|n| n.to_string_lossy().ends_with(".partial"))
+        {
+            let name = dir.file_name().unwrap().to_string_lossy();
+            let bare = name.trim_start_matches('.').trim_end_matches(".partial");
+            (dir.with_file_name(bare), dir.to_path_buf())
+        } else {
+            (dir.to_path_buf(), staging_path(dir))
+        };
+        let file = staging.join(CHECKPOINT);
+        if !file.exists() {
+            return Err(input_error(format!(
+                "--resume {}: no unfinished run there (no {})",
+                dir.display(),
+                file.display()
+            )));
+        }
+        refuse_if_busy(&staging, &target)?;
+        let text = std::fs::read_to_string(&file)
+            .map_err(|e| input_error(format!("--resume: cannot read {}: {e}", file.display())))?;
+        let checkpoint: Checkpoint = serde_json::from_str(&text).map_err(|e| {
+            input_error(format!(
+                "--resume: {} is not a checkpoint: {e}",
+                file.display()
+            ))
+        })?;
+        write_lock(&staging)
+            .map_err(|e| input_error(format!("--resume {}: cannot write: {e}", dir.display())))?;
+        Ok((
+            Self {
+                target,
+                staging,
+                created: Vec::new(),
+            },
+            checkpoint,
+        ))
+    }
+
+    pub fn file(&self, name: &str) -> PathBuf {
+        self.staging.join(name)
+    }
+
+    pub fn has_checkpoint(&self) -> bool {
+        self.file(CHECKPOINT).exists()
+    }
+
+    /// Writes the checkpoint atomically (a temporary file synced to disk, then renamed).
+    pub fn save_checkpoint(&self, c: &Checkpoint) -> anyhow::Result<()> {
+        use std::io::Write;
+        let path = self.file(CHECKPOINT);
+        crate::output::write_atomically(&path, |tmp| {
+            let mut w = std::io::BufWriter::new(std::fs::File::create(tmp)?);
+            serde_json::to_writer(&mut w, c)?;
+            w.flush()?;
+            w.into_inner()
+                .map_err(|e| e.into_error())?
+                .sync_all()
+                .map_err(Into::into)
+        })
+    }
+
+    /// Moves the finished run into place: the checkpoint and lock go, an older run at the
+    /// target is replaced (renamed aside, then removed).
+    pub fn commit(self) -> anyhow::Result<PathBuf> {
+        let _ = std::fs::remove_file(self.file(CHECKPOINT));
+        let _ = std::fs::remove_file(self.file(LOCK));
+        let old = self.target.with_file_name(format!(
+            ".{}.old-{}",
+            self.target.file_name().unwrap().to_string_lossy(),
+            std::process::id()
+        ));
+        let had_old = self.target.exists();
+        if had_old {
+            std::fs::rename(&self.target, &old).with_context(|| {
+                format!("cannot move the older run {} aside", self.target.display())
+            })?;
+        }
+        std::fs::rename(&self.staging, &self.target).with_context(|| {
+            format!(
+                "cannot rename {} to {}",
+                self.staging.display(),
+                self.target.display()
+            )
+        })?;
+        if had_old {
+            let _ = std::fs::remove_dir_all(&old);
+        }
+        Ok(self.target)
+    }
+
+    /// Gives up the run: the staging directory goes unless it holds a checkpoint to resume
+    /// (then only the lock goes). Returns whether a checkpoint was kept.
+    pub fn abandon(self) -> bool {
+        if self.has_checkpoint() {
+            let _ = std::fs::remove_file(self.file(LOCK));
+            true
+        } else {
+            let _ = std::fs::remove_dir_all(&self.staging);
+            remove_created(&self.created);
+            false
+        }
+    }
+}
+
+/// Removes `.NAME.old-PID` directories beside `target` left by runs killed while replacing an
+/// older run (their process is gone).
+fn remove_dead_leftovers(target: &Path) {
+    let (Some(parent), Some(name)) = (target.parent(), target.file_name()) else {
+        return;
+    };
+    let parent = if parent.as_os_str().is_empty() {
+        Path::new(".")
+    } else {
+        parent
+    };
+    let prefix = format!(".{}.old-", name.to_string_lossy());
+    let Ok(entries) = std::fs::read_dir(parent) else {
+        return;
+    };
+    for e in entries.flatten() {
+        let file = e.file_name().to_string_lossy().into_owned();
+        let Some(pid) = file.strip_prefix(&prefix) else {
+            continue;
+        };
+        if !Path::new(&format!("/proc/{pid}")).exists() {
+            let _ = std::fs::remove_dir_all(e.path());
+        }
+    }
+}
+
+fn remove_created(created: &[PathBuf]) {
+    for p in created.iter().rev() {
+        let _ = std::fs::remove_dir(p);
+    }
+}

@@ -1,0 +1,99 @@
+//! Checks of a geometry against its mesh sizes that run before meshing, in milliseconds: the
+//! clearances the mesher needs, and how many cells the mesh will have.
+
+use crate::error::FemError;
+use crate::geometry::{Geometry, Outer, Point};
+use crate::meshing::MeshSizing;
+
+/// What meshing a geometry at its sizes will produce, estimated before meshing.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MeshEstimate {
+    /// Triangles, from the size field integrated over the domain (within about ±30 % of the
+    /// mesher's count on the presets; measured in the tests).
+    pub cells: usize,
+}
+
+/// Triangle area per h² of the Delaunay refinement with a 25° angle bound at a uniform size h:
+/// 0.28 measured on a disk of radius 15 with two holes at h = 0.3175 (24 192 cells).
+const CELL_AREA_PER_H2: f64 = 0.28;
+
+/// Checks that every hole keeps at least one local mesh size from the outer boundary (below
+/// about 0.8 h the boundary discretisations of the two curves cross and the mesher fails), then
+/// estimates the cell count. The geometry and sizes must have passed their own validation.
+pub fn preflight(geometry: &Geometry, sizing: &MeshSizing) -> Result<MeshEstimate, FemError> {
+    check_hole_clearances(geometry, sizing)?;
+    Ok(MeshEstimate {
+        cells: estimate_cells(geometry, sizing).round() as usize,
+    })
+}
+
+pub(crate) fn check_hole_clearances(g: &Geometry, s: &MeshSizing) -> Result<(), FemError> {
+    for (i, hole) in g.holes.iter().enumerate() {
+        // The point of the hole's circle nearest the outer boundary.
+        let nearest = (0..256)
+            .map(|k| {
+                let t = std::f64::consts::TAU * k as f64 / 256.0;
+                let p = [
+                    hole.centre[0] + hole.radius * t.cos(),
+                    hole.centre[1] + hole.radius * t.sin(),
+                ];
+                (g.outer.clearance(p), p)
+            })
+            .min_by(|a, b| a.0.total_cmp(&b.0))
+            .map(|(_, p)| p)
+            .unwrap_or(hole.centre);
+        let gap = g.outer.clearance(hole.centre) - hole.radius;
+        let h = s.size_at(g, nearest);
+        if gap < h {
+            let boundary = match g.outer {
+                Outer::Disk { .. } => "outer circle",
+                Outer::Rectangle { .. } => "outer rectangle",
+            };
+            return Err(FemError::Geometry(format!(
+                "hole {i} (centre [{}, {}], radius {}) is {gap:.3} from the {boundary}, less than the mesh size {} there: move it inward by at least {:.3} or ask for a finer size near it",
+                energy::number(hole.centre[0]),
+                energy::number(hole.centre[1]),
+                energy::number(hole.radius),
+                energy::number(h),
+                // Rounded up, so that moving by the printed amount is enough.
+                ((h - gap) * 1000.0).ceil() / 1000.0,
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// ∫ dA / (c h(x)²) over the domain, on a lattice fine enough to see the thinnest local region
+/// (at most 4·10⁶ samples).
+fn estimate_cells(g: &Geometry, s: &MeshSizing) -> f64 {
+    let (lo, hi) = match g.outer {
+        Outer::Disk { centre, radius } => (
+            [centre[0] - radius, centre[1] - radius],
+            [centre[0] + radius, centre[1] + radius],
+        ),
+        Outer::Rectangle { min, max } => (min, max),
+    };
+    let (w, ht) = (hi[0] - lo[0], hi[1] - lo[1]);
+    let finest_feature = s
+        .local
+        .iter()
+        .map(|l| l.thickness().min(l.h()))
+        .fold(s.h, f64::min);
+    let spacing = (0.5 * finest_feature).max((w * ht / 4e6).sqrt());
+    let (nx, ny) = (
+        (w / spacing).ceil() as usize,
+        (ht / spacing).ceil() as usize,
+    );
+    let (dx, dy) = (w / nx as f64, ht / ny as f64);
+    let mut cells = 0.0;
+    for r in 0..ny {
+        for c in 0..nx {
+            let p: Point = [lo[0] + (c as f64 + 0.5) * dx, lo[1] + (r as f64 + 0.5) * dy];
+            if g.contains(p) {
+                let h = s.size_at(g, p);
+                cells += dx * dy / (CELL_AREA_PER_H2 * h * h);
+            }
+        }
+    }
+    cells
+}
