@@ -166,12 +166,26 @@ fn bad_input_names_the_field_and_exits_with_code_2() {
         &["energy", "--stretches", csv.to_str().unwrap()],
         "header must be `l1,l2`",
     );
-    // Stretches where the penalty is infinite are an input error, not a panic.
+    // Stretches outside the accepted range, and stretches inside it where the steepest
+    // penalty overflows, are input errors, not panics.
     for tiny in ["1e-20", "1e-300"] {
         std::fs::write(&csv, format!("l1,l2\n{tiny},1\n")).unwrap();
         expect_input_error(
             &["energy", "--stretches", csv.to_str().unwrap(), "--json"],
-            "the energy is infinite there",
+            &format!("l1 = {tiny} is out of range: allowed a stretch from 0.001 to 1000"),
         );
     }
+    std::fs::write(&csv, "l1,l2\n0.001,0.001\n").unwrap();
+    expect_input_error(
+        &[
+            "energy",
+            "--stretches",
+            csv.to_str().unwrap(),
+            "--penalty-A",
+            "1000",
+            "--penalty-b",
+            "0.99",
+        ],
+        "stretches (0.001, 0.001): the energy is infinite there",
+    );
 }

@@ -247,6 +247,7 @@ impl Scenario {
                 "-R < u0 < R (R the particle radius)",
             )?;
         }
+        self.check_expansion_clearances()?;
         range(
             "particles.k",
             self.particles.k,
@@ -276,6 +277,56 @@ impl Scenario {
         range("solver.gradient_tolerance", t, t > 0.0, "> 0")?;
         let it = self.solver.max_iterations as f64;
         range("solver.max_iterations", it, it >= 1.0, ">= 1")?;
+        Ok(())
+    }
+
+    /// Expanding particles (u0 < 0) grow towards each other and the outer boundary: at full
+    /// expansion each gap must still hold one mesh size, or the starting field inverts cells.
+    fn check_expansion_clearances(&self) -> Result<(), ScenarioError> {
+        let holes = &self.geometry.holes;
+        let growth = |i: usize| (-self.particles.contraction[i]).max(0.0);
+        let too_close = |what: String, gap: f64, grown: f64, h: f64| {
+            Err(ScenarioError::Invalid(format!(
+                "{what} {gap:.3} apart, and expand by {grown:.3} in all at full load: less than the mesh size {} would remain; expand less, move them apart or refine the mesh there",
+                energy::number(h)
+            )))
+        };
+        for i in 0..holes.len() {
+            for j in 0..i {
+                let grown = growth(i) + growth(j);
+                if grown == 0.0 {
+                    continue;
+                }
+                let (a, b) = (holes[j], holes[i]);
+                let d = ((a.centre[0] - b.centre[0]).powi(2) + (a.centre[1] - b.centre[1]).powi(2))
+                    .sqrt();
+                let gap = d - a.radius - b.radius;
+                let mid = [
+                    0.5 * (a.centre[0] + b.centre[0]),
+                    0.5 * (a.centre[1] + b.centre[1]),
+                ];
+                let h = self.mesh.size_at(&self.geometry, mid);
+                if gap - grown < h {
+                    return too_close(format!("particles {j} and {i} are"), gap, grown, h);
+                }
+            }
+            let grown = growth(i);
+            if grown > 0.0 {
+                let gap = self.geometry.outer.clearance(holes[i].centre) - holes[i].radius;
+                let h = self
+                    .mesh
+                    .size_at(&self.geometry, holes[i].centre)
+                    .min(self.mesh.h);
+                if gap - grown < h {
+                    return too_close(
+                        format!("particle {i} and the outer boundary are"),
+                        gap,
+                        grown,
+                        h,
+                    );
+                }
+            }
+        }
         Ok(())
     }
 

@@ -264,21 +264,24 @@ pub fn initial_guess(
             load_at(s, load_factors(s)[0]),
         ),
     };
-    let radial: Vec<f64> = space
-        .nodes
-        .iter()
-        .flat_map(|&p| starting_displacement(&prescribed, &load, p))
-        .collect();
+    let field = |t: f64| -> Vec<f64> {
+        let l = scaled_load(&load, t);
+        space
+            .nodes
+            .iter()
+            .flat_map(|&p| starting_displacement(&prescribed, &l, p))
+            .collect()
+    };
     if !s.solver.polyconvex_initial_guess {
         return Ok(InitialGuess {
-            x: f.unknowns(&radial),
+            x: f.unknowns(&field(1.0)),
             evaluations: 0,
         });
     }
     let mut guess = EnergyFunctional::builder(mesh, space, InvariantDensity(PolyconvexGuess))
         .dofs(outer_dofs(s, mesh, space))
         .quadrature_degree(s.discretisation.quadrature_degree)
-        .particles(prescribed, load)
+        .particles(prescribed.clone(), load.clone())
         .build()
         .map_err(ScenarioError::Discretisation)?;
     let m = stiffness_at_rest(&mut guess)?;
@@ -287,24 +290,64 @@ pub fn initial_guess(
         max_iterations: 5_000,
         ..Default::default()
     };
-    let start = guess.dofs().restrict(&radial);
-    let r = NonlinearCg::polak_ribiere_plus()
-        .minimize(
+    // Continuation in the load: the particles' field at the full load can invert cells (a
+    // large expansion near the fixed outer boundary or another particle). Then the load is
+    // reached in smaller steps, each starting from the last solution plus the change of the
+    // field, halving a step whose start is inadmissible.
+    let (mut done, mut dt) = (0.0f64, 1.0f64);
+    let mut solved = vec![0.0; 2 * space.nodes.len()];
+    let mut field_done = vec![0.0; solved.len()];
+    let mut evaluations = 0;
+    let mut iterations = 0;
+    while done < 1.0 {
+        let t = (done + dt).min(1.0);
+        guess
+            .set_load(&scaled_load(&load, t))
+            .map_err(ScenarioError::Discretisation)?;
+        let field_t = field(t);
+        let start: Vec<f64> = solved
+            .iter()
+            .zip(field_t.iter().zip(&field_done))
+            .map(|(u, (a, b))| u + a - b)
+            .collect();
+        let result = NonlinearCg::polak_ribiere_plus().minimize(
             &FeObjective::new(&guess, parallelism),
-            start,
+            guess.dofs().restrict(&start),
             &stop,
             Some(&m),
             &mut [],
-        )
-        .map_err(ScenarioError::InitialGuess)?;
+        );
+        match result {
+            Ok(r) => {
+                evaluations += r.evaluations;
+                iterations += r.iterations;
+                solved = guess.dofs().expand(&r.x);
+                field_done = field_t;
+                done = t;
+            }
+            Err(optim::OptimError::NonFiniteStart { .. }) if dt > 1.0 / 1024.0 => {
+                evaluations += 1;
+                dt /= 2.0;
+            }
+            Err(e) => return Err(ScenarioError::InitialGuess(e)),
+        }
+    }
     progress(Event::InitialGuess {
-        iterations: r.iterations,
-        evaluations: r.evaluations,
+        iterations,
+        evaluations,
     });
     Ok(InitialGuess {
-        x: f.unknowns(&guess.dofs().expand(&r.x)),
-        evaluations: r.evaluations,
+        x: f.unknowns(&solved),
+        evaluations,
     })
+}
+
+/// `load` with every contraction scaled by `t` (held centres unchanged).
+fn scaled_load(load: &Load, t: f64) -> Load {
+    Load {
+        contraction: load.contraction.iter().map(|u| t * u).collect(),
+        centres: load.centres.clone(),
+    }
 }
 
 /// Stage 4: the preconditioner the scenario asks for (the reference stiffness, factored once).
