@@ -194,6 +194,16 @@ fn sigint_saves_a_checkpoint_and_exits_with_130() {
     assert!(stderr.contains("interrupted in load step"), "{stderr}");
     assert!(stderr.contains("cli run --resume"), "{stderr}");
     assert!(staging(&out).join("checkpoint.json").exists());
+    // Why it stopped, beside the last good state.
+    let stopped = summary(&staging(&out));
+    assert!(
+        stopped["stopped"]
+            .as_str()
+            .unwrap()
+            .contains("interrupted in load step 2"),
+        "{stopped}"
+    );
+    assert_eq!(stopped["converged"], false);
     let r = cli(&["run", "--resume", out.to_str().unwrap(), "--quiet"]);
     assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
     assert_eq!(summary(&out)["converged"], true);

@@ -382,6 +382,20 @@ fn run_in(
         Err(e) => {
             let target = dir.target.clone();
             let staging = dir.staging.clone();
+            if dir.has_checkpoint() {
+                // Beside the last good state, why the run stopped.
+                let stopped = serde_json::json!({
+                    "scenario": s.name,
+                    "stopped": format!("{e:#}"),
+                    "converged": false,
+                    "checkpoint": crate::run_dir::CHECKPOINT,
+                    "resume": format!("cli run --resume {}", target.display()),
+                });
+                let _ = write_atomically(&dir.file("summary.json"), |p| {
+                    std::fs::write(p, serde_json::to_string_pretty(&stopped)? + "\n")
+                        .map_err(Into::into)
+                });
+            }
             let kept = dir.abandon();
             let interrupted = matches!(
                 e.downcast_ref::<ScenarioError>(),

@@ -17,9 +17,9 @@ pub struct MeshEstimate {
 /// 0.28 measured on a disk of radius 15 with two holes at h = 0.3175 (24 192 cells).
 const CELL_AREA_PER_H2: f64 = 0.28;
 
-/// Checks that every hole keeps at least one local mesh size from the outer boundary (below
-/// about 0.8 h the boundary discretisations of the two curves cross and the mesher fails), then
-/// estimates the cell count. The geometry and sizes must have passed their own validation.
+/// Checks that every hole keeps at least one local mesh size from the outer boundary and half
+/// of one from every other hole (the mesher failed below about 0.8 h and 0.15–0.3 h, measured
+/// on disks, rectangles and unequal radii), then estimates the cell count. The geometry and sizes must have passed their own validation.
 pub fn preflight(geometry: &Geometry, sizing: &MeshSizing) -> Result<MeshEstimate, FemError> {
     check_hole_clearances(geometry, sizing)?;
     Ok(MeshEstimate {
@@ -59,6 +59,24 @@ pub(crate) fn check_hole_clearances(g: &Geometry, s: &MeshSizing) -> Result<(), 
                 ((h - gap) * 1000.0).ceil() / 1000.0,
             )));
         }
+        for (j, other) in g.holes.iter().enumerate().take(i) {
+            let d = crate::geometry::dist(hole.centre, other.centre);
+            let gap = d - hole.radius - other.radius;
+            // The point midway across the gap.
+            let t = (other.radius + 0.5 * gap) / d;
+            let mid = [
+                other.centre[0] + t * (hole.centre[0] - other.centre[0]),
+                other.centre[1] + t * (hole.centre[1] - other.centre[1]),
+            ];
+            let h = s.size_at(g, mid);
+            if gap < 0.5 * h {
+                return Err(FemError::Geometry(format!(
+                    "holes {j} and {i} are {gap:.3} apart, less than half the mesh size {} there: move them apart by at least {:.3} or ask for a finer size between them",
+                    energy::number(h),
+                    ((0.5 * h - gap) * 1000.0).ceil() / 1000.0,
+                )));
+            }
+        }
     }
     Ok(())
 }
@@ -96,4 +114,56 @@ fn estimate_cells(g: &Geometry, s: &MeshSizing) -> f64 {
         }
     }
     cells
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::Circle;
+    use crate::meshing::{LocalSize, mesh_geometry};
+
+    fn pair(half_distance: f64) -> Geometry {
+        Geometry::disk_with_pair(15.0, half_distance, [2.0, 2.0])
+    }
+
+    #[test]
+    fn the_cell_estimate_is_within_30_percent_of_the_mesh() {
+        let mut graded = MeshSizing::uniform(0.6);
+        graded.local.push(LocalSize::NearHoles {
+            h: 0.1,
+            distance: 1.0,
+        });
+        for sizing in [MeshSizing::uniform(0.6), MeshSizing::uniform(0.3), graded] {
+            let e = preflight(&pair(4.0), &sizing).unwrap().cells as f64;
+            let m = mesh_geometry(&pair(4.0), &sizing).unwrap().triangles.len() as f64;
+            assert!((e / m - 1.0).abs() < 0.3, "estimate {e}, mesh {m}");
+        }
+    }
+
+    #[test]
+    fn holes_too_close_to_the_boundary_or_each_other_are_named() {
+        let s = MeshSizing::uniform(0.3);
+        let mut g = pair(4.0);
+        g.holes[1] = Circle {
+            centre: [12.85, 0.0],
+            radius: 2.0,
+        };
+        let e = preflight(&g, &s).unwrap_err().to_string();
+        assert!(
+            e.contains("hole 1") && e.contains("0.150 from the outer circle"),
+            "{e}"
+        );
+        let e = preflight(&pair(2.05), &s).unwrap_err().to_string();
+        assert!(e.contains("holes 0 and 1 are 0.100 apart"), "{e}");
+        // Enough room at the sizes asked: accepted.
+        assert!(preflight(&pair(2.2), &s).is_ok());
+        // A finer size between the holes makes the same gap acceptable.
+        let mut fine = s.clone();
+        fine.local.push(LocalSize::Box {
+            min: [-1.0, -1.0],
+            max: [1.0, 1.0],
+            h: 0.1,
+        });
+        assert!(preflight(&pair(2.05), &fine).is_ok());
+    }
 }
