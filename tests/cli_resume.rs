@@ -279,3 +279,34 @@ fn a_rerun_killed_midway_leaves_the_previous_run_whole_and_the_next_run_cleans_u
         ]
     );
 }
+
+#[test]
+fn an_interrupt_before_the_first_checkpoint_ends_the_run_and_leaves_nothing() {
+    let out = scratch_dir("early-interrupt");
+    // Meshing 380 000 cells takes seconds: the interrupt lands before any checkpoint.
+    let mut child = spawn(&[
+        "run".into(),
+        "reference-pair".into(),
+        "--mesh-scale".into(),
+        "0.25".into(),
+        "--out".into(),
+        out.to_string_lossy().into_owned(),
+    ]);
+    std::thread::sleep(Duration::from_millis(700));
+    assert!(child.try_wait().unwrap().is_none(), "finished too soon");
+    let pid = child.id().to_string();
+    assert!(
+        Command::new("kill")
+            .args(["-INT", &pid])
+            .status()
+            .unwrap()
+            .success()
+    );
+    let start = Instant::now();
+    let result = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&result.stderr);
+    assert_eq!(result.status.code(), Some(130), "{stderr}");
+    assert!(stderr.contains("nothing was written"), "{stderr}");
+    assert!(start.elapsed() < Duration::from_secs(5));
+    assert!(!out.exists() && !staging(&out).exists());
+}

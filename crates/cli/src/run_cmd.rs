@@ -3,7 +3,7 @@
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
-use std::sync::atomic::AtomicBool;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 use anyhow::Context;
@@ -329,6 +329,34 @@ fn stop_flag() -> anyhow::Result<Arc<AtomicBool>> {
     Ok(flag)
 }
 
+/// Answers the first SIGINT/SIGTERM at once: with a checkpoint to save, it says the solve
+/// stops at its next iteration (which saves and exits); before the first checkpoint (meshing,
+/// the initial guess, factoring) there is nothing to keep, so the staging directory goes and
+/// the process ends.
+fn watch_for_interrupts(stop: &Arc<AtomicBool>, dir: &RunDir) {
+    let stop = Arc::clone(stop);
+    let staging = dir.staging.clone();
+    std::thread::spawn(move || {
+        while !stop.load(Ordering::Relaxed) {
+            std::thread::sleep(Duration::from_millis(50));
+        }
+        let checkpoint = staging.join(crate::run_dir::CHECKPOINT);
+        if !checkpoint.exists() {
+            // A solve inside its iterations saves within one iteration: give it that long.
+            std::thread::sleep(Duration::from_secs(1));
+        }
+        if checkpoint.exists() {
+            eprintln!(
+                "interrupt: saving a checkpoint at the next iteration (interrupt again to stop at once)"
+            );
+        } else {
+            let _ = std::fs::remove_dir_all(&staging);
+            eprintln!("error: interrupted before the first checkpoint; nothing was written");
+            std::process::exit(130);
+        }
+    });
+}
+
 /// Solves `s` into `--out` (default out/<scenario name>): checks the budget and the output
 /// directory before any work, then [`run_in`].
 pub fn run_scenario(s: Scenario, a: &RunArgs) -> anyhow::Result<PathBuf> {
@@ -442,6 +470,7 @@ fn solve_and_write(
         std::fs::write(p, s.to_toml()).map_err(Into::into)
     })?;
     let stop = stop_flag()?;
+    watch_for_interrupts(&stop, dir);
     let mut save = |c: &scenarios::Checkpoint| dir.save_checkpoint(c).map_err(|e| format!("{e:#}"));
     let mut checkpointing = Checkpointing {
         every_iterations,

@@ -19,6 +19,8 @@ pub struct RunDir {
     pub staging: PathBuf,
     /// Ancestors of the target this run created (removed again if the run leaves nothing).
     created: Vec<PathBuf>,
+    /// Committed or abandoned; otherwise dropping it (a panic) abandons it.
+    finished: bool,
 }
 
 /// The staging directory of `target`.
@@ -122,6 +124,7 @@ impl RunDir {
             target: target.to_path_buf(),
             staging,
             created,
+            finished: false,
         })
     }
 
@@ -162,6 +165,7 @@ impl RunDir {
                 target,
                 staging,
                 created: Vec::new(),
+                finished: false,
             },
             checkpoint,
         ))
@@ -192,7 +196,8 @@ impl RunDir {
 
     /// Moves the finished run into place: the checkpoint and lock go, an older run at the
     /// target is replaced (renamed aside, then removed).
-    pub fn commit(self) -> anyhow::Result<PathBuf> {
+    pub fn commit(mut self) -> anyhow::Result<PathBuf> {
+        self.finished = true;
         let _ = std::fs::remove_file(self.file(CHECKPOINT));
         let _ = std::fs::remove_file(self.file(LOCK));
         let old = self.target.with_file_name(format!(
@@ -216,12 +221,17 @@ impl RunDir {
         if had_old {
             let _ = std::fs::remove_dir_all(&old);
         }
-        Ok(self.target)
+        Ok(self.target.clone())
     }
 
     /// Gives up the run: the staging directory goes unless it holds a checkpoint to resume
     /// (then only the lock goes). Returns whether a checkpoint was kept.
-    pub fn abandon(self) -> bool {
+    pub fn abandon(mut self) -> bool {
+        self.finished = true;
+        self.clean_up()
+    }
+
+    fn clean_up(&self) -> bool {
         if self.has_checkpoint() {
             let _ = std::fs::remove_file(self.file(LOCK));
             true
@@ -229,6 +239,15 @@ impl RunDir {
             let _ = std::fs::remove_dir_all(&self.staging);
             remove_created(&self.created);
             false
+        }
+    }
+}
+
+impl Drop for RunDir {
+    /// A run that unwinds (a bug) still leaves one run's files or none.
+    fn drop(&mut self) {
+        if !self.finished {
+            self.clean_up();
         }
     }
 }

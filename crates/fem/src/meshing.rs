@@ -239,11 +239,30 @@ fn region_box(l: &LocalSize, g: &Geometry) -> (Point, Point) {
     }
 }
 
+/// Adds a boundary or cut segment; spade panics on a segment that crosses one already there,
+/// so that is checked first and returned as an error (the preflight clearances should make it
+/// unreachable).
+fn add_constraint(
+    cdt: &mut ConstrainedDelaunayTriangulation<Point2<f64>>,
+    a: spade::handles::FixedVertexHandle,
+    b: spade::handles::FixedVertexHandle,
+) -> Result<(), FemError> {
+    if !cdt.can_add_constraint(a, b) {
+        let (p, q) = (cdt.vertex(a).position(), cdt.vertex(b).position());
+        return Err(FemError::Meshing(format!(
+            "the boundary segment ({}, {})–({}, {}) crosses another boundary or cut at this mesh size",
+            p.x, p.y, q.x, q.y
+        )));
+    }
+    cdt.add_constraint(a, b);
+    Ok(())
+}
+
 /// Meshes `geometry` at `sizing`.
 pub fn mesh_geometry(geometry: &Geometry, sizing: &MeshSizing) -> Result<Mesh, FemError> {
     geometry.validate()?;
     sizing.validate(geometry)?;
-    crate::preflight::check_hole_clearances(geometry, sizing)?;
+    crate::preflight::check_clearances(geometry, sizing)?;
     let g = geometry;
     let area = g.area();
     let h_min = sizing
@@ -287,7 +306,7 @@ pub fn mesh_geometry(geometry: &Geometry, sizing: &MeshSizing) -> Result<Mesh, F
             .map(|&p| insert(&mut cdt, p))
             .collect::<Result<_, _>>()?;
         for k in 0..handles.len() {
-            cdt.add_constraint(handles[k], handles[(k + 1) % handles.len()]);
+            add_constraint(&mut cdt, handles[k], handles[(k + 1) % handles.len()])?;
         }
     }
     for cut in &g.cuts {
@@ -297,7 +316,7 @@ pub fn mesh_geometry(geometry: &Geometry, sizing: &MeshSizing) -> Result<Mesh, F
             .map(|&p| insert(&mut cdt, p))
             .collect::<Result<_, _>>()?;
         for w in handles.windows(2) {
-            cdt.add_constraint(w[0], w[1]);
+            add_constraint(&mut cdt, w[0], w[1])?;
         }
     }
     // Seed lattices for the regions that ask for a finer size.

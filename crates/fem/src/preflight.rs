@@ -17,17 +17,18 @@ pub struct MeshEstimate {
 /// 0.28 measured on a disk of radius 15 with two holes at h = 0.3175 (24 192 cells).
 const CELL_AREA_PER_H2: f64 = 0.28;
 
-/// Checks that every hole keeps at least one local mesh size from the outer boundary and half
-/// of one from every other hole (the mesher failed below about 0.8 h and 0.15–0.3 h, measured
-/// on disks, rectangles and unequal radii), then estimates the cell count. The geometry and sizes must have passed their own validation.
+/// Checks that every hole and every cut end keeps at least one local mesh size from the outer
+/// boundary, and every hole half of one from every other hole and cut (the mesher failed below
+/// about 0.8 h, 0.15–0.3 h and 0.1 h, measured on disks, rectangles, unequal radii and radial
+/// cuts), then estimates the cell count. The geometry and sizes must have passed their own validation.
 pub fn preflight(geometry: &Geometry, sizing: &MeshSizing) -> Result<MeshEstimate, FemError> {
-    check_hole_clearances(geometry, sizing)?;
+    check_clearances(geometry, sizing)?;
     Ok(MeshEstimate {
         cells: estimate_cells(geometry, sizing).round() as usize,
     })
 }
 
-pub(crate) fn check_hole_clearances(g: &Geometry, s: &MeshSizing) -> Result<(), FemError> {
+pub(crate) fn check_clearances(g: &Geometry, s: &MeshSizing) -> Result<(), FemError> {
     for (i, hole) in g.holes.iter().enumerate() {
         // The point of the hole's circle nearest the outer boundary.
         let nearest = (0..256)
@@ -74,6 +75,30 @@ pub(crate) fn check_hole_clearances(g: &Geometry, s: &MeshSizing) -> Result<(), 
                     "holes {j} and {i} are {gap:.3} apart, less than half the mesh size {} there: move them apart by at least {:.3} or ask for a finer size between them",
                     energy::number(h),
                     ((0.5 * h - gap) * 1000.0).ceil() / 1000.0,
+                )));
+            }
+        }
+    }
+    for (k, cut) in g.cuts.iter().enumerate() {
+        for (name, p) in [("a", cut.a), ("b", cut.b)] {
+            let gap = g.outer.clearance(p);
+            let h = s.size_at(g, p);
+            if gap < h {
+                return Err(FemError::Geometry(format!(
+                    "cut {k}: end {name} [{}, {}] is {gap:.3} from the outer boundary, less than the mesh size {} there: shorten the cut or ask for a finer size near it",
+                    energy::number(p[0]),
+                    energy::number(p[1]),
+                    energy::number(h)
+                )));
+            }
+        }
+        for (i, hole) in g.holes.iter().enumerate() {
+            let gap = crate::geometry::segment_distance(hole.centre, cut.a, cut.b) - hole.radius;
+            let h = s.size_at(g, cut.a).min(s.size_at(g, cut.b));
+            if gap < 0.5 * h {
+                return Err(FemError::Geometry(format!(
+                    "cut {k} comes within {gap:.3} of hole {i}, less than half the mesh size {} there: move it away or ask for a finer size near it",
+                    energy::number(h)
                 )));
             }
         }
