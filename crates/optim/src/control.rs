@@ -67,10 +67,13 @@ impl Stopping {
     pub fn gradient_measure(&self, g: &[f64]) -> f64 {
         match &self.gradient_weights {
             None => norm_inf(g),
-            Some(w) => g
-                .iter()
-                .zip(w)
-                .fold(0.0, |m, (gi, wi)| m.max(gi.abs() / wi)),
+            Some(w) => g.iter().zip(w).fold(0.0, |m, (gi, wi)| {
+                if gi.is_nan() || m.is_nan() {
+                    f64::NAN
+                } else {
+                    m.max(gi.abs() / wi)
+                }
+            }),
         }
     }
 }

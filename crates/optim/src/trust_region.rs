@@ -64,7 +64,8 @@ impl TrustRegionNewtonCg {
             // Near a minimiser the predicted decrease falls below round-off of f and ρ is noise:
             // judge the step by the gradient instead (accept it if ‖∇f‖∞ decreases).
             let in_noise = -model.predicted <= 1e-12 * it.f.abs().max(1.0);
-            let rho = if !f_new.is_finite() || !(model.predicted < 0.0) {
+            let admissible = f_new.is_finite() && trial_g.iter().all(|v| v.is_finite());
+            let rho = if !admissible || !(model.predicted < 0.0) {
                 f64::NEG_INFINITY
             } else if in_noise {
                 if norm_inf(&trial_g) < norm_inf(&it.g) {

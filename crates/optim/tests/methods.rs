@@ -4,7 +4,7 @@ mod common;
 
 use std::ops::ControlFlow;
 
-use common::{Barrier, Quadratic, Rosenbrock, TwoWellChain};
+use common::{Barrier, Fault, FaultyBarrier, Quadratic, Rosenbrock, TwoWellChain};
 use optim::{
     BetaRule, History, IterationState, Lbfgs, LineSearch, Method, Minimizer, MoreThuente,
     NonlinearCg, Objective, Observer, OptimError, SparseCholeskyPreconditioner, Stopping,
@@ -219,6 +219,34 @@ fn infinite_energy_shortens_the_step_for_every_method() {
             r.grad_inf_norm
         );
         assert!(r.x.iter().all(|&v| (v - 0.5).abs() < 1e-8), "{name}");
+    }
+}
+
+#[test]
+fn nan_values_and_gradients_are_never_accepted_by_any_method() {
+    for fault in [Fault::NanValue, Fault::NanGradient] {
+        let p = FaultyBarrier { n: 8, fault };
+        for (name, m) in methods() {
+            let m = match m {
+                Method::TrustRegion(t) => Method::TrustRegion(TrustRegionNewtonCg {
+                    initial_radius: 10.0,
+                    ..t
+                }),
+                other => other,
+            };
+            let r = m
+                .minimize(&p, vec![0.0; 8], &tol(1e-9), None, &mut [])
+                .unwrap();
+            assert!(
+                r.value.is_finite() && r.x.iter().all(|v| v.is_finite() && *v < 1.0),
+                "{name} {fault:?}: {r:?}"
+            );
+            assert_eq!(
+                r.termination,
+                TerminationReason::GradientTolerance,
+                "{name} {fault:?}"
+            );
+        }
     }
 }
 

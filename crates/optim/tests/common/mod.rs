@@ -291,3 +291,42 @@ impl Objective for Barrier {
         )))
     }
 }
+
+/// How [`FaultyBarrier`] fails beyond its barrier.
+#[derive(Debug, Clone, Copy)]
+pub enum Fault {
+    /// NaN value and gradient.
+    NanValue,
+    /// A finite value lower than any inside (a trap) with a NaN gradient.
+    NanGradient,
+}
+
+/// [`Barrier`] whose evaluations beyond the barrier are faults instead of +∞.
+pub struct FaultyBarrier {
+    pub n: usize,
+    pub fault: Fault,
+}
+
+impl Objective for FaultyBarrier {
+    fn dim(&self) -> usize {
+        self.n
+    }
+    fn value_and_gradient(&self, x: &[f64], g: &mut [f64]) -> f64 {
+        if x.iter().any(|&xi| xi >= 1.0) {
+            g.fill(f64::NAN);
+            return match self.fault {
+                Fault::NanValue => f64::NAN,
+                Fault::NanGradient => -1e10,
+            };
+        }
+        Barrier { n: self.n }.value_and_gradient(x, g)
+    }
+    fn hessian(&self, x: &[f64]) -> Option<Box<dyn LinearOperator + '_>> {
+        Some(Box::new(SparseRows(
+            x.iter()
+                .enumerate()
+                .map(|(i, &xi)| vec![(i, 1.0 / ((1.0 - xi) * (1.0 - xi)))])
+                .collect(),
+        )))
+    }
+}
