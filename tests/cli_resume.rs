@@ -310,3 +310,38 @@ fn an_interrupt_before_the_first_checkpoint_ends_the_run_and_leaves_nothing() {
     assert!(start.elapsed() < Duration::from_secs(5));
     assert!(!out.exists() && !staging(&out).exists());
 }
+
+#[test]
+fn a_tampered_checkpoint_is_refused_as_bad_input_and_left_as_it_was() {
+    let out = scratch_dir("tampered");
+    let mut child = spawn(&run_args(&out));
+    wait_for_checkpoint_in_step(&mut child, &out, 2);
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let file = staging(&out).join("checkpoint.json");
+    let good: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&file).unwrap()).unwrap();
+    type Tamper = fn(&mut serde_json::Value);
+    let cases: [(Tamper, &str); 4] = [
+        (|c| c["step"] = 0.into(), "step = 0 is out of range"),
+        (|c| c["step"] = 9.into(), "step = 9 is out of range"),
+        (
+            |c| c["x"] = serde_json::Value::Array(c["x"].as_array().unwrap()[..10].to_vec()),
+            "it holds 10 unknowns",
+        ),
+        (|c| c["wall_time_s"] = (-1.0).into(), "values no run writes"),
+    ];
+    for (tamper, needle) in cases {
+        let mut c = good.clone();
+        tamper(&mut c);
+        let text = serde_json::to_string(&c).unwrap();
+        std::fs::write(&file, &text).unwrap();
+        let r = cli(&["run", "--resume", out.to_str().unwrap(), "--quiet"]);
+        let stderr = String::from_utf8_lossy(&r.stderr);
+        assert_eq!(r.status.code(), Some(2), "{needle}: {stderr}");
+        assert!(stderr.contains(needle), "{needle}: {stderr}");
+        assert!(!stderr.contains("continue with"), "{stderr}");
+        assert_eq!(std::fs::read_to_string(&file).unwrap(), text);
+        assert!(!out.exists());
+    }
+}

@@ -67,7 +67,7 @@ pub struct EnergyArgs {
     /// Leave out the volume penalty (Fig. 2b).
     #[arg(long)]
     no_penalty: bool,
-    /// Directions of the numerical orientation average (cubic law), even, 4 to 100000.
+    /// Directions of the numerical orientation average (cubic law), even, 4 to 10000.
     #[arg(long, default_value_t = 256, allow_negative_numbers = true)]
     average_points: usize,
     /// CSV with header `l1,l2`: test strong ellipticity at these principal stretches.
@@ -194,9 +194,28 @@ fn print_report(l: &Landscape, s: &dyn StrainEnergy) {
     }
 }
 
+/// The plot directory, created now if missing and checked writable, before any work.
+fn prepare_plot_dir(dir: &std::path::Path) -> anyhow::Result<()> {
+    if dir.exists() && !dir.is_dir() {
+        return Err(input_error(format!(
+            "--plot {}: exists and is not a directory",
+            dir.display()
+        )));
+    }
+    std::fs::create_dir_all(dir)
+        .map_err(|e| input_error(format!("--plot {}: cannot create it: {e}", dir.display())))?;
+    let probe = dir.join(format!(".tmp-{}-probe", std::process::id()));
+    std::fs::write(&probe, b"")
+        .and_then(|()| std::fs::remove_file(&probe))
+        .map_err(|e| input_error(format!("--plot {}: cannot write there: {e}", dir.display())))
+}
+
 pub fn run(args: &EnergyArgs) -> anyhow::Result<()> {
     let density = build_density(args)?;
     let stretches = args.stretches.as_deref().map(read_stretches).transpose()?;
+    if let Some(dir) = &args.plot {
+        prepare_plot_dir(dir)?;
+    }
     let l = landscape(&density, stretches.as_deref()).map_err(|e| input_error(e.to_string()))?;
     if let Some(dir) = &args.plot {
         let written = crate::plot::landscape_plots(dir, density.energy.as_ref(), &l)?;

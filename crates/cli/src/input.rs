@@ -34,9 +34,49 @@ pub fn input_error(msg: impl Into<String>) -> anyhow::Error {
 /// the volume penalty is +∞ at every J of interest: nothing there is a material state.
 pub const STRETCH_RANGE: (f64, f64) = (1e-3, 1e3);
 
+/// The largest scenario file read (the presets are about 1.5 kB).
+pub const MAX_SCENARIO_BYTES: u64 = 1 << 20;
+/// The largest stretches file read (a million pairs).
+pub const MAX_STRETCHES_BYTES: u64 = 32 << 20;
+/// The largest checkpoint read (10⁷ unknowns as JSON).
+pub const MAX_CHECKPOINT_BYTES: u64 = 1 << 30;
+
+/// Reads a text file of at most `limit` bytes; a larger file (or an endless one such as
+/// /dev/zero) is refused after reading `limit + 1` bytes, not read to the end.
+pub fn read_limited(path: &Path, limit: u64) -> Result<String, String> {
+    use std::io::Read;
+    let file = std::fs::File::open(path).map_err(|e| e.to_string())?;
+    let mut bytes = Vec::new();
+    file.take(limit + 1)
+        .read_to_end(&mut bytes)
+        .map_err(|e| e.to_string())?;
+    if bytes.len() as u64 > limit {
+        return Err(format!(
+            "larger than {} MiB, which no such file is",
+            limit >> 20
+        ));
+    }
+    String::from_utf8(bytes).map_err(|e| {
+        format!(
+            "not UTF-8 text (invalid byte at offset {})",
+            e.utf8_error().valid_up_to()
+        )
+    })
+}
+
+/// `text` cut to `max` characters, for quoting user input in a message.
+pub fn excerpt(text: &str, max: usize) -> String {
+    if text.chars().count() <= max {
+        text.to_string()
+    } else {
+        let cut: String = text.chars().take(max).collect();
+        format!("{cut}…")
+    }
+}
+
 /// Reads a CSV with header `l1,l2` and one pair of positive principal stretches per line.
 pub fn read_stretches(path: &Path) -> anyhow::Result<Vec<(f64, f64)>> {
-    let text = std::fs::read_to_string(path).map_err(|e| {
+    let text = read_limited(path, MAX_STRETCHES_BYTES).map_err(|e| {
         input_error(format!(
             "cannot read stretches file {}: {e}",
             path.display()
@@ -57,7 +97,7 @@ fn parse_stretches(text: &str) -> Result<Vec<(f64, f64)>, String> {
     if cols != ["l1", "l2"] {
         return Err(format!(
             "line 1: header must be `l1,l2`, found `{}`",
-            header.trim()
+            excerpt(header.trim(), 40)
         ));
     }
     let mut out = Vec::new();
@@ -72,13 +112,18 @@ fn parse_stretches(text: &str) -> Result<Vec<(f64, f64)>, String> {
         }
         let mut v = [0.0; 2];
         for (slot, (name, field)) in v.iter_mut().zip(["l1", "l2"].iter().zip(&fields)) {
-            let x: f64 = field
-                .parse()
-                .map_err(|_| format!("line {}: {name} = `{field}` is not a number", k + 1))?;
+            let x: f64 = field.parse().map_err(|_| {
+                format!(
+                    "line {}: {name} = `{}` is not a number",
+                    k + 1,
+                    excerpt(field, 40)
+                )
+            })?;
             if !(STRETCH_RANGE.0..=STRETCH_RANGE.1).contains(&x) {
                 return Err(format!(
-                    "line {}: {name} = {field} is out of range: allowed a stretch from {} to {}",
+                    "line {}: {name} = {} is out of range: allowed a stretch from {} to {}",
                     k + 1,
+                    excerpt(field, 40),
                     STRETCH_RANGE.0,
                     STRETCH_RANGE.1
                 ));

@@ -96,7 +96,12 @@ fn main() -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e:#}");
+            // A message quotes input (a TOML error its line): never a megabyte of it.
+            let message: Vec<String> = format!("{e:#}")
+                .lines()
+                .map(|l| input::excerpt(l, 300))
+                .collect();
+            eprintln!("error: {}", message.join("\n"));
             if e.downcast_ref::<input::InputError>().is_some() {
                 ExitCode::from(2)
             } else if e.downcast_ref::<input::Interrupted>().is_some() {

@@ -100,7 +100,7 @@ pub fn apply_overrides(s: &mut Scenario, a: &RunArgs) -> anyhow::Result<()> {
         s.material = scenarios::Material::of(e.preset());
     }
     if let Some(p) = a.contraction {
-        if !(p.is_finite() && p > -99.0 && p < 99.0) {
+        if !(p.is_finite() && (-99.0..=99.0).contains(&p)) {
             return Err(input_error(format!(
                 "--contraction = {} is out of range: allowed -99 to 99 (percent)",
                 energy::number(p)
@@ -145,9 +145,10 @@ pub fn scenario_error(e: ScenarioError) -> anyhow::Error {
 pub fn load(name_or_file: &str) -> anyhow::Result<Scenario> {
     let path = Path::new(name_or_file);
     if name_or_file.ends_with(".toml") || path.exists() {
-        let text = std::fs::read_to_string(path).map_err(|e| {
-            input_error(format!("cannot read scenario file {}: {e}", path.display()))
-        })?;
+        let text =
+            crate::input::read_limited(path, crate::input::MAX_SCENARIO_BYTES).map_err(|e| {
+                input_error(format!("cannot read scenario file {}: {e}", path.display()))
+            })?;
         Scenario::parse_toml(&text).map_err(|e| input_error(format!("{}: {e}", path.display())))
     } else {
         preset(name_or_file).map_err(scenario_error)
@@ -336,6 +337,7 @@ fn stop_flag() -> anyhow::Result<Arc<AtomicBool>> {
 fn watch_for_interrupts(stop: &Arc<AtomicBool>, dir: &RunDir) {
     let stop = Arc::clone(stop);
     let staging = dir.staging.clone();
+    let leave_nothing = dir.unfinished_paths();
     std::thread::spawn(move || {
         while !stop.load(Ordering::Relaxed) {
             std::thread::sleep(Duration::from_millis(50));
@@ -350,7 +352,10 @@ fn watch_for_interrupts(stop: &Arc<AtomicBool>, dir: &RunDir) {
                 "interrupt: saving a checkpoint at the next iteration (interrupt again to stop at once)"
             );
         } else {
-            let _ = std::fs::remove_dir_all(&staging);
+            let _ = std::fs::remove_dir_all(&leave_nothing[0]);
+            for parent in &leave_nothing[1..] {
+                let _ = std::fs::remove_dir(parent);
+            }
             eprintln!("error: interrupted before the first checkpoint; nothing was written");
             std::process::exit(130);
         }
@@ -382,6 +387,9 @@ pub fn resume_run(dir: &Path, a: &RunArgs) -> anyhow::Result<PathBuf> {
             e.chain()
         ))
     })?;
+    checkpoint
+        .check(scenarios::load_factors(&s).len())
+        .map_err(|e| input_error(format!("--resume {}: {}", dir.display(), e.chain())))?;
     let estimate = check_budget(&s, a)?;
     if !a.quiet {
         eprintln!(
@@ -410,7 +418,13 @@ fn run_in(
         Err(e) => {
             let target = dir.target.clone();
             let staging = dir.staging.clone();
-            if dir.has_checkpoint() {
+            let interrupted = matches!(
+                e.downcast_ref::<ScenarioError>(),
+                Some(ScenarioError::Interrupted { .. })
+            );
+            // Bad input (a checkpoint that does not fit): resuming again would fail the same way.
+            let input = e.downcast_ref::<crate::input::InputError>().is_some();
+            if dir.has_checkpoint() && !input {
                 // Beside the last good state, why the run stopped.
                 let stopped = serde_json::json!({
                     "scenario": s.name,
@@ -425,10 +439,12 @@ fn run_in(
                 });
             }
             let kept = dir.abandon();
-            let interrupted = matches!(
-                e.downcast_ref::<ScenarioError>(),
-                Some(ScenarioError::Interrupted { .. })
-            );
+            if kept && input {
+                return Err(e.context(format!(
+                    "the checkpoint in {} was left as it was",
+                    staging.display()
+                )));
+            }
             if kept {
                 let how = format!(
                     "the last checkpoint is in {}; continue with `cli run --resume {}`",

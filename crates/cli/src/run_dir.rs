@@ -42,7 +42,10 @@ fn live_writer(staging: &Path) -> Option<u32> {
         .trim()
         .parse()
         .ok()?;
-    (pid != std::process::id() && Path::new(&format!("/proc/{pid}")).exists()).then_some(pid)
+    // A pid can be reused by another program: only a live process of this binary counts.
+    let ours = std::env::current_exe().ok()?;
+    let theirs = std::fs::read_link(format!("/proc/{pid}/exe")).ok()?;
+    (pid != std::process::id() && theirs == ours).then_some(pid)
 }
 
 fn refuse_if_busy(staging: &Path, target: &Path) -> anyhow::Result<()> {
@@ -69,7 +72,42 @@ fn check_target(target: &Path) -> anyhow::Result<()> {
             target.display()
         )));
     }
+    if target.is_dir() {
+        if let Some(other) = foreign_entry(target) {
+            return Err(input_error(format!(
+                "--out {}: the directory holds {other}, which no run writes: a run replaces its directory as a whole, so give an empty or new directory, or an earlier run's",
+                target.display()
+            )));
+        }
+    }
     Ok(())
+}
+
+/// The files a run writes; a directory holding anything else is not a run's and is never
+/// replaced.
+pub const RUN_FILES: [&str; 6] = [
+    "fields.h5",
+    "fields.xdmf",
+    "density.png",
+    "history.csv",
+    "scenario.toml",
+    "summary.json",
+];
+
+/// The first entry of `dir` that is neither a run's file nor a run's temporary file.
+fn foreign_entry(dir: &Path) -> Option<String> {
+    let entries = match std::fs::read_dir(dir) {
+        Ok(e) => e,
+        Err(e) => return Some(format!("entries that cannot be listed ({e})")),
+    };
+    for e in entries.flatten() {
+        let name = e.file_name().to_string_lossy().into_owned();
+        let is_file = e.file_type().is_ok_and(|t| t.is_file());
+        if !(is_file && (RUN_FILES.contains(&name.as_str()) || name.starts_with(".tmp-"))) {
+            return Some(format!("`{name}`"));
+        }
+    }
+    None
 }
 
 fn write_lock(staging: &Path) -> std::io::Result<()> {
@@ -150,7 +188,9 @@ impl RunDir {
             )));
         }
         refuse_if_busy(&staging, &target)?;
-        let text = std::fs::read_to_string(&file)
+        check_target(&target)?;
+        remove_temporaries(&staging);
+        let text = crate::input::read_limited(&file, crate::input::MAX_CHECKPOINT_BYTES)
             .map_err(|e| input_error(format!("--resume: cannot read {}: {e}", file.display())))?;
         let checkpoint: Checkpoint = serde_json::from_str(&text).map_err(|e| {
             input_error(format!(
@@ -169,6 +209,14 @@ impl RunDir {
             },
             checkpoint,
         ))
+    }
+
+    /// What to remove to leave nothing of a run that never saved a checkpoint: the staging
+    /// directory, then the ancestors this run created (deepest first).
+    pub fn unfinished_paths(&self) -> Vec<PathBuf> {
+        std::iter::once(self.staging.clone())
+            .chain(self.created.iter().rev().cloned())
+            .collect()
     }
 
     pub fn file(&self, name: &str) -> PathBuf {
@@ -206,6 +254,14 @@ impl RunDir {
             std::process::id()
         ));
         let had_old = self.target.exists();
+        if let Some(other) = had_old.then(|| foreign_entry(&self.target)).flatten() {
+            // Something was put there during the run: never delete it; the run stays staged.
+            return Err(anyhow::anyhow!(
+                "{} now holds {other}, which no run writes: the finished run stays in {}",
+                self.target.display(),
+                self.staging.display()
+            ));
+        }
         if had_old {
             std::fs::rename(&self.target, &old).with_context(|| {
                 format!("cannot move the older run {} aside", self.target.display())
@@ -274,6 +330,17 @@ fn remove_dead_leftovers(target: &Path) {
         };
         if !Path::new(&format!("/proc/{pid}")).exists() {
             let _ = std::fs::remove_dir_all(e.path());
+        }
+    }
+}
+
+/// Removes the `.tmp-*` files a killed process left in `dir` (a checkpoint half written).
+fn remove_temporaries(dir: &Path) {
+    if let Ok(entries) = std::fs::read_dir(dir) {
+        for e in entries.flatten() {
+            if e.file_name().to_string_lossy().starts_with(".tmp-") {
+                let _ = std::fs::remove_file(e.path());
+            }
         }
     }
 }

@@ -109,9 +109,9 @@ pub struct NumericalAverage<L> {
 }
 
 /// The most directions a numerical average takes: the trapezoidal rule on a smooth periodic
-/// integrand has converged to round-off long before this, and every evaluation costs one law
-/// call per direction.
-pub const MAX_AVERAGE_POINTS: usize = 100_000;
+/// integrand has converged to round-off long before this (256 is the default), and every
+/// evaluation costs one law call per direction (the landscape report at 10⁵ took 50 s).
+pub const MAX_AVERAGE_POINTS: usize = 10_000;
 
 impl<L: FibreLaw> NumericalAverage<L> {
     /// `points` directions, an even number from 4 to [`MAX_AVERAGE_POINTS`], so that every
@@ -121,7 +121,7 @@ impl<L: FibreLaw> NumericalAverage<L> {
             "averaging points",
             points as f64,
             (4..=MAX_AVERAGE_POINTS).contains(&points) && points % 2 == 0,
-            "an even number from 4 to 100000",
+            "an even number from 4 to 10000",
         )?;
         let directions = (0..points)
             .map(|k| {

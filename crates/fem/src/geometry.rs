@@ -73,6 +73,11 @@ fn segments_cross(a: Point, b: Point, c: Point, d: Point) -> bool {
     o1 * o2 <= 0.0 && o3 * o4 <= 0.0
 }
 
+/// The largest coordinate a geometry may use.
+const MAX_COORDINATE: f64 = 1e6;
+/// The smallest hole radius or cut length, relative to the domain's size.
+const MIN_RELATIVE_FEATURE: f64 = 1e-6;
+
 impl Outer {
     /// Signed clearance of p from the outer boundary: positive inside.
     pub fn clearance(&self, p: Point) -> f64 {
@@ -149,8 +154,50 @@ impl Geometry {
                 positive("outer height (max[1] - min[1])", max[1] - min[1])?;
             }
         }
+        // Coordinates the mesher's exact predicates handle, and features it can resolve.
+        let size = match self.outer {
+            Outer::Disk { radius, .. } => 2.0 * radius,
+            Outer::Rectangle { min, max } => (max[0] - min[0]).max(max[1] - min[1]),
+        };
+        let mut points: Vec<(String, Point)> = vec![];
+        match self.outer {
+            Outer::Disk { centre, .. } => points.push(("outer.centre".into(), centre)),
+            Outer::Rectangle { min, max } => {
+                points.push(("outer.min".into(), min));
+                points.push(("outer.max".into(), max));
+            }
+        }
+        for (i, h) in self.holes.iter().enumerate() {
+            points.push((format!("holes[{i}].centre"), h.centre));
+        }
+        for (k, c) in self.cuts.iter().enumerate() {
+            points.push((format!("cuts[{k}].a"), c.a));
+            points.push((format!("cuts[{k}].b"), c.b));
+        }
+        for (name, p) in &points {
+            if !p.iter().all(|c| c.is_finite() && c.abs() <= MAX_COORDINATE) {
+                return bad(format!(
+                    "{name} = [{}, {}] is out of range: allowed coordinates from -1e6 to 1e6",
+                    energy::number(p[0]),
+                    energy::number(p[1])
+                ));
+            }
+        }
+        if !(size <= 2.0 * MAX_COORDINATE) {
+            return bad(format!(
+                "the outer boundary is {} across: allowed up to 2e6",
+                energy::number(size)
+            ));
+        }
         for (i, h) in self.holes.iter().enumerate() {
             positive(&format!("holes[{i}].radius"), h.radius)?;
+            if h.radius < MIN_RELATIVE_FEATURE * size {
+                return bad(format!(
+                    "holes[{i}].radius = {} is out of range: allowed at least 1e-6 of the domain's size {}",
+                    energy::number(h.radius),
+                    energy::number(size)
+                ));
+            }
             let c = self.outer.clearance(h.centre) - h.radius;
             if !(c > 0.0) {
                 return bad(format!(
@@ -166,6 +213,13 @@ impl Geometry {
         }
         for (k, c) in self.cuts.iter().enumerate() {
             positive(&format!("cuts[{k}] length"), dist(c.a, c.b))?;
+            if dist(c.a, c.b) < MIN_RELATIVE_FEATURE * size {
+                return bad(format!(
+                    "cuts[{k}] length = {} is out of range: allowed at least 1e-6 of the domain's size {}",
+                    energy::number(dist(c.a, c.b)),
+                    energy::number(size)
+                ));
+            }
             for (name, p) in [("a", c.a), ("b", c.b)] {
                 if !(self.outer.clearance(p) > 0.0) {
                     return bad(format!(

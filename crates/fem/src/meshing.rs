@@ -239,6 +239,36 @@ fn region_box(l: &LocalSize, g: &Geometry) -> (Point, Point) {
     }
 }
 
+/// Boxes covering every point where the region asks for its size, clipped to the domain's
+/// bounding box (empty when the region lies outside it).
+fn region_parts(l: &LocalSize, g: &Geometry) -> Vec<(Point, Point)> {
+    let (lo, hi) = bounding_box(g);
+    let around = |c: Point, r: f64| ([c[0] - r, c[1] - r], [c[0] + r, c[1] + r]);
+    let boxes: Vec<(Point, Point)> = match *l {
+        LocalSize::NearHoles { distance, .. } => g
+            .holes
+            .iter()
+            .map(|h| around(h.centre, h.radius + distance))
+            .collect(),
+        LocalSize::NearCutTips { distance, .. } => g
+            .cuts
+            .iter()
+            .flat_map(|c| [around(c.a, distance), around(c.b, distance)])
+            .collect(),
+        _ => vec![region_box(l, g)],
+    };
+    boxes
+        .into_iter()
+        .map(|(a, b)| {
+            (
+                [a[0].max(lo[0]), a[1].max(lo[1])],
+                [b[0].min(hi[0]), b[1].min(hi[1])],
+            )
+        })
+        .filter(|(a, b)| a[0] <= b[0] && a[1] <= b[1])
+        .collect()
+}
+
 /// Adds a boundary or cut segment; spade panics on a segment that crosses one already there,
 /// so that is checked first and returned as an error (the preflight clearances should make it
 /// unreachable).
@@ -264,16 +294,15 @@ pub fn mesh_geometry(geometry: &Geometry, sizing: &MeshSizing) -> Result<Mesh, F
     sizing.validate(geometry)?;
     crate::preflight::check_clearances(geometry, sizing)?;
     let g = geometry;
-    let area = g.area();
     let h_min = sizing
         .local
         .iter()
         .map(LocalSize::h)
         .fold(sizing.h, f64::min);
-    let estimate = 2.5 * area / (h_min * h_min);
+    let estimate = crate::preflight::preflight(geometry, sizing)?.cells as f64;
     if estimate > 5e7 {
         return Err(FemError::Meshing(format!(
-            "about {estimate:.1e} triangles requested (h = {h_min}): more than 5·10⁷"
+            "about {estimate:.1e} triangles requested: more than 5·10⁷"
         )));
     }
     let mut cdt: ConstrainedDelaunayTriangulation<Point2<f64>> =
@@ -325,14 +354,38 @@ pub fn mesh_geometry(geometry: &Geometry, sizing: &MeshSizing) -> Result<Mesh, F
         if hl >= sizing.h {
             continue;
         }
+        // The lattice spans the region's box from its corner; only the parts of it near the
+        // region's features (and inside the domain) are visited, so a small region costs
+        // its own size, not the domain's.
         let (lo, hi) = region_box(l, g);
         let dy = hl * 3f64.sqrt() / 2.0;
         let rows = ((hi[1] - lo[1]) / dy).ceil() as usize + 1;
         let cols = ((hi[0] - lo[0]) / hl).ceil() as usize + 2;
+        let parts = region_parts(l, g);
+        let index = |v: f64, origin: f64, step: f64, n: usize| {
+            (((v - origin) / step).floor().max(0.0) as usize).min(n)
+        };
         for r in 0..rows {
             let y = lo[1] + r as f64 * dy;
             let shift = if r % 2 == 0 { 0.0 } else { 0.5 * hl };
-            for c in 0..cols {
+            let mut visit: Vec<(usize, usize)> = parts
+                .iter()
+                .filter(|(a, b)| y >= a[1] - dy && y <= b[1] + dy)
+                .map(|(a, b)| {
+                    (
+                        index(a[0] - shift - hl, lo[0], hl, cols),
+                        (index(b[0] - shift + hl, lo[0], hl, cols) + 1).min(cols),
+                    )
+                })
+                .collect();
+            visit.sort_unstable();
+            let mut next = 0;
+            let columns = visit.into_iter().flat_map(|(a, b)| {
+                let from = a.max(next);
+                next = next.max(b);
+                from..b
+            });
+            for c in columns {
                 let p = [lo[0] + shift + c as f64 * hl, y];
                 if local_size(l, g, p).is_some()
                     && g.contains(p)
@@ -395,7 +448,11 @@ pub fn mesh_geometry(geometry: &Geometry, sizing: &MeshSizing) -> Result<Mesh, F
         triangles,
         boundary,
     };
-    mesh.check().map_err(FemError::Meshing)?;
+    mesh.check().map_err(|m| {
+        FemError::Meshing(format!(
+            "the mesh came out invalid ({m}): two boundaries (holes, cuts, the outer boundary) are probably too close for the mesh size between them; move them apart or ask for a finer local size there"
+        ))
+    })?;
     Ok(mesh)
 }
 

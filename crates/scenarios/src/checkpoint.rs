@@ -16,6 +16,7 @@ use std::time::{Duration, Instant};
 use optim::{IterationState, Observer};
 use serde::{Deserialize, Serialize};
 
+use crate::error::ScenarioError;
 use crate::solve::{Event, HistoryRow, StepRecord};
 
 /// Format version of [`Checkpoint`]; a checkpoint of another version is refused.
@@ -40,6 +41,59 @@ pub struct Checkpoint {
     pub initial_guess_evaluations: usize,
     /// Wall time of the run up to the checkpoint, over every earlier segment.
     pub wall_time_s: f64,
+}
+
+impl Checkpoint {
+    /// Checks that the checkpoint can continue `s` (`load_factors(s)` has `steps` entries):
+    /// its format, a step in range with the steps before it finished, finite numbers. The
+    /// length of x is checked against the functional when the solve starts.
+    pub fn check(&self, steps: usize) -> Result<(), ScenarioError> {
+        let bad = |m: String| Err(ScenarioError::CheckpointMismatch(m));
+        if self.format != CHECKPOINT_FORMAT {
+            return bad(format!(
+                "format = {} is not this program's ({CHECKPOINT_FORMAT})",
+                self.format
+            ));
+        }
+        if !(1..=steps).contains(&self.step) {
+            return bad(format!(
+                "step = {} is out of range: the scenario has load steps 1 to {steps}",
+                self.step
+            ));
+        }
+        if self.steps.len() != self.step - 1 {
+            return bad(format!(
+                "step {} needs {} finished steps, the checkpoint lists {}",
+                self.step,
+                self.step - 1,
+                self.steps.len()
+            ));
+        }
+        if let Some(i) = self.x.iter().position(|v| !v.is_finite()) {
+            return bad(format!("x[{i}] = {} is not finite", self.x[i]));
+        }
+        let counters_ok = self.wall_time_s.is_finite() && self.wall_time_s >= 0.0;
+        let records_ok = self.steps.iter().enumerate().all(|(k, r)| {
+            r.step == k + 1
+                && r.energy.is_finite()
+                && r.grad_inf_norm.is_finite()
+                && r.grad_inf_norm >= 0.0
+                && r.wall_time_s.is_finite()
+                && r.wall_time_s >= 0.0
+        });
+        let history_ok = self.history.iter().all(|h| {
+            (1..=self.step).contains(&h.step)
+                && h.energy.is_finite()
+                && h.grad_inf_norm.is_finite()
+                && h.grad_inf_norm >= 0.0
+        });
+        if !(counters_ok && records_ok && history_ok) {
+            return bad(
+                "its wall time, step records or history hold values no run writes (negative, non-finite or out of order)".into(),
+            );
+        }
+        Ok(())
+    }
 }
 
 /// When checkpoints are taken and where they go.

@@ -44,8 +44,12 @@ pub enum ScenarioError {
     },
     #[error("load step {step}: the energy is not finite")]
     NotFinite { step: usize },
+    /// A checkpoint could not be written.
     #[error("checkpoint: {0}")]
     Checkpoint(String),
+    /// A checkpoint to resume from does not fit the scenario or holds values no run writes.
+    #[error("the checkpoint does not fit: {0}")]
+    CheckpointMismatch(String),
     /// The caller's stop flag was raised; the checkpoint was saved unless an error is given.
     #[error("interrupted in load step {step}{}", match checkpoint_error { Some(e) => format!(" ({e})"), None => String::new() })]
     Interrupted {
@@ -66,6 +70,7 @@ impl ScenarioError {
                 | ScenarioError::Geometry(_)
                 | ScenarioError::Material(_)
                 | ScenarioError::Mesh(_)
+                | ScenarioError::CheckpointMismatch(_)
         )
     }
 

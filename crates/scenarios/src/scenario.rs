@@ -210,6 +210,19 @@ impl Scenario {
         if self.name.trim().is_empty() {
             return Err(ScenarioError::Invalid("name must not be empty".into()));
         }
+        // The name is the default output directory, out/<name>: a plain file name only.
+        let plain = self.name.len() <= 100
+            && !self.name.starts_with('.')
+            && self
+                .name
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || "-_.".contains(c));
+        if !plain {
+            return Err(ScenarioError::Invalid(format!(
+                "name = {:?} is not allowed: it names the output directory out/<name>, so use up to 100 letters, digits, '-', '_' and '.', not starting with '.'",
+                self.name.chars().take(100).collect::<String>()
+            )));
+        }
         self.geometry.validate().map_err(ScenarioError::Geometry)?;
         self.validate_mesh_sizes()?;
         let q = self.discretisation.quadrature_degree as f64;
@@ -248,11 +261,13 @@ impl Scenario {
             )?;
         }
         self.check_expansion_clearances()?;
+        // The paper uses k = 1 to 100; far stiffer springs only make the Hessian singular
+        // to round-off (the preconditioner's factorisation fails).
         range(
             "particles.k",
             self.particles.k,
-            self.particles.k > 0.0,
-            "> 0",
+            self.particles.k > 0.0 && self.particles.k <= 1e6,
+            "0 < k <= 1e6",
         )?;
         if self.particles.model == ParticleModel::Prescribed && self.particles.free_centres {
             return Err(ScenarioError::Invalid(

@@ -420,17 +420,10 @@ pub fn load_steps_from(
 ) -> Result<LoadSteps, ScenarioError> {
     let m = method(s.solver.method);
     let factors = load_factors(s);
-    if start.format != CHECKPOINT_FORMAT
-        || start.step == 0
-        || start.step > factors.len()
-        || start.steps.len() != start.step - 1
-        || start.x.len() != f.dim()
-    {
-        return Err(ScenarioError::Checkpoint(format!(
-            "it does not fit this scenario: step {} of {}, {} finished steps, {} unknowns for {}",
-            start.step,
-            factors.len(),
-            start.steps.len(),
+    start.check(factors.len())?;
+    if start.x.len() != f.dim() {
+        return Err(ScenarioError::CheckpointMismatch(format!(
+            "it holds {} unknowns, the scenario's mesh has {}",
             start.x.len(),
             f.dim()
         )));
@@ -495,7 +488,15 @@ pub fn load_steps_from(
                     preconditioner,
                     &mut [&mut observer],
                 )
-                .map_err(|source| ScenarioError::Solve { step, source })?;
+                .map_err(|source| match source {
+                    // A state saved inside a step had finite energy: the file was changed.
+                    optim::OptimError::NonFiniteStart { value } if iterations_before > 0 => {
+                        ScenarioError::CheckpointMismatch(format!(
+                            "its state has energy {value} (an inverted cell or a non-finite value), which no run saves"
+                        ))
+                    }
+                    source => ScenarioError::Solve { step, source },
+                })?;
             (r, observer.cause)
         };
         match cause {
@@ -597,6 +598,9 @@ pub fn solve_with(
     let mesh = mesh(s)?;
     let space = Space::new(&mesh, s.discretisation.degree);
     let factors = load_factors(s);
+    if let Some(c) = &resume {
+        c.check(factors.len())?;
+    }
     let first = resume.as_ref().map_or(1, |c| c.step);
     let mut functional = functional(s, &mesh, &space, load_at(s, factors[first - 1]))?;
     progress(Event::Meshed {
