@@ -238,17 +238,21 @@ fn progress_printer(quiet: bool) -> impl FnMut(Event) {
     }
 }
 
-/// The most cells the machine can hold: 80 % of the available memory over the run's bytes
-/// per cell (Linux `/proc/meminfo`; 2·10⁶ cells per estimate where it cannot be read).
-fn default_max_cells(estimate: &RunEstimate) -> usize {
-    let available = std::fs::read_to_string("/proc/meminfo").ok().and_then(|m| {
+/// Available memory in bytes (Linux `/proc/meminfo`).
+fn available_memory() -> Option<f64> {
+    std::fs::read_to_string("/proc/meminfo").ok().and_then(|m| {
         m.lines()
             .find(|l| l.starts_with("MemAvailable:"))
             .and_then(|l| l.split_whitespace().nth(1))
             .and_then(|kb| kb.parse::<f64>().ok())
             .map(|kb| kb * 1024.0)
-    });
-    match available {
+    })
+}
+
+/// The most cells the machine can hold: 80 % of the available memory over the run's bytes
+/// per cell (Linux `/proc/meminfo`; 2·10⁶ cells per estimate where it cannot be read).
+fn default_max_cells(estimate: &RunEstimate) -> usize {
+    match available_memory() {
         Some(bytes) if estimate.cells > 0 => {
             let per_cell = estimate.memory_bytes as f64 / estimate.cells as f64;
             (0.8 * bytes / per_cell) as usize
@@ -474,7 +478,18 @@ fn solve_and_write(
     estimate: RunEstimate,
 ) -> anyhow::Result<()> {
     let (every_iterations, every) = checkpointing_options(a)?;
-    if !a.quiet {
+    let large = estimate.cells > 1_000_000
+        || available_memory().is_some_and(|m| estimate.memory_bytes as f64 > 0.25 * m);
+    if large {
+        // Shown even with --quiet: a run this size takes long enough to want to know.
+        eprintln!(
+            "warning: a large run: about {} cells, {} unknowns, {:.2} GiB; expect it to take a long time (checkpoints every {} s, Ctrl-C saves one)",
+            estimate.cells,
+            estimate.unknowns,
+            gib(estimate.memory_bytes),
+            every.map_or(0, |d| d.as_secs())
+        );
+    } else if !a.quiet {
         eprintln!(
             "estimate: about {} cells, {} unknowns, {:.2} GiB",
             estimate.cells,
