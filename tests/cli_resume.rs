@@ -270,6 +270,7 @@ fn a_rerun_killed_midway_leaves_the_previous_run_whole_and_the_next_run_cleans_u
     assert_eq!(
         names,
         [
+            ".ecm-remodel-run",
             "density.png",
             "fields.h5",
             "fields.xdmf",
@@ -321,8 +322,20 @@ fn a_tampered_checkpoint_is_refused_as_bad_input_and_left_as_it_was() {
     let file = staging(&out).join("checkpoint.json");
     let good: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&file).unwrap()).unwrap();
+    let scenario_file = staging(&out).join("scenario.toml");
+    let scenario_before = std::fs::read(&scenario_file).unwrap();
     type Tamper = fn(&mut serde_json::Value);
-    let cases: [(Tamper, &str); 4] = [
+    let cases: [(Tamper, &str); 5] = [
+        (
+            |c| {
+                let text = c["scenario"]
+                    .as_str()
+                    .unwrap()
+                    .replace("k = 10.0", "k = 20.0");
+                c["scenario"] = text.into();
+            },
+            "the checkpoint's scenario differs from",
+        ),
         (|c| c["step"] = 0.into(), "step = 0 is out of range"),
         (|c| c["step"] = 9.into(), "step = 9 is out of range"),
         (
@@ -342,6 +355,46 @@ fn a_tampered_checkpoint_is_refused_as_bad_input_and_left_as_it_was() {
         assert!(stderr.contains(needle), "{needle}: {stderr}");
         assert!(!stderr.contains("continue with"), "{stderr}");
         assert_eq!(std::fs::read_to_string(&file).unwrap(), text);
+        assert_eq!(std::fs::read(&scenario_file).unwrap(), scenario_before);
         assert!(!out.exists());
+    }
+}
+
+#[test]
+fn two_runs_started_together_into_one_directory_leave_one_whole_run() {
+    for attempt in 0..4 {
+        let out = scratch_dir(&format!("race-{attempt}"));
+        let args: Vec<String> = [
+            "run",
+            "reference-pair",
+            "--mesh-scale",
+            "2.5",
+            "--quiet",
+            "--out",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .chain([out.to_string_lossy().into_owned()])
+        .collect();
+        let (a, b) = (spawn(&args), spawn(&args));
+        let results = [a.wait_with_output().unwrap(), b.wait_with_output().unwrap()];
+        for r in &results {
+            let stderr = String::from_utf8_lossy(&r.stderr);
+            match r.status.code() {
+                Some(0) => {}
+                Some(2) => assert!(stderr.contains("another run"), "{stderr}"),
+                other => panic!("exit {other:?}: {stderr}"),
+            }
+        }
+        assert!(results.iter().any(|r| r.status.success()));
+        assert_eq!(summary(&out)["converged"], true);
+        let parent = out.parent().unwrap();
+        let name = out.file_name().unwrap().to_string_lossy().into_owned();
+        let leftovers: Vec<String> = std::fs::read_dir(parent)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .filter(|n| n.starts_with(&format!(".{name}.")))
+            .collect();
+        assert!(leftovers.is_empty(), "{leftovers:?}");
     }
 }

@@ -41,10 +41,16 @@ pub const MAX_STRETCHES_BYTES: u64 = 32 << 20;
 /// The largest checkpoint read (10⁷ unknowns as JSON).
 pub const MAX_CHECKPOINT_BYTES: u64 = 1 << 30;
 
-/// Reads a text file of at most `limit` bytes; a larger file (or an endless one such as
-/// /dev/zero) is refused after reading `limit + 1` bytes, not read to the end.
+/// Reads a regular text file of at most `limit` bytes; a larger file is refused after reading
+/// `limit + 1` bytes, not read to the end.
 pub fn read_limited(path: &Path, limit: u64) -> Result<String, String> {
     use std::io::Read;
+    // A named pipe or a device would block or never end: only regular files (or links to
+    // them) are read.
+    let meta = std::fs::metadata(path).map_err(|e| e.to_string())?;
+    if !meta.is_file() {
+        return Err("not a regular file".into());
+    }
     let file = std::fs::File::open(path).map_err(|e| e.to_string())?;
     let mut bytes = Vec::new();
     file.take(limit + 1)

@@ -394,6 +394,17 @@ pub fn resume_run(dir: &Path, a: &RunArgs) -> anyhow::Result<PathBuf> {
     checkpoint
         .check(scenarios::load_factors(&s).len())
         .map_err(|e| input_error(format!("--resume {}: {}", dir.display(), e.chain())))?;
+    // The scenario the run was started with: an edit of either file would mix two runs.
+    let started = std::fs::read_to_string(run_dir.file("scenario.toml"))
+        .ok()
+        .and_then(|t| Scenario::parse_toml(&t).ok());
+    if started.as_ref() != Some(&s) {
+        return Err(input_error(format!(
+            "--resume {}: the checkpoint's scenario differs from {}, the one the run started with: the files were edited, so they cannot be continued as one run",
+            dir.display(),
+            run_dir.file("scenario.toml").display()
+        )));
+    }
     let estimate = check_budget(&s, a)?;
     if !a.quiet {
         eprintln!(
@@ -497,9 +508,13 @@ fn solve_and_write(
             gib(estimate.memory_bytes)
         );
     }
-    write_atomically(&dir.file("scenario.toml"), |p| {
-        std::fs::write(p, s.to_toml()).map_err(Into::into)
-    })?;
+    if resume.is_none() {
+        // A resumed run keeps the file it was started with (its checkpoint was checked
+        // against it).
+        write_atomically(&dir.file("scenario.toml"), |p| {
+            std::fs::write(p, s.to_toml()).map_err(Into::into)
+        })?;
+    }
     let stop = stop_flag()?;
     watch_for_interrupts(&stop, dir);
     let mut save = |c: &scenarios::Checkpoint| dir.save_checkpoint(c).map_err(|e| format!("{e:#}"));
@@ -529,7 +544,12 @@ fn solve_and_write(
         None => solve(Parallelism::Rayon),
     }
     .map_err(scenario_error)?;
-    write_outputs(dir, s, a, &sol)
+    write_outputs(dir, s, a, &sol)?;
+    if stop.load(Ordering::Relaxed) {
+        // The solve was done: finishing the files took less than saving a checkpoint would.
+        eprintln!("interrupt received while writing the outputs: they were finished first");
+    }
+    Ok(())
 }
 
 /// Writes every output of a finished solve into the staging directory.

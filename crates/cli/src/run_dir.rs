@@ -2,8 +2,8 @@
 //! into place when every file is written, so the target holds one whole run's files or none.
 //!
 //! Layout for a target `out/NAME`: the staging directory `out/.NAME.partial` holds `run.lock`
-//! (the writer's process id), `scenario.toml` and `checkpoint.json` while the run works, then
-//! the outputs. A run that dies leaves the staging directory with its last checkpoint, which
+//! (the writer's process id), the marker `.ecm-remodel-run`, `scenario.toml` and
+//! `checkpoint.json` while the run works, then the outputs. A run that dies leaves the staging directory with its last checkpoint, which
 //! `run --resume out/NAME` continues; a fresh run into the same target removes it.
 
 use std::path::{Path, PathBuf};
@@ -60,6 +60,15 @@ fn refuse_if_busy(staging: &Path, target: &Path) -> anyhow::Result<()> {
 
 /// Where `target` must go: a path that names a directory to create, not `/` or `..`.
 fn check_target(target: &Path) -> anyhow::Result<()> {
+    if target
+        .symlink_metadata()
+        .is_ok_and(|m| m.file_type().is_symlink())
+    {
+        return Err(input_error(format!(
+            "--out {}: is a symbolic link: give the directory it points to",
+            target.display()
+        )));
+    }
     if target.file_name().is_none() {
         return Err(input_error(format!(
             "--out {}: give a directory name (not the root or ..)",
@@ -73,6 +82,13 @@ fn check_target(target: &Path) -> anyhow::Result<()> {
         )));
     }
     if target.is_dir() {
+        let empty = std::fs::read_dir(target).is_ok_and(|mut e| e.next().is_none());
+        if !empty && !target.join(RUN_MARKER).is_file() {
+            return Err(input_error(format!(
+                "--out {}: the directory holds files but no {RUN_MARKER}, so it is not a run's: a run replaces its directory as a whole, so give an empty or new directory, or an earlier run's",
+                target.display()
+            )));
+        }
         if let Some(other) = foreign_entry(target) {
             return Err(input_error(format!(
                 "--out {}: the directory holds {other}, which no run writes: a run replaces its directory as a whole, so give an empty or new directory, or an earlier run's",
@@ -83,9 +99,14 @@ fn check_target(target: &Path) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// The mark of a run's directory: only a directory that holds it (and only a run's files) is
+/// ever replaced, so a directory of the user's that happens to hold a `summary.json` is not.
+pub const RUN_MARKER: &str = ".ecm-remodel-run";
+
 /// The files a run writes; a directory holding anything else is not a run's and is never
 /// replaced.
-pub const RUN_FILES: [&str; 6] = [
+pub const RUN_FILES: [&str; 7] = [
+    RUN_MARKER,
     "fields.h5",
     "fields.xdmf",
     "density.png",
@@ -141,21 +162,52 @@ impl RunDir {
         }
         remove_dead_leftovers(target);
         if staging.exists() {
+            // Checked again just before: a run that started meanwhile holds its lock already.
+            refuse_if_busy(&staging, target)?;
             eprintln!(
                 "note: removing the unfinished run in {} (continue one with `run --resume {}` instead)",
                 staging.display(),
                 target.display()
             );
-            std::fs::remove_dir_all(&staging)
-                .map_err(|e| input_error(format!("cannot remove {}: {e}", staging.display())))?;
+            match std::fs::remove_dir_all(&staging) {
+                Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+                    refuse_if_busy(&staging, target)?;
+                    return Err(input_error(format!(
+                        "--out {}: cannot remove the unfinished run in {}: {e}",
+                        target.display(),
+                        staging.display()
+                    )));
+                }
+                _ => {}
+            }
         }
-        let made = std::fs::create_dir(&staging).and_then(|()| write_lock(&staging));
+        // The staging directory appears with its lock in one rename, so another run never sees
+        // it without one; a second run losing the race finds it taken.
+        let prepared = target.with_file_name(format!(
+            ".{}.partial-{}",
+            target.file_name().unwrap().to_string_lossy(),
+            std::process::id()
+        ));
+        let made = std::fs::create_dir(&prepared)
+            .and_then(|()| write_lock(&prepared))
+            .and_then(|()| {
+                std::fs::write(prepared.join(RUN_MARKER), "ecm-remodel run directory\n")
+            });
         if let Err(e) = made {
-            let _ = std::fs::remove_dir_all(&staging);
+            let _ = std::fs::remove_dir_all(&prepared);
             remove_created(&created);
             return Err(input_error(format!(
                 "--out {}: cannot write there: {e}",
                 target.display()
+            )));
+        }
+        if let Err(e) = std::fs::rename(&prepared, &staging) {
+            let _ = std::fs::remove_dir_all(&prepared);
+            refuse_if_busy(&staging, target)?;
+            return Err(input_error(format!(
+                "--out {}: cannot create {}: {e}",
+                target.display(),
+                staging.display()
             )));
         }
         Ok(Self {
@@ -189,6 +241,21 @@ impl RunDir {
         }
         refuse_if_busy(&staging, &target)?;
         check_target(&target)?;
+        // The finished run is renamed beside the staging directory: that must be possible.
+        let parent = staging
+            .parent()
+            .filter(|p| !p.as_os_str().is_empty())
+            .unwrap_or(Path::new("."));
+        let probe = parent.join(format!(".tmp-{}-probe", std::process::id()));
+        std::fs::write(&probe, b"")
+            .and_then(|()| std::fs::remove_file(&probe))
+            .map_err(|e| {
+                input_error(format!(
+                    "--resume {}: cannot write in {}: {e}",
+                    dir.display(),
+                    parent.display()
+                ))
+            })?;
         remove_temporaries(&staging);
         let text = crate::input::read_limited(&file, crate::input::MAX_CHECKPOINT_BYTES)
             .map_err(|e| input_error(format!("--resume: cannot read {}: {e}", file.display())))?;
@@ -198,8 +265,13 @@ impl RunDir {
                 file.display()
             ))
         })?;
-        write_lock(&staging)
-            .map_err(|e| input_error(format!("--resume {}: cannot write: {e}", dir.display())))?;
+        write_lock(&staging).map_err(|e| {
+            input_error(format!(
+                "--resume {}: cannot write {}: {e}",
+                dir.display(),
+                staging.join(LOCK).display()
+            ))
+        })?;
         Ok((
             Self {
                 target,
@@ -242,12 +314,11 @@ impl RunDir {
         })
     }
 
-    /// Moves the finished run into place: the checkpoint and lock go, an older run at the
-    /// target is replaced (renamed aside, then removed).
+    /// Moves the finished run into place (an older run at the target is renamed aside, then
+    /// removed), then drops its checkpoint and lock. If the rename fails the staging directory,
+    /// checkpoint included, stays as it was.
     pub fn commit(mut self) -> anyhow::Result<PathBuf> {
         self.finished = true;
-        let _ = std::fs::remove_file(self.file(CHECKPOINT));
-        let _ = std::fs::remove_file(self.file(LOCK));
         let old = self.target.with_file_name(format!(
             ".{}.old-{}",
             self.target.file_name().unwrap().to_string_lossy(),
@@ -264,18 +335,30 @@ impl RunDir {
         }
         if had_old {
             std::fs::rename(&self.target, &old).with_context(|| {
-                format!("cannot move the older run {} aside", self.target.display())
+                format!(
+                    "cannot move the older run {} aside; the finished run stays in {}",
+                    self.target.display(),
+                    self.staging.display()
+                )
             })?;
         }
-        std::fs::rename(&self.staging, &self.target).with_context(|| {
-            format!(
-                "cannot rename {} to {}",
+        if let Err(e) = std::fs::rename(&self.staging, &self.target) {
+            if had_old {
+                let _ = std::fs::rename(&old, &self.target);
+            }
+            return Err(anyhow::anyhow!(
+                "cannot rename {} to {}: {e}; the finished run stays there",
                 self.staging.display(),
                 self.target.display()
-            )
-        })?;
-        if had_old {
-            let _ = std::fs::remove_dir_all(&old);
+            ));
+        }
+        let _ = std::fs::remove_file(self.target.join(CHECKPOINT));
+        let _ = std::fs::remove_file(self.target.join(LOCK));
+        if had_old && std::fs::remove_dir_all(&old).is_err() {
+            eprintln!(
+                "warning: could not remove the older run, moved to {}",
+                old.display()
+            );
         }
         Ok(self.target.clone())
     }
@@ -308,8 +391,9 @@ impl Drop for RunDir {
     }
 }
 
-/// Removes `.NAME.old-PID` directories beside `target` left by runs killed while replacing an
-/// older run (their process is gone).
+/// Removes `.NAME.old-PID` and `.NAME.partial-PID` directories beside `target` left by runs
+/// killed while replacing an older run or preparing their staging directory (their process is
+/// gone).
 fn remove_dead_leftovers(target: &Path) {
     let (Some(parent), Some(name)) = (target.parent(), target.file_name()) else {
         return;
@@ -319,13 +403,14 @@ fn remove_dead_leftovers(target: &Path) {
     } else {
         parent
     };
-    let prefix = format!(".{}.old-", name.to_string_lossy());
+    let name = name.to_string_lossy();
+    let prefixes = [format!(".{name}.old-"), format!(".{name}.partial-")];
     let Ok(entries) = std::fs::read_dir(parent) else {
         return;
     };
     for e in entries.flatten() {
         let file = e.file_name().to_string_lossy().into_owned();
-        let Some(pid) = file.strip_prefix(&prefix) else {
+        let Some(pid) = prefixes.iter().find_map(|p| file.strip_prefix(p.as_str())) else {
             continue;
         };
         if !Path::new(&format!("/proc/{pid}")).exists() {

@@ -13,6 +13,10 @@ pub struct MeshEstimate {
     pub cells: usize,
 }
 
+/// A gap within this relative round-off of its limit passes: a geometry placed exactly at the
+/// limit is not refused for the last bit of a distance.
+const LIMIT_SLACK: f64 = 1e-9;
+
 /// Triangle area per h² of the Delaunay refinement with a 25° angle bound at a uniform size h:
 /// 0.28 measured on a disk of radius 15 with two holes at h = 0.3175 (24 192 cells).
 const CELL_AREA_PER_H2: f64 = 0.28;
@@ -45,13 +49,13 @@ pub(crate) fn check_clearances(g: &Geometry, s: &MeshSizing) -> Result<(), FemEr
             .unwrap_or(hole.centre);
         let gap = g.outer.clearance(hole.centre) - hole.radius;
         let h = s.size_at(g, nearest);
-        if gap < h {
+        if gap < h * (1.0 - LIMIT_SLACK) {
             let boundary = match g.outer {
                 Outer::Disk { .. } => "outer circle",
                 Outer::Rectangle { .. } => "outer rectangle",
             };
             return Err(FemError::Geometry(format!(
-                "hole {i} (centre [{}, {}], radius {}) is {gap:.3} from the {boundary}, less than the mesh size {} there: move it inward by at least {:.3} or ask for a finer size near it",
+                "hole {i} (centre [{}, {}], radius {}) is {gap:.4} from the {boundary}, less than the mesh size {} there: move it inward by at least {:.3} or ask for a finer size near it",
                 energy::number(hole.centre[0]),
                 energy::number(hole.centre[1]),
                 energy::number(hole.radius),
@@ -70,9 +74,9 @@ pub(crate) fn check_clearances(g: &Geometry, s: &MeshSizing) -> Result<(), FemEr
                 other.centre[1] + t * (hole.centre[1] - other.centre[1]),
             ];
             let h = s.size_at(g, mid);
-            if gap < 0.5 * h {
+            if gap < 0.5 * h * (1.0 - LIMIT_SLACK) {
                 return Err(FemError::Geometry(format!(
-                    "holes {j} and {i} are {gap:.3} apart, less than half the mesh size {} there: move them apart by at least {:.3} or ask for a finer size between them",
+                    "holes {j} and {i} are {gap:.4} apart, less than half the mesh size {} there: move them apart by at least {:.3} or ask for a finer size between them",
                     energy::number(h),
                     ((0.5 * h - gap) * 1000.0).ceil() / 1000.0,
                 )));
@@ -83,9 +87,9 @@ pub(crate) fn check_clearances(g: &Geometry, s: &MeshSizing) -> Result<(), FemEr
         for (name, p) in [("a", cut.a), ("b", cut.b)] {
             let gap = g.outer.clearance(p);
             let h = s.size_at(g, p);
-            if gap < h {
+            if gap < h * (1.0 - LIMIT_SLACK) {
                 return Err(FemError::Geometry(format!(
-                    "cut {k}: end {name} [{}, {}] is {gap:.3} from the outer boundary, less than the mesh size {} there: shorten the cut or ask for a finer size near it",
+                    "cut {k}: end {name} [{}, {}] is {gap:.4} from the outer boundary, less than the mesh size {} there: shorten the cut or ask for a finer size near it",
                     energy::number(p[0]),
                     energy::number(p[1]),
                     energy::number(h)
@@ -95,9 +99,9 @@ pub(crate) fn check_clearances(g: &Geometry, s: &MeshSizing) -> Result<(), FemEr
         for (i, hole) in g.holes.iter().enumerate() {
             let gap = crate::geometry::segment_distance(hole.centre, cut.a, cut.b) - hole.radius;
             let h = s.size_at(g, cut.a).min(s.size_at(g, cut.b));
-            if gap < 0.5 * h {
+            if gap < 0.5 * h * (1.0 - LIMIT_SLACK) {
                 return Err(FemError::Geometry(format!(
-                    "cut {k} comes within {gap:.3} of hole {i}, less than half the mesh size {} there: move it away or ask for a finer size near it",
+                    "cut {k} comes within {gap:.4} of hole {i}, less than half the mesh size {} there: move it away or ask for a finer size near it",
                     energy::number(h)
                 )));
             }
@@ -175,11 +179,11 @@ mod tests {
         };
         let e = preflight(&g, &s).unwrap_err().to_string();
         assert!(
-            e.contains("hole 1") && e.contains("0.150 from the outer circle"),
+            e.contains("hole 1") && e.contains("0.1500 from the outer circle"),
             "{e}"
         );
         let e = preflight(&pair(2.05), &s).unwrap_err().to_string();
-        assert!(e.contains("holes 0 and 1 are 0.100 apart"), "{e}");
+        assert!(e.contains("holes 0 and 1 are 0.1000 apart"), "{e}");
         // Enough room at the sizes asked: accepted.
         assert!(preflight(&pair(2.2), &s).is_ok());
         // A finer size between the holes makes the same gap acceptable.

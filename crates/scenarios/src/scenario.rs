@@ -187,6 +187,18 @@ fn range(field: &str, value: f64, ok: bool, allowed: &'static str) -> Result<(),
     }
 }
 
+/// Distance from p to the segment ab.
+fn segment_distance(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
+    let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+    let len2 = dx * dx + dy * dy;
+    let t = if len2 > 0.0 {
+        (((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / len2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    (p[0] - a[0] - t * dx).hypot(p[1] - a[1] - t * dy)
+}
+
 impl Scenario {
     /// Parses and validates a TOML scenario.
     pub fn from_toml(text: &str) -> Result<Self, ScenarioError> {
@@ -289,20 +301,22 @@ impl Scenario {
             "1 to 1000",
         )?;
         let t = self.solver.gradient_tolerance;
-        range("solver.gradient_tolerance", t, t > 0.0, "> 0")?;
+        // Below 1e-14 a max-norm of a gradient sits in round-off: the line search fails.
+        range("solver.gradient_tolerance", t, t >= 1e-14, ">= 1e-14")?;
         let it = self.solver.max_iterations as f64;
         range("solver.max_iterations", it, it >= 1.0, ">= 1")?;
         Ok(())
     }
 
-    /// Expanding particles (u0 < 0) grow towards each other and the outer boundary: at full
-    /// expansion each gap must still hold one mesh size, or the starting field inverts cells.
+    /// Expanding particles (u0 < 0) grow towards each other, the cuts and the outer boundary: at
+    /// full expansion each gap must still hold one mesh size (half of one to a cut), or the
+    /// starting field inverts cells.
     fn check_expansion_clearances(&self) -> Result<(), ScenarioError> {
         let holes = &self.geometry.holes;
         let growth = |i: usize| (-self.particles.contraction[i]).max(0.0);
         let too_close = |what: String, gap: f64, grown: f64, h: f64| {
             Err(ScenarioError::Invalid(format!(
-                "{what} {gap:.3} apart, and expand by {grown:.3} in all at full load: less than the mesh size {} would remain; expand less, move them apart or refine the mesh there",
+                "{what} {gap:.4} apart, and expand by {grown:.4} in all at full load: less than {} would remain; expand less, move them apart or refine the mesh there",
                 energy::number(h)
             )))
         };
@@ -326,6 +340,19 @@ impl Scenario {
                 }
             }
             let grown = growth(i);
+            for (k, cut) in self.geometry.cuts.iter().enumerate() {
+                if grown == 0.0 {
+                    break;
+                }
+                let gap = segment_distance(holes[i].centre, cut.a, cut.b) - holes[i].radius;
+                let h = self
+                    .mesh
+                    .size_at(&self.geometry, cut.a)
+                    .min(self.mesh.size_at(&self.geometry, cut.b));
+                if gap - grown < 0.5 * h {
+                    return too_close(format!("particle {i} and cut {k} are"), gap, grown, 0.5 * h);
+                }
+            }
             if grown > 0.0 {
                 let gap = self.geometry.outer.clearance(holes[i].centre) - holes[i].radius;
                 let h = self
