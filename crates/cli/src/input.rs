@@ -146,7 +146,54 @@ fn parse_stretches(text: &str) -> Result<Vec<(f64, f64)>, String> {
 
 #[cfg(test)]
 mod tests {
-    use super::parse_stretches;
+    use super::{STRETCH_RANGE, excerpt, parse_stretches};
+    use proptest::prelude::*;
+
+    /// `default` cases, or `PROPTEST_CASES` when set (a longer fuzzing run outside CI).
+    fn cases(default: u32) -> u32 {
+        std::env::var("PROPTEST_CASES")
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(default)
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(cases(512)))]
+
+        /// No text makes the reader panic, and what it accepts is in range.
+        #[test]
+        fn arbitrary_text_never_panics(text in "(l1,l2\n)?[-+0-9.,eEnaif \n\t;]{0,200}") {
+            if let Ok(pairs) = parse_stretches(&text) {
+                prop_assert!(!pairs.is_empty());
+                for (a, b) in pairs {
+                    for v in [a, b] {
+                        prop_assert!((STRETCH_RANGE.0..=STRETCH_RANGE.1).contains(&v));
+                    }
+                }
+            }
+        }
+
+        #[test]
+        fn any_bytes_never_panic(bytes in prop::collection::vec(any::<u8>(), 0..300)) {
+            let _ = parse_stretches(&String::from_utf8_lossy(&bytes));
+        }
+
+        /// Stretches written with full precision are read back exactly.
+        #[test]
+        fn written_stretches_read_back_exactly(pairs in prop::collection::vec((1e-3..1e3f64, 1e-3..1e3f64), 1..20)) {
+            let mut text = String::from("l1,l2\n");
+            for (a, b) in &pairs {
+                text.push_str(&format!("{a:e},{b}\n"));
+            }
+            prop_assert_eq!(parse_stretches(&text).unwrap(), pairs);
+        }
+    }
+
+    #[test]
+    fn quoted_input_is_cut() {
+        assert_eq!(excerpt("abc", 5), "abc");
+        assert_eq!(excerpt(&"x".repeat(1000), 4), "xxxx…");
+    }
 
     #[test]
     fn parses_pairs_and_names_bad_fields() {

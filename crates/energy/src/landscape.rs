@@ -85,7 +85,11 @@ impl DensitySpec {
             )?)
         };
         let penalty_text = penalty.map_or("no volume penalty".to_string(), |q| {
-            format!("Φ(J) = exp({} ({} − J))", q.steepness(), q.onset())
+            format!(
+                "Φ(J) = exp({} ({} − J))",
+                crate::number(q.steepness()),
+                crate::number(q.onset())
+            )
         });
         let mut a_used = None;
         let mut points_used = None;
@@ -96,7 +100,10 @@ impl DensitySpec {
                 a_used = Some(a);
                 (
                     closed_form_density(&law.even_polynomial().expect("even"), penalty),
-                    format!("S = λ⁵ − (a+1)λ³ + aλ, a = {a}, closed-form average"),
+                    format!(
+                        "S = λ⁵ − (a+1)λ³ + aλ, a = {}, closed-form average",
+                        crate::number(a)
+                    ),
                 )
             }
             FibreLawKind::Collapse => (
