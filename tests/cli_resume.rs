@@ -17,24 +17,30 @@ fn scratch_dir(name: &str) -> PathBuf {
 /// The reference pair in three load steps on a mesh fine enough to take a few seconds
 /// unoptimised, checkpointing every 10 iterations.
 fn run_args(out: &Path) -> Vec<String> {
-    [
-        "run",
-        "reference-pair",
-        "--steps",
-        "3",
-        "--mesh-scale",
-        "0.8",
-        "--threads",
-        "1",
-        "--checkpoint-every",
-        "10",
-        "--quiet",
-        "--out",
-    ]
-    .iter()
-    .map(|s| s.to_string())
-    .chain([out.to_string_lossy().into_owned()])
-    .collect()
+    args_into(
+        &[
+            "run",
+            "reference-pair",
+            "--steps",
+            "3",
+            "--mesh-scale",
+            "0.8",
+            "--threads",
+            "1",
+            "--checkpoint-every",
+            "10",
+            "--quiet",
+        ],
+        out,
+    )
+}
+
+/// `args` followed by `--out out`.
+fn args_into(args: &[&str], out: &Path) -> Vec<String> {
+    args.iter()
+        .map(|s| s.to_string())
+        .chain(["--out".to_string(), out.to_string_lossy().into_owned()])
+        .collect()
 }
 
 fn spawn(args: &[String]) -> Child {
@@ -44,6 +50,13 @@ fn spawn(args: &[String]) -> Child {
         .stderr(Stdio::piped())
         .spawn()
         .expect("the cli binary starts")
+}
+
+/// Sends SIGINT, as Ctrl-C would.
+fn interrupt(child: &Child) {
+    let pid = child.id().to_string();
+    let sent = Command::new("kill").args(["-INT", &pid]).status().unwrap();
+    assert!(sent.success());
 }
 
 fn staging(out: &Path) -> PathBuf {
@@ -180,14 +193,7 @@ fn sigint_saves_a_checkpoint_and_exits_with_130() {
     let out = scratch_dir("sigint");
     let mut child = spawn(&run_args(&out));
     wait_for_checkpoint_in_step(&mut child, &out, 2);
-    let pid = child.id().to_string();
-    assert!(
-        Command::new("kill")
-            .args(["-INT", &pid])
-            .status()
-            .unwrap()
-            .success()
-    );
+    interrupt(&child);
     let result = child.wait_with_output().unwrap();
     let stderr = String::from_utf8_lossy(&result.stderr);
     assert_eq!(result.status.code(), Some(130), "{stderr}");
@@ -285,24 +291,13 @@ fn a_rerun_killed_midway_leaves_the_previous_run_whole_and_the_next_run_cleans_u
 fn an_interrupt_before_the_first_checkpoint_ends_the_run_and_leaves_nothing() {
     let out = scratch_dir("early-interrupt");
     // Meshing 380 000 cells takes seconds: the interrupt lands before any checkpoint.
-    let mut child = spawn(&[
-        "run".into(),
-        "reference-pair".into(),
-        "--mesh-scale".into(),
-        "0.25".into(),
-        "--out".into(),
-        out.to_string_lossy().into_owned(),
-    ]);
+    let mut child = spawn(&args_into(
+        &["run", "reference-pair", "--mesh-scale", "0.25"],
+        &out,
+    ));
     std::thread::sleep(Duration::from_millis(700));
     assert!(child.try_wait().unwrap().is_none(), "finished too soon");
-    let pid = child.id().to_string();
-    assert!(
-        Command::new("kill")
-            .args(["-INT", &pid])
-            .status()
-            .unwrap()
-            .success()
-    );
+    interrupt(&child);
     let start = Instant::now();
     let result = child.wait_with_output().unwrap();
     let stderr = String::from_utf8_lossy(&result.stderr);
@@ -364,18 +359,10 @@ fn a_tampered_checkpoint_is_refused_as_bad_input_and_left_as_it_was() {
 fn two_runs_started_together_into_one_directory_leave_one_whole_run() {
     for attempt in 0..4 {
         let out = scratch_dir(&format!("race-{attempt}"));
-        let args: Vec<String> = [
-            "run",
-            "reference-pair",
-            "--mesh-scale",
-            "2.5",
-            "--quiet",
-            "--out",
-        ]
-        .iter()
-        .map(|s| s.to_string())
-        .chain([out.to_string_lossy().into_owned()])
-        .collect();
+        let args = args_into(
+            &["run", "reference-pair", "--mesh-scale", "2.5", "--quiet"],
+            &out,
+        );
         let (a, b) = (spawn(&args), spawn(&args));
         let results = [a.wait_with_output().unwrap(), b.wait_with_output().unwrap()];
         for r in &results {

@@ -53,7 +53,7 @@ pub(crate) fn dist(a: Point, b: Point) -> f64 {
 }
 
 /// Distance from p to the segment [a, b].
-pub(crate) fn segment_distance(p: Point, a: Point, b: Point) -> f64 {
+pub fn segment_distance(p: Point, a: Point, b: Point) -> f64 {
     let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
     let len2 = dx * dx + dy * dy;
     let t = if len2 > 0.0 {

@@ -27,7 +27,7 @@ pub use assembly::{
 };
 pub use dofs::DofMap;
 pub use error::FemError;
-pub use geometry::{Circle, Cut, Geometry, Outer, Point, centroid};
+pub use geometry::{Circle, Cut, Geometry, Outer, Point, centroid, segment_distance};
 pub use mesh::{BoundaryEdge, BoundaryTag, Edges, Mesh, QualityReport};
 pub use meshing::{LocalSize, MeshSizing, mesh_geometry};
 pub use particles::{Load, Particle, ParticleModel, ParticleSet, starting_displacement};

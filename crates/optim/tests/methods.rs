@@ -198,18 +198,22 @@ fn two_well_chain_splits_into_phases_on_the_stable_branches() {
     }
 }
 
+/// `m` for the barrier problems: the trust region starts with a radius that reaches the barrier.
+fn barrier_method(m: Method) -> Method {
+    match m {
+        Method::TrustRegion(t) => Method::TrustRegion(TrustRegionNewtonCg {
+            initial_radius: 10.0,
+            ..t
+        }),
+        other => other,
+    }
+}
+
 #[test]
 fn infinite_energy_shortens_the_step_for_every_method() {
     let p = Barrier { n: 8 };
     for (name, m) in methods() {
-        let m = match m {
-            Method::TrustRegion(t) => Method::TrustRegion(TrustRegionNewtonCg {
-                initial_radius: 10.0,
-                ..t
-            }),
-            other => other,
-        };
-        let r = m
+        let r = barrier_method(m)
             .minimize(&p, vec![0.0; 8], &tol(1e-9), None, &mut [])
             .unwrap();
         assert_eq!(
@@ -227,14 +231,7 @@ fn nan_values_and_gradients_are_never_accepted_by_any_method() {
     for fault in [Fault::NanValue, Fault::NanGradient] {
         let p = FaultyBarrier { n: 8, fault };
         for (name, m) in methods() {
-            let m = match m {
-                Method::TrustRegion(t) => Method::TrustRegion(TrustRegionNewtonCg {
-                    initial_radius: 10.0,
-                    ..t
-                }),
-                other => other,
-            };
-            let r = m
+            let r = barrier_method(m)
                 .minimize(&p, vec![0.0; 8], &tol(1e-9), None, &mut [])
                 .unwrap();
             assert!(

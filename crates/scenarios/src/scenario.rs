@@ -187,18 +187,6 @@ fn range(field: &str, value: f64, ok: bool, allowed: &'static str) -> Result<(),
     }
 }
 
-/// Distance from p to the segment ab.
-fn segment_distance(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
-    let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
-    let len2 = dx * dx + dy * dy;
-    let t = if len2 > 0.0 {
-        (((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / len2).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    (p[0] - a[0] - t * dx).hypot(p[1] - a[1] - t * dy)
-}
-
 impl Scenario {
     /// Parses and validates a TOML scenario.
     pub fn from_toml(text: &str) -> Result<Self, ScenarioError> {
@@ -344,7 +332,7 @@ impl Scenario {
                 if grown == 0.0 {
                     break;
                 }
-                let gap = segment_distance(holes[i].centre, cut.a, cut.b) - holes[i].radius;
+                let gap = fem::segment_distance(holes[i].centre, cut.a, cut.b) - holes[i].radius;
                 let h = self
                     .mesh
                     .size_at(&self.geometry, cut.a)

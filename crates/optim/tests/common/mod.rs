@@ -263,6 +263,16 @@ pub fn compared_methods() -> Vec<(&'static str, Method, bool)> {
 
 /// f = Σ (−2 x_i − ln(1 − x_i)) for x_i < 1 and +∞ beyond: minimum at x_i = 1/2, behind a
 /// barrier a unit step from the origin crosses.
+/// The Hessian of the barrier term Σ −2x − ln(1 − x): diag 1/(1 − x)².
+fn barrier_hessian(x: &[f64]) -> SparseRows {
+    SparseRows(
+        x.iter()
+            .enumerate()
+            .map(|(i, &xi)| vec![(i, 1.0 / ((1.0 - xi) * (1.0 - xi)))])
+            .collect(),
+    )
+}
+
 pub struct Barrier {
     pub n: usize,
 }
@@ -283,12 +293,7 @@ impl Objective for Barrier {
         f
     }
     fn hessian(&self, x: &[f64]) -> Option<Box<dyn LinearOperator + '_>> {
-        Some(Box::new(SparseRows(
-            x.iter()
-                .enumerate()
-                .map(|(i, &xi)| vec![(i, 1.0 / ((1.0 - xi) * (1.0 - xi)))])
-                .collect(),
-        )))
+        Some(Box::new(barrier_hessian(x)))
     }
 }
 
@@ -322,11 +327,6 @@ impl Objective for FaultyBarrier {
         Barrier { n: self.n }.value_and_gradient(x, g)
     }
     fn hessian(&self, x: &[f64]) -> Option<Box<dyn LinearOperator + '_>> {
-        Some(Box::new(SparseRows(
-            x.iter()
-                .enumerate()
-                .map(|(i, &xi)| vec![(i, 1.0 / ((1.0 - xi) * (1.0 - xi)))])
-                .collect(),
-        )))
+        Some(Box::new(barrier_hessian(x)))
     }
 }
