@@ -204,9 +204,7 @@ fn prepare_plot_dir(dir: &std::path::Path) -> anyhow::Result<()> {
     }
     std::fs::create_dir_all(dir)
         .map_err(|e| input_error(format!("--plot {}: cannot create it: {e}", dir.display())))?;
-    let probe = dir.join(format!(".tmp-{}-probe", std::process::id()));
-    std::fs::write(&probe, b"")
-        .and_then(|()| std::fs::remove_file(&probe))
+    crate::output::probe_writable(dir)
         .map_err(|e| input_error(format!("--plot {}: cannot write there: {e}", dir.display())))
 }
 

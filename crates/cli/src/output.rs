@@ -30,3 +30,10 @@ pub fn write_atomically(
         }
     }
 }
+
+/// Checks that files can be created in `dir` by creating and removing a temporary one.
+pub fn probe_writable(dir: &Path) -> std::io::Result<()> {
+    let probe = temporary_path(&dir.join("probe"));
+    std::fs::write(&probe, b"")?;
+    std::fs::remove_file(&probe)
+}

@@ -250,9 +250,9 @@ fn available_memory() -> Option<f64> {
 }
 
 /// The most cells the machine can hold: 80 % of the available memory over the run's bytes
-/// per cell (Linux `/proc/meminfo`; 2·10⁶ cells per estimate where it cannot be read).
-fn default_max_cells(estimate: &RunEstimate) -> usize {
-    match available_memory() {
+/// per cell (2·10⁶ cells where the memory cannot be read).
+fn default_max_cells(estimate: &RunEstimate, available: Option<f64>) -> usize {
+    match available {
         Some(bytes) if estimate.cells > 0 => {
             let per_cell = estimate.memory_bytes as f64 / estimate.cells as f64;
             (0.8 * bytes / per_cell) as usize
@@ -265,13 +265,21 @@ fn gib(bytes: u64) -> f64 {
     bytes as f64 / (1u64 << 30) as f64
 }
 
+/// The size of a run the budget allowed.
+struct Budget {
+    estimate: RunEstimate,
+    /// Over 10⁶ cells or a quarter of the available memory: worth a warning.
+    large: bool,
+}
+
 /// Refuses a run above the cell limit, before meshing.
-fn check_budget(s: &Scenario, a: &RunArgs) -> anyhow::Result<RunEstimate> {
+fn check_budget(s: &Scenario, a: &RunArgs) -> anyhow::Result<Budget> {
     let e = scenarios::estimate(s).map_err(scenario_error)?;
+    let available = available_memory();
     let (limit, from) = match a.max_cells {
         Some(n) => (n, "--max-cells"),
         None => (
-            default_max_cells(&e),
+            default_max_cells(&e, available),
             "the default from 80 % of the available memory",
         ),
     };
@@ -283,11 +291,17 @@ fn check_budget(s: &Scenario, a: &RunArgs) -> anyhow::Result<RunEstimate> {
             gib(e.memory_bytes)
         )));
     }
-    Ok(e)
+    Ok(Budget {
+        estimate: e,
+        large: e.cells > 1_000_000 || available.is_some_and(|m| e.memory_bytes as f64 > 0.25 * m),
+    })
 }
 
+/// When to checkpoint: every this many iterations (0: not by count), and by time.
+type CheckpointOptions = (usize, Option<Duration>);
+
 /// Checks the checkpoint options.
-fn checkpointing_options(a: &RunArgs) -> anyhow::Result<(usize, Option<Duration>)> {
+fn checkpointing_options(a: &RunArgs) -> anyhow::Result<CheckpointOptions> {
     let seconds = a.checkpoint_seconds.unwrap_or(60.0);
     if !(seconds.is_finite() && (1.0..=86_400.0).contains(&seconds)) {
         return Err(input_error(format!(
@@ -340,26 +354,21 @@ fn stop_flag() -> anyhow::Result<Arc<AtomicBool>> {
 /// the process ends.
 fn watch_for_interrupts(stop: &Arc<AtomicBool>, dir: &RunDir) {
     let stop = Arc::clone(stop);
-    let staging = dir.staging.clone();
-    let leave_nothing = dir.unfinished_paths();
+    let run = dir.unfinished();
     std::thread::spawn(move || {
         while !stop.load(Ordering::Relaxed) {
             std::thread::sleep(Duration::from_millis(50));
         }
-        let checkpoint = staging.join(crate::run_dir::CHECKPOINT);
-        if !checkpoint.exists() {
+        if !run.has_checkpoint() {
             // A solve inside its iterations saves within one iteration: give it that long.
             std::thread::sleep(Duration::from_secs(1));
         }
-        if checkpoint.exists() {
+        if run.has_checkpoint() {
             eprintln!(
                 "interrupt: saving a checkpoint at the next iteration (interrupt again to stop at once)"
             );
         } else {
-            let _ = std::fs::remove_dir_all(&leave_nothing[0]);
-            for parent in &leave_nothing[1..] {
-                let _ = std::fs::remove_dir(parent);
-            }
+            run.remove();
             eprintln!("error: interrupted before the first checkpoint; nothing was written");
             std::process::exit(130);
         }
@@ -369,20 +378,20 @@ fn watch_for_interrupts(stop: &Arc<AtomicBool>, dir: &RunDir) {
 /// Solves `s` into `--out` (default out/<scenario name>): checks the budget and the output
 /// directory before any work, then [`run_in`].
 pub fn run_scenario(s: Scenario, a: &RunArgs) -> anyhow::Result<PathBuf> {
-    checkpointing_options(a)?;
-    let estimate = check_budget(&s, a)?;
+    let options = checkpointing_options(a)?;
+    let budget = check_budget(&s, a)?;
     let target = a
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("out").join(&s.name));
     let dir = RunDir::create(&target)?;
-    run_in(dir, s, a, None, estimate)
+    run_in(dir, s, a, None, options, budget)
 }
 
 /// Continues the unfinished run in `dir` from its checkpoint.
 pub fn resume_run(dir: &Path, a: &RunArgs) -> anyhow::Result<PathBuf> {
     reject_overrides_on_resume(a)?;
-    checkpointing_options(a)?;
+    let options = checkpointing_options(a)?;
     let (run_dir, checkpoint) = RunDir::resume(dir)?;
     let s = Scenario::from_toml(&checkpoint.scenario).map_err(|e| {
         input_error(format!(
@@ -405,14 +414,14 @@ pub fn resume_run(dir: &Path, a: &RunArgs) -> anyhow::Result<PathBuf> {
             run_dir.file("scenario.toml").display()
         )));
     }
-    let estimate = check_budget(&s, a)?;
+    let budget = check_budget(&s, a)?;
     if !a.quiet {
         eprintln!(
             "resuming {} at load step {} iteration {} (checkpoint after {:.1} s of run time)",
             s.name, checkpoint.step, checkpoint.iterations_in_step, checkpoint.wall_time_s
         );
     }
-    run_in(run_dir, s, a, Some(checkpoint), estimate)
+    run_in(run_dir, s, a, Some(checkpoint), options, budget)
 }
 
 /// Solves `s` in the staging directory `dir`, checkpointing there, and moves the finished
@@ -422,9 +431,10 @@ fn run_in(
     s: Scenario,
     a: &RunArgs,
     resume: Option<scenarios::Checkpoint>,
-    estimate: RunEstimate,
+    options: CheckpointOptions,
+    budget: Budget,
 ) -> anyhow::Result<PathBuf> {
-    match solve_and_write(&dir, &s, a, resume, estimate) {
+    match solve_and_write(&dir, &s, a, resume, options, budget) {
         Ok(()) => {
             let out = dir.commit()?;
             println!("{}", out.join("summary.json").display());
@@ -486,11 +496,9 @@ fn solve_and_write(
     s: &Scenario,
     a: &RunArgs,
     resume: Option<scenarios::Checkpoint>,
-    estimate: RunEstimate,
+    (every_iterations, every): CheckpointOptions,
+    Budget { estimate, large }: Budget,
 ) -> anyhow::Result<()> {
-    let (every_iterations, every) = checkpointing_options(a)?;
-    let large = estimate.cells > 1_000_000
-        || available_memory().is_some_and(|m| estimate.memory_bytes as f64 > 0.25 * m);
     if large {
         // Shown even with --quiet: a run this size takes long enough to want to know.
         eprintln!(

@@ -3,8 +3,9 @@
 //!
 //! Layout for a target `out/NAME`: the staging directory `out/.NAME.partial` holds `run.lock`
 //! (the writer's process id), the marker `.ecm-remodel-run`, `scenario.toml` and
-//! `checkpoint.json` while the run works, then the outputs. A run that dies leaves the staging directory with its last checkpoint, which
-//! `run --resume out/NAME` continues; a fresh run into the same target removes it.
+//! `checkpoint.json` while the run works, then the outputs. A run that dies leaves the staging
+//! directory with its last checkpoint, which `run --resume out/NAME` continues; a fresh run into
+//! the same target removes it.
 
 use std::path::{Path, PathBuf};
 
@@ -23,14 +24,51 @@ pub struct RunDir {
     finished: bool,
 }
 
-/// The staging directory of `target`.
-pub fn staging_path(target: &Path) -> PathBuf {
+/// What a run leaves when it stops: its staging directory and the ancestors of the target it
+/// created. A copy can be handed to another thread (the interrupt watcher).
+#[derive(Debug, Clone)]
+pub struct Unfinished {
+    staging: PathBuf,
+    created: Vec<PathBuf>,
+}
+
+impl Unfinished {
+    pub fn has_checkpoint(&self) -> bool {
+        self.staging.join(CHECKPOINT).exists()
+    }
+
+    /// Leaves nothing of the run: the staging directory, then the ancestors it created.
+    pub fn remove(&self) {
+        let _ = std::fs::remove_dir_all(&self.staging);
+        for p in self.created.iter().rev() {
+            let _ = std::fs::remove_dir(p);
+        }
+    }
+}
+
+/// `.NAME.suffix` beside `target` (whose last component is NAME).
+fn sibling(target: &Path, suffix: &str) -> PathBuf {
     let name = target
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_else(|| "run".into());
-    target.with_file_name(format!(".{name}.partial"))
+    target.with_file_name(format!(".{name}.{suffix}"))
 }
+
+/// The staging directory of `target`.
+pub fn staging_path(target: &Path) -> PathBuf {
+    sibling(target, "partial")
+}
+
+/// The directory `path` lies in (`.` for a bare name).
+fn parent_dir(path: &Path) -> &Path {
+    path.parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."))
+}
+
+/// Why a directory that is not a run's is refused as `--out`.
+const NOT_A_RUN: &str = "a run replaces its directory as a whole, so give an empty or new directory, or an earlier run's";
 
 const LOCK: &str = "run.lock";
 pub const CHECKPOINT: &str = "checkpoint.json";
@@ -85,13 +123,13 @@ fn check_target(target: &Path) -> anyhow::Result<()> {
         let empty = std::fs::read_dir(target).is_ok_and(|mut e| e.next().is_none());
         if !empty && !target.join(RUN_MARKER).is_file() {
             return Err(input_error(format!(
-                "--out {}: the directory holds files but no {RUN_MARKER}, so it is not a run's: a run replaces its directory as a whole, so give an empty or new directory, or an earlier run's",
+                "--out {}: the directory holds files but no {RUN_MARKER}, so it is not a run's: {NOT_A_RUN}",
                 target.display()
             )));
         }
         if let Some(other) = foreign_entry(target) {
             return Err(input_error(format!(
-                "--out {}: the directory holds {other}, which no run writes: a run replaces its directory as a whole, so give an empty or new directory, or an earlier run's",
+                "--out {}: the directory holds {other}, which no run writes: {NOT_A_RUN}",
                 target.display()
             )));
         }
@@ -183,11 +221,7 @@ impl RunDir {
         }
         // The staging directory appears with its lock in one rename, so another run never sees
         // it without one; a second run losing the race finds it taken.
-        let prepared = target.with_file_name(format!(
-            ".{}.partial-{}",
-            target.file_name().unwrap().to_string_lossy(),
-            std::process::id()
-        ));
+        let prepared = sibling(target, &format!("partial-{}", std::process::id()));
         let made = std::fs::create_dir(&prepared)
             .and_then(|()| write_lock(&prepared))
             .and_then(|()| {
@@ -242,20 +276,14 @@ impl RunDir {
         refuse_if_busy(&staging, &target)?;
         check_target(&target)?;
         // The finished run is renamed beside the staging directory: that must be possible.
-        let parent = staging
-            .parent()
-            .filter(|p| !p.as_os_str().is_empty())
-            .unwrap_or(Path::new("."));
-        let probe = parent.join(format!(".tmp-{}-probe", std::process::id()));
-        std::fs::write(&probe, b"")
-            .and_then(|()| std::fs::remove_file(&probe))
-            .map_err(|e| {
-                input_error(format!(
-                    "--resume {}: cannot write in {}: {e}",
-                    dir.display(),
-                    parent.display()
-                ))
-            })?;
+        let parent = parent_dir(&staging);
+        crate::output::probe_writable(parent).map_err(|e| {
+            input_error(format!(
+                "--resume {}: cannot write in {}: {e}",
+                dir.display(),
+                parent.display()
+            ))
+        })?;
         remove_temporaries(&staging);
         let text = crate::input::read_limited(&file, crate::input::MAX_CHECKPOINT_BYTES)
             .map_err(|e| input_error(format!("--resume: cannot read {}: {e}", file.display())))?;
@@ -283,12 +311,12 @@ impl RunDir {
         ))
     }
 
-    /// What to remove to leave nothing of a run that never saved a checkpoint: the staging
-    /// directory, then the ancestors this run created (deepest first).
-    pub fn unfinished_paths(&self) -> Vec<PathBuf> {
-        std::iter::once(self.staging.clone())
-            .chain(self.created.iter().rev().cloned())
-            .collect()
+    /// What the run leaves if it stops now.
+    pub fn unfinished(&self) -> Unfinished {
+        Unfinished {
+            staging: self.staging.clone(),
+            created: self.created.clone(),
+        }
     }
 
     pub fn file(&self, name: &str) -> PathBuf {
@@ -296,7 +324,7 @@ impl RunDir {
     }
 
     pub fn has_checkpoint(&self) -> bool {
-        self.file(CHECKPOINT).exists()
+        self.unfinished().has_checkpoint()
     }
 
     /// Writes the checkpoint atomically (a temporary file synced to disk, then renamed).
@@ -319,11 +347,7 @@ impl RunDir {
     /// checkpoint included, stays as it was.
     pub fn commit(mut self) -> anyhow::Result<PathBuf> {
         self.finished = true;
-        let old = self.target.with_file_name(format!(
-            ".{}.old-{}",
-            self.target.file_name().unwrap().to_string_lossy(),
-            std::process::id()
-        ));
+        let old = sibling(&self.target, &format!("old-{}", std::process::id()));
         let had_old = self.target.exists();
         if let Some(other) = had_old.then(|| foreign_entry(&self.target)).flatten() {
             // Something was put there during the run: never delete it; the run stays staged.
@@ -375,8 +399,7 @@ impl RunDir {
             let _ = std::fs::remove_file(self.file(LOCK));
             true
         } else {
-            let _ = std::fs::remove_dir_all(&self.staging);
-            remove_created(&self.created);
+            self.unfinished().remove();
             false
         }
     }
@@ -395,17 +418,13 @@ impl Drop for RunDir {
 /// killed while replacing an older run or preparing their staging directory (their process is
 /// gone).
 fn remove_dead_leftovers(target: &Path) {
-    let (Some(parent), Some(name)) = (target.parent(), target.file_name()) else {
-        return;
-    };
-    let parent = if parent.as_os_str().is_empty() {
-        Path::new(".")
-    } else {
-        parent
-    };
-    let name = name.to_string_lossy();
-    let prefixes = [format!(".{name}.old-"), format!(".{name}.partial-")];
-    let Ok(entries) = std::fs::read_dir(parent) else {
+    let prefixes = ["old-", "partial-"].map(|p| {
+        sibling(target, p)
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default()
+    });
+    let Ok(entries) = std::fs::read_dir(parent_dir(target)) else {
         return;
     };
     for e in entries.flatten() {

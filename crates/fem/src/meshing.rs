@@ -212,7 +212,7 @@ fn boundary_clearance(g: &Geometry, p: Point) -> f64 {
 }
 
 /// Bounding box of the outer boundary.
-fn bounding_box(g: &Geometry) -> (Point, Point) {
+pub(crate) fn bounding_box(g: &Geometry) -> (Point, Point) {
     match g.outer {
         Outer::Disk { centre, radius } => (
             [centre[0] - radius, centre[1] - radius],
@@ -292,13 +292,13 @@ fn add_constraint(
 pub fn mesh_geometry(geometry: &Geometry, sizing: &MeshSizing) -> Result<Mesh, FemError> {
     geometry.validate()?;
     sizing.validate(geometry)?;
-    crate::preflight::check_clearances(geometry, sizing)?;
     let g = geometry;
     let h_min = sizing
         .local
         .iter()
         .map(LocalSize::h)
         .fold(sizing.h, f64::min);
+    // The clearances the mesher needs, and the size it will reach.
     let estimate = crate::preflight::preflight(geometry, sizing)?.cells as f64;
     if estimate > 5e7 {
         return Err(FemError::Meshing(format!(
@@ -365,22 +365,25 @@ pub fn mesh_geometry(geometry: &Geometry, sizing: &MeshSizing) -> Result<Mesh, F
         let index = |v: f64, origin: f64, step: f64, n: usize| {
             (((v - origin) / step).floor().max(0.0) as usize).min(n)
         };
+        let mut visit: Vec<(usize, usize)> = Vec::with_capacity(parts.len());
         for r in 0..rows {
             let y = lo[1] + r as f64 * dy;
             let shift = if r % 2 == 0 { 0.0 } else { 0.5 * hl };
-            let mut visit: Vec<(usize, usize)> = parts
-                .iter()
-                .filter(|(a, b)| y >= a[1] - dy && y <= b[1] + dy)
-                .map(|(a, b)| {
-                    (
-                        index(a[0] - shift - hl, lo[0], hl, cols),
-                        (index(b[0] - shift + hl, lo[0], hl, cols) + 1).min(cols),
-                    )
-                })
-                .collect();
+            visit.clear();
+            visit.extend(
+                parts
+                    .iter()
+                    .filter(|(a, b)| y >= a[1] - dy && y <= b[1] + dy)
+                    .map(|(a, b)| {
+                        (
+                            index(a[0] - shift - hl, lo[0], hl, cols),
+                            (index(b[0] - shift + hl, lo[0], hl, cols) + 1).min(cols),
+                        )
+                    }),
+            );
             visit.sort_unstable();
             let mut next = 0;
-            let columns = visit.into_iter().flat_map(|(a, b)| {
+            let columns = visit.iter().flat_map(|&(a, b)| {
                 let from = a.max(next);
                 next = next.max(b);
                 from..b

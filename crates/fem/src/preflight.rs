@@ -32,7 +32,13 @@ pub fn preflight(geometry: &Geometry, sizing: &MeshSizing) -> Result<MeshEstimat
     })
 }
 
-pub(crate) fn check_clearances(g: &Geometry, s: &MeshSizing) -> Result<(), FemError> {
+/// How far a feature must move, rounded up to 0.001 so that moving by the printed amount is
+/// enough.
+fn shortfall(missing: f64) -> f64 {
+    (missing * 1000.0).ceil() / 1000.0
+}
+
+fn check_clearances(g: &Geometry, s: &MeshSizing) -> Result<(), FemError> {
     for (i, hole) in g.holes.iter().enumerate() {
         // The point of the hole's circle nearest the outer boundary.
         let nearest = (0..256)
@@ -60,8 +66,7 @@ pub(crate) fn check_clearances(g: &Geometry, s: &MeshSizing) -> Result<(), FemEr
                 energy::number(hole.centre[1]),
                 energy::number(hole.radius),
                 energy::number(h),
-                // Rounded up, so that moving by the printed amount is enough.
-                ((h - gap) * 1000.0).ceil() / 1000.0,
+                shortfall(h - gap),
             )));
         }
         for (j, other) in g.holes.iter().enumerate().take(i) {
@@ -78,7 +83,7 @@ pub(crate) fn check_clearances(g: &Geometry, s: &MeshSizing) -> Result<(), FemEr
                 return Err(FemError::Geometry(format!(
                     "holes {j} and {i} are {gap:.4} apart, less than half the mesh size {} there: move them apart by at least {:.3} or ask for a finer size between them",
                     energy::number(h),
-                    ((0.5 * h - gap) * 1000.0).ceil() / 1000.0,
+                    shortfall(0.5 * h - gap),
                 )));
             }
         }
@@ -113,13 +118,7 @@ pub(crate) fn check_clearances(g: &Geometry, s: &MeshSizing) -> Result<(), FemEr
 /// ∫ dA / (c h(x)²) over the domain, on a lattice fine enough to see the thinnest local region
 /// (at most 4·10⁶ samples).
 fn estimate_cells(g: &Geometry, s: &MeshSizing) -> f64 {
-    let (lo, hi) = match g.outer {
-        Outer::Disk { centre, radius } => (
-            [centre[0] - radius, centre[1] - radius],
-            [centre[0] + radius, centre[1] + radius],
-        ),
-        Outer::Rectangle { min, max } => (min, max),
-    };
+    let (lo, hi) = crate::meshing::bounding_box(g);
     let (w, ht) = (hi[0] - lo[0], hi[1] - lo[1]);
     let finest_feature = s
         .local

@@ -4,7 +4,7 @@ use std::ops::ControlFlow;
 use std::time::{Duration, Instant};
 
 use crate::error::{OptimError, check};
-use crate::vecops::norm_inf;
+use crate::vecops::{max_abs, norm_inf};
 
 /// When to stop. A run stops at the first rule that fires.
 #[derive(Debug, Clone, PartialEq)]
@@ -67,13 +67,7 @@ impl Stopping {
     pub fn gradient_measure(&self, g: &[f64]) -> f64 {
         match &self.gradient_weights {
             None => norm_inf(g),
-            Some(w) => g.iter().zip(w).fold(0.0, |m, (gi, wi)| {
-                if gi.is_nan() || m.is_nan() {
-                    f64::NAN
-                } else {
-                    m.max(gi.abs() / wi)
-                }
-            }),
+            Some(w) => max_abs(g.iter().zip(w).map(|(gi, wi)| gi / wi)),
         }
     }
 }

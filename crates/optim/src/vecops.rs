@@ -23,16 +23,23 @@ pub fn norm2(a: &[f64]) -> f64 {
     dot(a, a).sqrt()
 }
 
-/// max |a_i|, NaN if any a_i is NaN (so that a NaN gradient never passes a tolerance).
+/// max |v| over `values`, NaN if any is NaN (`f64::max` drops NaN, so that a NaN gradient
+/// would pass any tolerance).
 #[inline]
-pub fn norm_inf(a: &[f64]) -> f64 {
-    a.iter().fold(0.0, |m, v| {
+pub fn max_abs(values: impl Iterator<Item = f64>) -> f64 {
+    values.fold(0.0, |m: f64, v| {
         if v.is_nan() || m.is_nan() {
             f64::NAN
         } else {
             m.max(v.abs())
         }
     })
+}
+
+/// max |a_i|, NaN if any a_i is NaN.
+#[inline]
+pub fn norm_inf(a: &[f64]) -> f64 {
+    max_abs(a.iter().copied())
 }
 
 /// y ← y + a x

@@ -114,18 +114,21 @@ impl Checkpointing<'_> {
     }
 }
 
-/// What the load steps carry from one checkpoint to the next besides x.
-pub(crate) struct RunRecord<'r> {
-    pub scenario_toml: &'r str,
-    pub steps: &'r [StepRecord],
+/// What every checkpoint of one run of the load steps shares: the scenario, the counters of
+/// the stages before, and when this segment of the run started.
+pub(crate) struct RunRecord {
+    pub scenario_toml: String,
     pub initial_guess_evaluations: usize,
     pub wall_time_before_s: f64,
     pub started: Instant,
 }
 
-impl RunRecord<'_> {
+impl RunRecord {
+    /// The checkpoint at iteration `iterations_in_step` of load step `step`, with the steps
+    /// finished before it.
     pub fn checkpoint(
         &self,
+        steps: &[StepRecord],
         step: usize,
         iterations_in_step: usize,
         evaluations_in_step: usize,
@@ -134,12 +137,12 @@ impl RunRecord<'_> {
     ) -> Checkpoint {
         Checkpoint {
             format: CHECKPOINT_FORMAT,
-            scenario: self.scenario_toml.to_string(),
+            scenario: self.scenario_toml.clone(),
             step,
             iterations_in_step,
             evaluations_in_step,
             x: x.to_vec(),
-            steps: self.steps.to_vec(),
+            steps: steps.to_vec(),
             history: history.to_vec(),
             initial_guess_evaluations: self.initial_guess_evaluations,
             wall_time_s: self.wall_time_before_s + self.started.elapsed().as_secs_f64(),
@@ -167,7 +170,9 @@ pub(crate) struct StepObserver<'a, 'c> {
     pub iterations_before: usize,
     pub evaluations_before: usize,
     pub checkpointing: Option<&'a mut Checkpointing<'c>>,
-    pub record: &'a RunRecord<'a>,
+    pub record: &'a RunRecord,
+    /// The steps finished before this one.
+    pub steps: &'a [StepRecord],
     pub last_save: Instant,
     pub since_save: usize,
     pub cause: Option<StopCause>,
@@ -209,12 +214,14 @@ impl Observer for StepObserver<'_, '_> {
         if !(stop || due) {
             return ControlFlow::Continue(());
         }
-        let saved =
-            (c.save)(
-                &self
-                    .record
-                    .checkpoint(self.step, iteration, evaluations, x, self.history),
-            );
+        let saved = (c.save)(&self.record.checkpoint(
+            self.steps,
+            self.step,
+            iteration,
+            evaluations,
+            x,
+            self.history,
+        ));
         self.last_save = Instant::now();
         self.since_save = 0;
         if stop {

@@ -315,8 +315,7 @@ impl Scenario {
                     continue;
                 }
                 let (a, b) = (holes[j], holes[i]);
-                let d = ((a.centre[0] - b.centre[0]).powi(2) + (a.centre[1] - b.centre[1]).powi(2))
-                    .sqrt();
+                let d = (a.centre[0] - b.centre[0]).hypot(a.centre[1] - b.centre[1]);
                 let gap = d - a.radius - b.radius;
                 let mid = [
                     0.5 * (a.centre[0] + b.centre[0]),

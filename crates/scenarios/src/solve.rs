@@ -428,8 +428,12 @@ pub fn load_steps_from(
             f.dim()
         )));
     }
-    let scenario_toml = s.to_toml();
-    let started = Instant::now();
+    let run = RunRecord {
+        scenario_toml: s.to_toml(),
+        initial_guess_evaluations: start.initial_guess_evaluations,
+        wall_time_before_s: start.wall_time_s,
+        started: Instant::now(),
+    };
     let Checkpoint {
         mut x,
         mut steps,
@@ -458,13 +462,6 @@ pub fn load_steps_from(
             max_iterations: s.solver.max_iterations.saturating_sub(iterations_before),
             ..Default::default()
         };
-        let record = RunRecord {
-            scenario_toml: &scenario_toml,
-            steps: &steps,
-            initial_guess_evaluations: start.initial_guess_evaluations,
-            wall_time_before_s: start.wall_time_s,
-            started,
-        };
         let step_start = Instant::now();
         let (r, cause) = {
             let mut observer = StepObserver {
@@ -475,7 +472,8 @@ pub fn load_steps_from(
                 iterations_before,
                 evaluations_before,
                 checkpointing: checkpointing.as_deref_mut(),
-                record: &record,
+                record: &run,
+                steps: &steps,
                 last_save: Instant::now(),
                 since_save: 0,
                 cause: None,
@@ -542,14 +540,7 @@ pub fn load_steps_from(
         x = r.x;
         if let Some(c) = checkpointing.as_deref_mut() {
             if step < factors.len() {
-                let boundary = RunRecord {
-                    scenario_toml: &scenario_toml,
-                    steps: &steps,
-                    initial_guess_evaluations: start.initial_guess_evaluations,
-                    wall_time_before_s: start.wall_time_s,
-                    started,
-                };
-                (c.save)(&boundary.checkpoint(step + 1, 0, 0, &x, &history))
+                (c.save)(&run.checkpoint(&steps, step + 1, 0, 0, &x, &history))
                     .map_err(ScenarioError::Checkpoint)?;
                 if c.stop_requested() {
                     return Err(ScenarioError::Interrupted {
