@@ -269,6 +269,51 @@ fn region_parts(l: &LocalSize, g: &Geometry) -> Vec<(Point, Point)> {
         .collect()
 }
 
+/// The closest two seeds of different lattices may come, as a fraction of the coarser one's
+/// spacing: above the lattice's own covering radius (1/√3 ≈ 0.577), so a coarser lattice
+/// places nothing inside a finer region, and below 1, so seams between regions keep their
+/// spacing.
+const SEED_SEPARATION: f64 = 0.75;
+
+/// Seeds placed so far, bucketed on a square grid for neighbour queries.
+struct SeedGrid {
+    cell: f64,
+    buckets: HashMap<(i64, i64), Vec<Point>>,
+}
+
+impl SeedGrid {
+    fn new(cell: f64) -> Self {
+        Self {
+            cell,
+            buckets: HashMap::new(),
+        }
+    }
+
+    fn key(&self, p: Point) -> (i64, i64) {
+        (
+            (p[0] / self.cell).floor() as i64,
+            (p[1] / self.cell).floor() as i64,
+        )
+    }
+
+    fn push(&mut self, p: Point) {
+        let k = self.key(p);
+        self.buckets.entry(k).or_default().push(p);
+    }
+
+    fn any_within(&self, p: Point, r: f64) -> bool {
+        let (i, j) = self.key(p);
+        let reach = (r / self.cell).ceil() as i64;
+        (i - reach..=i + reach).any(|a| {
+            (j - reach..=j + reach).any(|b| {
+                self.buckets
+                    .get(&(a, b))
+                    .is_some_and(|v| v.iter().any(|&q| dist(p, q) < r))
+            })
+        })
+    }
+}
+
 /// Adds a boundary or cut segment; spade panics on a segment that crosses one already there,
 /// so that is checked first and returned as an error (the preflight clearances should make it
 /// unreachable).
@@ -348,12 +393,15 @@ pub fn mesh_geometry(geometry: &Geometry, sizing: &MeshSizing) -> Result<Mesh, F
             add_constraint(&mut cdt, w[0], w[1])?;
         }
     }
-    // Seed lattices for the regions that ask for a finer size.
-    for l in &sizing.local {
+    // Seed lattices for the regions that ask for a finer size, finest first. Regions overlap
+    // (near the holes and between them, with lattices of different origins); a seed closer
+    // than `SEED_SEPARATION`·h to one already placed is skipped, since near-coincident seeds
+    // make the angle-bounded refinement fill the overlap with cells far below the asked size.
+    let mut order: Vec<&LocalSize> = sizing.local.iter().filter(|l| l.h() < sizing.h).collect();
+    order.sort_by(|a, b| a.h().total_cmp(&b.h()));
+    let mut seeds = SeedGrid::new(h_min);
+    for l in order {
         let hl = l.h();
-        if hl >= sizing.h {
-            continue;
-        }
         // The lattice spans the region's box from its corner; only the parts of it near the
         // region's features (and inside the domain) are visited, so a small region costs
         // its own size, not the domain's.
@@ -393,7 +441,9 @@ pub fn mesh_geometry(geometry: &Geometry, sizing: &MeshSizing) -> Result<Mesh, F
                 if local_size(l, g, p).is_some()
                     && g.contains(p)
                     && boundary_clearance(g, p) > 0.6 * hl
+                    && !seeds.any_within(p, SEED_SEPARATION * hl)
                 {
+                    seeds.push(p);
                     insert(&mut cdt, p)?;
                 }
             }
@@ -587,6 +637,67 @@ mod tests {
         }
         for v in m.boundary_vertices(BoundaryTag::Outer) {
             assert!((dist(m.vertices[v], [0.0, 0.0]) - 15.0).abs() < 1e-9);
+        }
+    }
+
+    /// Regions that overlap (near the holes and between them, the tether pair's sizing) get the
+    /// size they ask for, and refining the sizes adds cells. Before the seeds were separated,
+    /// the overlap held cells a third of the asked size and scale 1.0 gave more cells than 0.9.
+    #[test]
+    fn overlapping_regions_keep_the_asked_size_and_cells_grow_as_sizes_shrink() {
+        let g = Geometry::disk_with_pair(15.0, 3.0, [1.0, 1.0]);
+        let sizing = |scale: f64| {
+            let mut s = MeshSizing {
+                h: 1.0,
+                local: vec![
+                    LocalSize::NearHoles {
+                        h: 0.07,
+                        distance: 1.2,
+                    },
+                    LocalSize::BetweenHoles {
+                        a: 0,
+                        b: 1,
+                        h: 0.07,
+                        half_width: 1.6,
+                    },
+                ],
+            };
+            s.scale(scale);
+            s
+        };
+        let mut last = 0;
+        for scale in [2.5, 1.5, 1.1, 1.0, 0.9, 0.7] {
+            let m = mesh_geometry(&g, &sizing(scale)).unwrap();
+            let h = 0.07 * scale;
+            let e = m.edges();
+            let mut inside: Vec<f64> = e
+                .vertices
+                .iter()
+                .filter(|&&[a, b]| {
+                    let c = centroid([m.vertices[a], m.vertices[b], m.vertices[b]]);
+                    c[0].abs() < 1.5 && c[1].abs() < 1.0
+                })
+                .map(|&[a, b]| dist(m.vertices[a], m.vertices[b]))
+                .collect();
+            inside.sort_by(f64::total_cmp);
+            let median = inside[inside.len() / 2];
+            assert!(
+                (median - h).abs() < 0.1 * h,
+                "scale {scale}: median edge {median} in the overlap, {h} asked"
+            );
+            let smallest = (0..m.triangles.len())
+                .map(|t| m.area(t))
+                .fold(f64::INFINITY, f64::min);
+            assert!(
+                smallest > 0.1 * 3f64.sqrt() / 4.0 * h * h,
+                "scale {scale}: a cell of area {smallest} where h = {h} is asked"
+            );
+            assert!(
+                m.triangles.len() > last,
+                "scale {scale}: {} cells, {last} at the coarser scale",
+                m.triangles.len()
+            );
+            last = m.triangles.len();
         }
     }
 
