@@ -14,11 +14,17 @@
 //!
 //! Global nodes: the mesh vertices first (node v is vertex v), then for P2 one node per mesh edge
 //! (node n_vertices + e). Displacement dofs are interleaved: dof 2·node + component.
+//!
+//! A P2 space built by [`Space::curved`] puts the midpoint node of every boundary edge on a
+//! circle (a hole, or a disk's outer boundary) onto that circle. Its cells along those curves
+//! are then isoparametric: the map from the reference triangle is the quadratic one through the
+//! six nodes, so the discrete domain follows the circles to O(h³) instead of O(h²), which is
+//! what caps the P2 energy error at second order on straight cells.
 
 use serde::{Deserialize, Serialize};
 
-use crate::geometry::Point;
-use crate::mesh::{BoundaryTag, Edges, Mesh};
+use crate::geometry::{Geometry, Point, dist};
+use crate::mesh::{BoundaryTag, Edges, Mesh, project_to_boundary};
 
 /// Polynomial degree of the Lagrange space.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -134,6 +140,52 @@ impl Space {
             edges,
             n_vertices: nv,
         }
+    }
+
+    /// [`Space::new`], with the P2 midpoint nodes of boundary edges on circles of `geometry`
+    /// moved onto the circles (isoparametric cells there). P1 has no such nodes: its cells stay
+    /// straight.
+    pub fn curved(mesh: &Mesh, degree: Degree, geometry: &Geometry) -> Self {
+        let mut space = Self::new(mesh, degree);
+        if degree == Degree::P2 {
+            for b in 0..mesh.boundary.len() {
+                let m = space.boundary_edge_nodes(mesh, b)[2];
+                space.nodes[m] =
+                    project_to_boundary(geometry, mesh.boundary[b].tag, space.nodes[m]);
+            }
+        }
+        space
+    }
+
+    /// Whether any midpoint node of P2 cell `t` is off the chord of its edge, i.e. the cell's
+    /// map is quadratic. Always false for P1.
+    pub fn is_curved(&self, t: usize) -> bool {
+        if self.degree == Degree::P1 {
+            return false;
+        }
+        let c = &self.cell_nodes[t];
+        (0..3).any(|k| {
+            let (a, b) = (self.nodes[c[k]], self.nodes[c[(k + 1) % 3]]);
+            let chord = [0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1])];
+            dist(self.nodes[c[3 + k]], chord) > 1e-12 * dist(a, b)
+        })
+    }
+
+    /// The reference-to-physical Jacobian of cell `t` at reference point `p` (column k is
+    /// ∂x/∂ξ_k): through the six nodes for P2, so it varies over a curved cell.
+    pub fn jacobian_at(&self, t: usize, p: [f64; 2]) -> [[f64; 2]; 2] {
+        let n = self.degree.nodes_per_cell();
+        let g = self.degree.shape_gradients(p);
+        let mut j = [[0.0; 2]; 2];
+        for a in 0..n {
+            let x = self.nodes[self.cell_nodes[t][a]];
+            for i in 0..2 {
+                for k in 0..2 {
+                    j[i][k] += x[i] * g[a][k];
+                }
+            }
+        }
+        j
     }
 
     pub fn n_nodes(&self) -> usize {

@@ -20,6 +20,10 @@ fn load() -> Load {
     Load::contraction(vec![0.3, 0.2])
 }
 
+/// The spaces the derivative tests cover: P1, straight P2 and isoparametric P2 (curved along
+/// the circles).
+const SPACES: [(Degree, bool); 3] = [(Degree::P1, false), (Degree::P2, false), (Degree::P2, true)];
+
 const SPRING_MODELS: [ParticleModel; 2] =
     [ParticleModel::StiffParticle, ParticleModel::SoftCluster];
 
@@ -36,18 +40,23 @@ fn setup(
     model: ParticleModel,
     free: bool,
 ) -> (EnergyFunctional<energy::FibreDensity>, Vec<f64>) {
-    setup_with(degree, model, free, &load())
+    setup_with(degree, false, model, free, &load())
 }
 
 fn setup_with(
     degree: Degree,
+    curved: bool,
     model: ParticleModel,
     free: bool,
     load: &Load,
 ) -> (EnergyFunctional<energy::FibreDensity>, Vec<f64>) {
     let g = pair_geometry();
     let mesh = mesh_geometry(&g, &MeshSizing::uniform(1.0)).unwrap();
-    let space = Space::new(&mesh, degree);
+    let space = if curved {
+        Space::curved(&mesh, degree, &g)
+    } else {
+        Space::new(&mesh, degree)
+    };
     let mut dofs = DofMap::all_free(&space);
     dofs.fix_nodes(&space, &space.nodes_on(&mesh, BoundaryTag::Outer), |_| {
         [0.0, 0.0]
@@ -80,10 +89,11 @@ fn direction(n: usize, seed: f64) -> Vec<f64> {
 
 #[test]
 fn gradient_matches_a_directional_difference_of_the_energy() {
-    for degree in [Degree::P1, Degree::P2] {
+    for (degree, curved) in SPACES {
         for model in SPRING_MODELS {
             for free in [false, true] {
-                let (f, x) = setup(degree, model, free);
+                let (f, x) = setup_with(degree, curved, model, free, &load());
+                assert_eq!(f.curved_cells() > 0, curved);
                 let mut ws = f.workspace(Parallelism::Rayon);
                 let n = f.dim();
                 let mut g = vec![0.0; n];
@@ -98,7 +108,7 @@ fn gradient_matches_a_directional_difference_of_the_energy() {
                 let fd = (at(h) - at(-h)) / (2.0 * h);
                 assert!(
                     (fd - slope).abs() < 1e-6 * (1.0 + slope.abs()),
-                    "{degree:?} {model:?} free={free}: {fd} vs {slope}"
+                    "{degree:?} curved={curved} {model:?} free={free}: {fd} vs {slope}"
                 );
             }
         }
@@ -107,9 +117,9 @@ fn gradient_matches_a_directional_difference_of_the_energy() {
 
 #[test]
 fn hessian_products_match_differences_of_the_gradient_and_the_sparse_hessian() {
-    for degree in [Degree::P1, Degree::P2] {
+    for (degree, curved) in SPACES {
         for model in SPRING_MODELS {
-            let (f, x) = setup(degree, model, true);
+            let (f, x) = setup_with(degree, curved, model, true, &load());
             let mut ws = f.workspace(Parallelism::Rayon);
             let n = f.dim();
             let v = direction(n, 1.1);
@@ -128,7 +138,7 @@ fn hessian_products_match_differences_of_the_gradient_and_the_sparse_hessian() {
                 let fd = (gp[k] - gm[k]) / (2.0 * h);
                 assert!(
                     (fd - hv[k]).abs() < 1e-5 * (1.0 + scale),
-                    "{degree:?} {model:?} dof {k}: {fd} vs {}",
+                    "{degree:?} curved={curved} {model:?} dof {k}: {fd} vs {}",
                     hv[k]
                 );
             }
@@ -255,7 +265,7 @@ fn a_new_load_gives_the_functional_built_with_that_load() {
                 centres: (!free).then(|| held.clone()),
             };
             let (mut f, _) = setup(degree, model, free);
-            let (fresh, x) = setup_with(degree, model, free, &later);
+            let (fresh, x) = setup_with(degree, false, model, free, &later);
             f.set_load(&later).unwrap();
             let case = format!("{degree:?} {model:?} free = {free}");
             // A state inside the domain of the energy, so every comparison below is of numbers.

@@ -33,5 +33,5 @@ pub use scenario::{
 pub use solve::{
     Event, HistoryRow, InitialGuess, LoadSteps, Solution, StepRecord, first_step, functional,
     initial_guess, load_at, load_factors, load_steps, load_steps_from, mesh, outer_dofs,
-    particle_set, preconditioner, solve, solve_with,
+    particle_set, preconditioner, solve, solve_on_mesh, solve_with, space,
 };

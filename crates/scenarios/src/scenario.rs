@@ -39,6 +39,15 @@ pub struct Discretisation {
     pub degree: Degree,
     /// Triangle quadrature degree for P2 (P1 needs one point: F is constant per cell).
     pub quadrature_degree: usize,
+    /// Polynomial order of the cell maps along circles: 2 (default) makes P2 cells there
+    /// isoparametric, their boundary edges arcs through a midpoint node on the circle; 1 keeps
+    /// every cell straight. P1 cells are always straight (they have no node to curve with).
+    #[serde(default = "default_geometry_order")]
+    pub geometry_order: usize,
+}
+
+fn default_geometry_order() -> usize {
+    2
 }
 
 impl Default for Discretisation {
@@ -46,6 +55,7 @@ impl Default for Discretisation {
         Self {
             degree: Degree::P1,
             quadrature_degree: 2,
+            geometry_order: default_geometry_order(),
         }
     }
 }
@@ -231,6 +241,13 @@ impl Scenario {
             q,
             (1.0..=10.0).contains(&q),
             "1 to 10",
+        )?;
+        let o = self.discretisation.geometry_order as f64;
+        range(
+            "discretisation.geometry_order",
+            o,
+            o == 1.0 || o == 2.0,
+            "1 (straight cells) or 2 (curved P2 cells along circles)",
         )?;
         let p = self.material.parameters();
         energy::presets::fibre_density(&p).map_err(ScenarioError::Material)?;

@@ -1,6 +1,6 @@
 //! The quasi-static solve of a scenario as named stages, each a function of its own:
 //!
-//! [`mesh`] → [`Space::new`] → [`functional`] (every term the scene needs, under the first
+//! [`mesh`] → [`space`] → [`functional`] (every term the scene needs, under the first
 //! load) → [`initial_guess`] (MODEL.md §5) → [`preconditioner`] → [`load_steps`] (one
 //! minimisation per load step, each from the previous state, the load changed in place) →
 //! [`crate::analyse`]. [`solve`] runs them in order.
@@ -159,6 +159,17 @@ fn method(name: MethodName) -> Method {
 /// Stage 1: the mesh of the scenario's geometry at its sizes.
 pub fn mesh(s: &Scenario) -> Result<Mesh, ScenarioError> {
     mesh_geometry(&s.geometry, &s.mesh).map_err(ScenarioError::Mesh)
+}
+
+/// Stage 1b: the Lagrange space of the scenario's degree on `mesh`, its P2 cells curved along
+/// the circles unless `discretisation.geometry_order` is 1.
+pub fn space(s: &Scenario, mesh: &Mesh) -> Space {
+    let degree = s.discretisation.degree;
+    if s.discretisation.geometry_order >= 2 {
+        Space::curved(mesh, degree, &s.geometry)
+    } else {
+        Space::new(mesh, degree)
+    }
 }
 
 /// The particles of the scenario (its holes, in order) under `model`.
@@ -576,6 +587,51 @@ pub fn solve_with(
 ) -> Result<Solution, ScenarioError> {
     s.validate()?;
     let start = Instant::now();
+    let mesh = mesh(s)?;
+    let from = match resume {
+        Some(c) => Start::Resume(c),
+        None => Start::Fresh,
+    };
+    solve_from(s, mesh, from, start, parallelism, progress, checkpointing)
+}
+
+/// [`solve`] on a given mesh of the scenario's geometry (a refined one, say), from the initial
+/// guess, or from the unknowns `x` when given (the initial guess is then skipped: `x` must
+/// be admissible for the first load step).
+pub fn solve_on_mesh(
+    s: &Scenario,
+    mesh: Mesh,
+    x: Option<Vec<f64>>,
+    parallelism: Parallelism,
+    progress: &mut dyn FnMut(Event),
+) -> Result<Solution, ScenarioError> {
+    s.validate()?;
+    let from = match x {
+        Some(x) => Start::From(x),
+        None => Start::Fresh,
+    };
+    solve_from(s, mesh, from, Instant::now(), parallelism, progress, None)
+}
+
+/// Where the load steps of a solve begin.
+enum Start {
+    /// From the initial guess (MODEL.md §5).
+    Fresh,
+    /// From a checkpoint of the same scenario.
+    Resume(Checkpoint),
+    /// From given unknowns at step 1.
+    From(Vec<f64>),
+}
+
+fn solve_from(
+    s: &Scenario,
+    mesh: Mesh,
+    from: Start,
+    start: Instant,
+    parallelism: Parallelism,
+    progress: &mut dyn FnMut(Event),
+    checkpointing: Option<&mut Checkpointing<'_>>,
+) -> Result<Solution, ScenarioError> {
     let interrupted = |c: &Option<&mut Checkpointing<'_>>, step| {
         if c.as_ref().is_some_and(|c| c.stop_requested()) {
             Err(ScenarioError::Interrupted {
@@ -586,13 +642,15 @@ pub fn solve_with(
             Ok(())
         }
     };
-    let mesh = mesh(s)?;
-    let space = Space::new(&mesh, s.discretisation.degree);
+    let space = space(s, &mesh);
     let factors = load_factors(s);
-    if let Some(c) = &resume {
+    if let Start::Resume(c) = &from {
         c.check(factors.len())?;
     }
-    let first = resume.as_ref().map_or(1, |c| c.step);
+    let first = match &from {
+        Start::Resume(c) => c.step,
+        _ => 1,
+    };
     let mut functional = functional(s, &mesh, &space, load_at(s, factors[first - 1]))?;
     progress(Event::Meshed {
         cells: mesh.triangles.len(),
@@ -601,9 +659,19 @@ pub fn solve_with(
         min_angle_deg: mesh.quality().min_angle_deg,
     });
     interrupted(&checkpointing, first)?;
-    let from = match resume {
-        Some(c) => c,
-        None => {
+    let from = match from {
+        Start::Resume(c) => c,
+        Start::From(x) => {
+            if x.len() != functional.dim() {
+                return Err(ScenarioError::Invalid(format!(
+                    "the starting state has {} unknowns, the functional {}",
+                    x.len(),
+                    functional.dim()
+                )));
+            }
+            first_step(s, x, 0)
+        }
+        Start::Fresh => {
             let guess = initial_guess(s, &mesh, &space, &functional, parallelism, progress)?;
             first_step(s, guess.x, guess.evaluations)
         }

@@ -162,7 +162,7 @@ proptest! {
         // Only geometries the checks accept count as cases; the rest must merely be refused.
         prop_assume!(s.validate().is_ok() && estimate(&s).is_ok());
         let m = mesh(&s).map_err(|e| TestCaseError::fail(format!("{e}: {:?}", s.geometry)))?;
-        let space = fem::Space::new(&m, s.discretisation.degree);
+        let space = scenarios::space(&s, &m);
         let f = functional(&s, &m, &space, load_at(&s, 1.0))
             .map_err(|e| TestCaseError::fail(format!("{e}: {:?}", s.geometry)))?;
         let guess = initial_guess(&s, &m, &space, &f, Parallelism::Serial, &mut |_| {})

@@ -13,9 +13,10 @@ use super::EnergyFunctional;
 use crate::quadrature::triangle_rule;
 use crate::space::Degree;
 
-/// Weights and reference shape gradients at the quadrature points of the bulk rule.
+/// Weights, reference points and reference shape gradients of the bulk rule.
 pub(crate) struct BulkQuadrature {
     pub weights: Vec<f64>,
+    pub points: Vec<[f64; 2]>,
     pub grads: Vec<[[f64; 2]; 6]>,
 }
 
@@ -33,6 +34,7 @@ impl BulkQuadrature {
             .collect();
         Self {
             weights: rule.weights,
+            points: rule.points,
             grads,
         }
     }
@@ -83,11 +85,11 @@ impl<S: StrainEnergy> EnergyFunctional<S> {
         out: &mut [f64],
     ) -> f64 {
         let u = self.cell_values::<N>(x, cell);
-        let ji = &self.cells.jinv[cell];
-        let det = self.cells.det[cell];
+        let (jis, dets, stride) = self.cells.at_points(cell);
         let mut grad = [0.0; 12];
         let mut energy = 0.0;
         for (q, grads) in self.quadrature.grads.iter().enumerate() {
+            let (ji, det) = (&jis[q * stride], dets[q * stride]);
             let f = deformation_gradient::<N>(&u, grads, ji);
             let (w, p) = self.density.energy_and_stress(&f);
             if !w.is_finite() {
@@ -126,10 +128,10 @@ impl<S: StrainEnergy> EnergyFunctional<S> {
         for (k, &d) in dofs.iter().enumerate() {
             dv[k] = d.free().map_or(0.0, |i| v[i]);
         }
-        let ji = &self.cells.jinv[cell];
-        let det = self.cells.det[cell];
+        let (jis, dets, stride) = self.cells.at_points(cell);
         let mut hv = [0.0; 12];
         for (q, grads) in self.quadrature.grads.iter().enumerate() {
+            let (ji, det) = (&jis[q * stride], dets[q * stride]);
             let f = deformation_gradient::<N>(&u, grads, ji);
             let (_, _, t) = self.density.energy_stress_tangent(&f);
             let df = deformation_gradient::<N>(&dv, grads, ji) - Matrix2::identity();

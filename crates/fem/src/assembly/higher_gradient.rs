@@ -7,6 +7,10 @@
 //! `h_avg`; their default α = 24). y = x + u, so ∇∇y = ∇∇u and [∇y] = [∇u]: G_ε is a fixed
 //! quadratic form ½ ε² Σ_i u_iᵀ K u_i acting on each displacement component alike. K is
 //! assembled once from the interior-edge list; evaluations are then one sparse product.
+//!
+//! On curved (isoparametric) cells K uses the chord triangle's affine map: second derivatives
+//! through a quadratic map would need the map's own second derivatives. The error this leaves
+//! is confined to the one layer of cells along the circles and scaled by ε².
 
 use crate::dofs::{DofMap, DofRef};
 use crate::error::{FemError, positive};

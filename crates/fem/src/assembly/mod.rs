@@ -169,7 +169,8 @@ impl<'m, S: StrainEnergy> FunctionalBuilder<'m, S> {
                 Some(loaded)
             }
         };
-        let cells = CellGeometry::new(mesh)?;
+        let quadrature = BulkQuadrature::new(space.degree, quadrature_degree);
+        let cells = CellGeometry::new(mesh, space, &quadrature.points)?;
         let springs = match &particles {
             Some(p) if p.set.model.has_springs() => Some(Springs::new(mesh, space, &dofs, &p.set)?),
             _ => None,
@@ -190,7 +191,7 @@ impl<'m, S: StrainEnergy> FunctionalBuilder<'m, S> {
         Ok(EnergyFunctional {
             density,
             degree: space.degree,
-            quadrature: BulkQuadrature::new(space.degree, quadrature_degree),
+            quadrature,
             cell_dofs: CellDofs::new(space, &dofs),
             cells,
             dofs,
@@ -266,6 +267,11 @@ impl<S: StrainEnergy> EnergyFunctional<S> {
         self.particles
             .as_ref()
             .map_or(0, |p| p.set.n_centre_unknowns())
+    }
+
+    /// How many cells have a curved (isoparametric) map.
+    pub fn curved_cells(&self) -> usize {
+        self.cells.curved_cells()
     }
 
     pub fn n_cells(&self) -> usize {
@@ -364,7 +370,7 @@ impl<S: StrainEnergy> EnergyFunctional<S> {
         let grads = self.degree.shape_gradients([1.0 / 3.0, 1.0 / 3.0]);
         (0..self.cells.len())
             .map(|cell| {
-                let ji = &self.cells.jinv[cell];
+                let ji = self.cells.jinv_at_centroid(cell);
                 match self.degree {
                     Degree::P1 => {
                         deformation_gradient::<3>(&self.cell_values::<3>(x, cell), &grads, ji)

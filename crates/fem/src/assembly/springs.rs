@@ -19,6 +19,9 @@ struct SpringEdge {
     nodes: usize,
     a: Point,
     b: Point,
+    /// The P2 midpoint node when it is off the chord (a curved, isoparametric edge): the trace
+    /// is then the parabola through a, mid, b.
+    mid: Option<Point>,
 }
 
 /// One quadrature point of a spring edge: weight × length, trace shape values, reference
@@ -81,12 +84,21 @@ impl Springs {
                         d[2 * a + c] = dofs.dof_ref(2 * nodes[a] + c);
                     }
                 }
+                let (a, b) = (mesh.vertices[e.vertices[0]], mesh.vertices[e.vertices[1]]);
+                let mid = (degree == Degree::P2)
+                    .then(|| space.nodes[nodes[2]])
+                    .filter(|m| {
+                        let chord = [0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1])];
+                        (m[0] - chord[0]).hypot(m[1] - chord[1])
+                            > 1e-12 * (b[0] - a[0]).hypot(b[1] - a[1])
+                    });
                 edges.push(SpringEdge {
                     particle: pi,
                     dofs: d,
                     nodes: nn,
-                    a: mesh.vertices[e.vertices[0]],
-                    b: mesh.vertices[e.vertices[1]],
+                    a,
+                    b,
+                    mid,
                 });
             }
             if edges.len() == before {
@@ -111,13 +123,26 @@ impl Springs {
         e: &'e SpringEdge,
     ) -> impl Iterator<Item = SpringPoint> + 'e {
         let (tq, wq) = &self.rule;
-        let len = (e.b[0] - e.a[0]).hypot(e.b[1] - e.a[1]);
+        let chord = (e.b[0] - e.a[0]).hypot(e.b[1] - e.a[1]);
         tq.iter().zip(wq).map(move |(&t, &w)| {
             let n = self.degree.edge_shape(t);
-            let xq = [
-                e.a[0] + t * (e.b[0] - e.a[0]),
-                e.a[1] + t * (e.b[1] - e.a[1]),
-            ];
+            let (xq, len) = match e.mid {
+                None => (
+                    [
+                        e.a[0] + t * (e.b[0] - e.a[0]),
+                        e.a[1] + t * (e.b[1] - e.a[1]),
+                    ],
+                    chord,
+                ),
+                Some(m) => {
+                    // x(t) = a N0 + b N1 + m N2 with the P2 trace functions, |x'(t)| its
+                    // length element.
+                    let (d0, d1, d2) = (4.0 * t - 3.0, 4.0 * t - 1.0, 4.0 - 8.0 * t);
+                    let x = [0, 1].map(|i| e.a[i] * n[0] + e.b[i] * n[1] + m[i] * n[2]);
+                    let dx = [0, 1].map(|i| e.a[i] * d0 + e.b[i] * d1 + m[i] * d2);
+                    (x, dx[0].hypot(dx[1]))
+                }
+            };
             let mut u = [0.0; 2];
             for a in 0..e.nodes {
                 u[0] += n[a] * dofs.value(x, e.dofs[2 * a]);
