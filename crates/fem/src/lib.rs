@@ -3,7 +3,8 @@
 //! Owns geometry ([`Geometry`]), meshing ([`mesh_geometry`]), meshes and their refinement
 //! ([`Mesh`]), P1/P2 spaces ([`Space`]), the dof layer ([`DofMap`]), particles and their load
 //! ([`ParticleSet`], [`Load`]), quadrature, the energy functional with one module per term
-//! ([`EnergyFunctional`]) and XDMF/HDF5 output ([`io`]). Pointwise densities come from the
+//! ([`EnergyFunctional`]), transfer between refinement levels ([`transfer`]) and XDMF/HDF5
+//! output ([`io`]). Pointwise densities come from the
 //! `energy` crate; nothing here knows a scenario.
 
 // Kernels index several small arrays in lockstep; `!(x > 0.0)` deliberately catches NaN.
@@ -21,6 +22,7 @@ mod particles;
 mod preflight;
 pub mod quadrature;
 mod space;
+pub mod transfer;
 
 pub use assembly::{
     EnergyFunctional, EnergyParts, FunctionalBuilder, Parallelism, Workspace, check_higher_gradient,

@@ -171,6 +171,43 @@ impl Space {
         })
     }
 
+    /// The physical position of reference point `p` of cell `t`: through the six nodes for P2
+    /// (curved where the space curves the cell), through the corners for P1.
+    pub fn position_at(&self, t: usize, p: [f64; 2]) -> Point {
+        let n = self.degree.nodes_per_cell();
+        let shape = self.degree.shape(p);
+        let mut x = [0.0; 2];
+        for a in 0..n {
+            let q = self.nodes[self.cell_nodes[t][a]];
+            x[0] += shape[a] * q[0];
+            x[1] += shape[a] * q[1];
+        }
+        x
+    }
+
+    /// The reference point of cell `t` whose image is `x`, by Newton's method on the cell's
+    /// map from `guess` (one step for a straight cell). Points just outside the cell, such as
+    /// those of a finer mesh whose boundary follows the circle more closely, get the reference
+    /// point of the map's polynomial extension.
+    pub fn reference_point(&self, t: usize, x: Point, guess: [f64; 2]) -> [f64; 2] {
+        let mut p = guess;
+        for _ in 0..30 {
+            let y = self.position_at(t, p);
+            let j = self.jacobian_at(t, p);
+            let det = j[0][0] * j[1][1] - j[0][1] * j[1][0];
+            let r = [x[0] - y[0], x[1] - y[1]];
+            let step = [
+                (j[1][1] * r[0] - j[0][1] * r[1]) / det,
+                (-j[1][0] * r[0] + j[0][0] * r[1]) / det,
+            ];
+            p = [p[0] + step[0], p[1] + step[1]];
+            if step[0].abs().max(step[1].abs()) < 1e-14 {
+                break;
+            }
+        }
+        p
+    }
+
     /// The reference-to-physical Jacobian of cell `t` at reference point `p` (column k is
     /// ∂x/∂ξ_k): through the six nodes for P2, so it varies over a curved cell.
     pub fn jacobian_at(&self, t: usize, p: [f64; 2]) -> [[f64; 2]; 2] {

@@ -10,6 +10,7 @@
 
 mod analysis;
 mod checkpoint;
+pub mod convergence;
 mod error;
 mod objective;
 mod preflight;

@@ -9,7 +9,7 @@ use crate::scenario::{
 };
 
 /// (name, one-line description) of every preset.
-pub const PRESETS: [(&str, &str); 4] = [
+pub const PRESETS: [(&str, &str); 5] = [
     (
         "tether-pair",
         "Fig. 3a,b: two active particles (75.8 and 72.6 µm, 227.7 µm apart) contract to 52 and 49.6 µm; bistable, k = 10, free centres",
@@ -17,6 +17,10 @@ pub const PRESETS: [(&str, &str); 4] = [
     (
         "reference-pair",
         "the authors' example.py: radius-2 particles at (±4, 0) in a fixed disk of radius 15, u0 = 1, monostable, k = 10, free centres, P1",
+    ),
+    (
+        "smooth-pair",
+        "verification: the reference pair at 5 % contraction with fixed centres (single phase, smooth), P2 with curved cells, on a coarse mesh for refinement ladders",
     ),
     (
         "single-particle",
@@ -37,8 +41,9 @@ pub fn preset(name: &str) -> Result<Scenario, ScenarioError> {
     match name {
         "tether-pair" => Ok(tether_pair()),
         "reference-pair" => Ok(reference_pair()),
-        "single-particle" => Ok(single_particle(PRESETS[2], 50.1, 25.3)),
-        "expanding-particle" => Ok(single_particle(PRESETS[3], 21.7, 38.1)),
+        "smooth-pair" => Ok(smooth_pair()),
+        "single-particle" => Ok(single_particle(PRESETS[3], 50.1, 25.3)),
+        "expanding-particle" => Ok(single_particle(PRESETS[4], 21.7, 38.1)),
         other => Err(ScenarioError::UnknownPreset(other.to_string())),
     }
 }
@@ -117,6 +122,31 @@ pub fn reference_pair() -> Scenario {
         vec![1.0, 1.0],
         1,
     )
+}
+
+/// The smooth verification case of the refinement ladders: the reference pair at 5 %
+/// contraction with fixed centres, where the monostable matrix stays in one phase and the
+/// solution is smooth, so the observed orders can be set against theory (P1: energy 2, L2 2,
+/// H1 1; P2 on curved cells: energy 4, L2 3, H1 2). P2, a coarse uniform mesh (level 0 of a
+/// ladder) and a gradient tolerance of 10⁻⁷: on levels 0–2 the energies then agree with those
+/// at 10⁻¹⁰ (where the line search stalls near 10⁻⁹) to 3·10⁻¹³ relative, far below the
+/// discretisation error (3·10⁻⁷ relative at level 2 of P2), at a fifth of the evaluations.
+pub fn smooth_pair() -> Scenario {
+    let mut s = reference_pair();
+    s.name = PRESETS[2].0.into();
+    s.description = PRESETS[2].1.into();
+    s.mesh = MeshSizing {
+        h: 1.2,
+        local: vec![LocalSize::NearHoles {
+            h: 0.3,
+            distance: 2.0,
+        }],
+    };
+    s.discretisation.degree = fem::Degree::P2;
+    s.particles.free_centres = false;
+    s.set_contraction_percent(5.0);
+    s.solver.gradient_tolerance = 1e-7;
+    s
 }
 
 /// One particle of radius `from_um` whose radius becomes `to_um` (Table S2), scaled to radius 2,
