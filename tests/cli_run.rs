@@ -191,3 +191,60 @@ fn bad_input_exits_with_code_2_and_writes_nothing() {
     expect_input_error(&["run", file.to_str().unwrap(), "--out", d], "broken.toml");
     assert!(!dir.exists(), "no output directory on bad input");
 }
+
+#[test]
+fn a_convergence_ladder_writes_its_table_and_plots() {
+    let dir = scratch("ladder");
+    let d = dir.to_str().unwrap();
+    let out = cli(&[
+        "convergence",
+        "smooth-pair",
+        "--levels",
+        "3",
+        "--mesh-scale",
+        "3",
+        "--degrees",
+        "p1,p2",
+        "--start",
+        "both",
+        "--out",
+        d,
+    ]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{stderr}");
+    assert!(
+        stderr.contains("p2 pr-cg prolonged level 2 done"),
+        "{stderr}"
+    );
+    assert!(stdout.contains("observed orders"), "{stdout}");
+    let csv = std::fs::read_to_string(dir.join("convergence.csv")).unwrap();
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    // Two degrees × two starts × three levels, every row as wide as the header.
+    assert_eq!(rows.len(), 12);
+    assert!(rows.iter().all(|r| r.len() == header.len()));
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let (cells, err, diff) = (col("cells"), col("energy_error"), col("energy_difference"));
+    for ladder in rows.chunks(3) {
+        let c: Vec<usize> = ladder.iter().map(|r| r[cells].parse().unwrap()).collect();
+        assert_eq!([c[1], c[2]], [4 * c[0], 16 * c[0]], "nested refinement");
+        // The finest level has no error and no next level; the others do.
+        assert_eq!(ladder[2][err].parse::<f64>().unwrap(), 0.0);
+        assert!(ladder[2][diff].is_empty());
+        let e: Vec<f64> = ladder[..2]
+            .iter()
+            .map(|r| r[err].parse().unwrap())
+            .collect();
+        assert!(e[0] > e[1] && e[1] > 0.0, "errors shrink: {e:?}");
+    }
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("convergence.json")).unwrap())
+            .unwrap();
+    assert_eq!(json.as_array().unwrap().len(), 4);
+    for png in ["error_vs_h.png", "work_precision.png"] {
+        let bytes = std::fs::read(dir.join(png)).unwrap();
+        assert_eq!(&bytes[1..4], b"PNG", "{png}");
+    }
+}

@@ -5,6 +5,8 @@
 //! files (each atomically, and a run's directory as a whole: see `run_dir`). It holds no
 //! physics: every number comes from the library crates.
 
+mod convergence_cmd;
+mod convergence_plot;
 mod density_plot;
 mod energy_cmd;
 mod input;
@@ -44,6 +46,9 @@ enum Command {
         #[command(flatten)]
         args: run_cmd::RunArgs,
     },
+    /// Refinement ladder: the scenario on nested uniform refinements, with errors against the
+    /// finest level, observed orders, Richardson estimates, a CSV and error plots.
+    Convergence(convergence_cmd::ConvergenceArgs),
     /// List the preset scenarios.
     Scenarios,
     /// Print a preset as TOML, to copy and edit.
@@ -81,6 +86,7 @@ fn main() -> ExitCode {
             ..
         } => run_named(&scenario, &args),
         Command::Run { .. } => unreachable!("clap requires a scenario or --resume"),
+        Command::Convergence(args) => convergence_cmd::run(&args),
         Command::Scenarios => {
             for (name, description) in scenarios::PRESETS {
                 println!("{name:16} {description}");

@@ -184,7 +184,7 @@ struct Summary<'a> {
     steps: &'a [scenarios::StepRecord],
 }
 
-fn progress_printer(quiet: bool) -> impl FnMut(Event) {
+pub(crate) fn progress_printer(quiet: bool) -> impl FnMut(Event) {
     let start = Instant::now();
     move |e: Event| {
         if quiet {
@@ -266,14 +266,14 @@ fn gib(bytes: u64) -> f64 {
 }
 
 /// The size of a run the budget allowed.
-struct Budget {
+pub(crate) struct Budget {
     estimate: RunEstimate,
     /// Over 10⁶ cells or a quarter of the available memory: worth a warning.
     large: bool,
 }
 
 /// Refuses a run above the cell limit, before meshing.
-fn check_budget(s: &Scenario, a: &RunArgs) -> anyhow::Result<Budget> {
+pub(crate) fn check_budget(s: &Scenario, a: &RunArgs) -> anyhow::Result<Budget> {
     let e = scenarios::estimate(s).map_err(scenario_error)?;
     let available = available_memory();
     let (limit, from) = match a.max_cells {
