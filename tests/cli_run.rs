@@ -56,6 +56,7 @@ fn coarse_tether_pair_writes_every_output_and_they_hold_what_they_claim() {
         "max_density_ratio",
         "densified_area_fraction",
         "tether",
+        "tether_width",
         "cells",
         "dofs",
         "termination",

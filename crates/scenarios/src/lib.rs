@@ -17,7 +17,12 @@ mod presets;
 mod scenario;
 mod solve;
 
-pub use analysis::{Analysis, analyse, analyse_fields, cell_fields, densified_threshold};
+pub use analysis::{
+    Analysis, BACKGROUND_QUANTILE, BAND_CIRCLE, BAND_HYSTERESIS, BAND_MIN_DEPTH, PROFILE_SAMPLES,
+    PROFILE_WINDOW_DEG, RING_CIRCLE, TETHER_MIN_WIDTH_CELLS, TETHER_MIN_WIDTH_FRACTION,
+    TETHER_REACH_FRACTION, analyse, analyse_fields, cell_fields, densified_threshold, radial_bands,
+    tether_width, tethers,
+};
 pub use checkpoint::{CHECKPOINT_FORMAT, Checkpoint, Checkpointing};
 pub use error::ScenarioError;
 /// The particle model of a scenario is the one of `fem` (one home for particles); how element
