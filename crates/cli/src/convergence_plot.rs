@@ -96,6 +96,13 @@ fn panel(
     all: &[Series],
     with_slopes: bool,
 ) -> anyhow::Result<()> {
+    // Errors fall with h towards the lower left, and with time towards the lower right: the
+    // legend goes in the other lower corner.
+    let legend_at = if with_slopes {
+        SeriesLabelPosition::LowerRight
+    } else {
+        SeriesLabelPosition::LowerLeft
+    };
     let (Some(xr), Some(yr)) = (range(all, |p| p.0), range(all, |p| p.1)) else {
         area.titled(&format!("{title}: no nonzero error"), (FONT, 18))
             .map_err(err)?;
@@ -149,7 +156,7 @@ fn panel(
         .label_font((FONT, 14))
         .background_style(WHITE.mix(0.85))
         .border_style(BLACK)
-        .position(SeriesLabelPosition::LowerRight)
+        .position(legend_at)
         .draw()
         .map_err(err)?;
     Ok(())

@@ -68,15 +68,21 @@ pub struct Quantities {
     /// |z₀ − Z₀|: how far particle 0's centre moved (0 with fixed centres).
     pub centre_displacement: f64,
     pub max_density_ratio: f64,
+    /// Radial bands around particle 0 (a count: with ε = 0 it need not converge, Fig. 1f).
+    pub radial_bands: f64,
 }
 
+/// How many quantities a level has.
+pub const QUANTITIES: usize = 6;
+
 /// Names of the [`Quantities`] fields, in order, as the CSV writes them.
-pub const QUANTITY_NAMES: [&str; 5] = [
+pub const QUANTITY_NAMES: [&str; QUANTITIES] = [
     "energy",
     "densified_area",
     "tether_width",
     "centre_displacement",
     "max_density_ratio",
+    "radial_bands",
 ];
 
 impl Quantities {
@@ -89,19 +95,21 @@ impl Quantities {
         Self {
             energy: a.energy.total,
             densified_area: a.densified_area_fraction * area,
-            tether_width: 0.0, // MERGE: a.tether_width.unwrap_or(0.0)
+            tether_width: a.tether_width.unwrap_or(0.0),
             centre_displacement: d[0].hypot(d[1]),
             max_density_ratio: a.max_density_ratio,
+            radial_bands: a.radial_bands.first().copied().unwrap_or(0) as f64,
         }
     }
 
-    pub fn values(&self) -> [f64; 5] {
+    pub fn values(&self) -> [f64; QUANTITIES] {
         [
             self.energy,
             self.densified_area,
             self.tether_width,
             self.centre_displacement,
             self.max_density_ratio,
+            self.radial_bands,
         ]
     }
 }
@@ -129,15 +137,15 @@ pub struct Level {
     pub converged: bool,
     pub quantities: Quantities,
     /// Errors against the finest level (zero on the finest).
-    pub error_to_finest: [f64; 5],
+    pub error_to_finest: [f64; QUANTITIES],
     pub l2_to_finest: f64,
     pub h1_to_finest: f64,
     /// Differences to the next finer level (`None` on the finest).
-    pub difference_to_next: Option<[f64; 5]>,
+    pub difference_to_next: Option<[f64; QUANTITIES]>,
     pub l2_to_next: Option<f64>,
     pub h1_to_next: Option<f64>,
     /// Error against the Richardson extrapolation, per quantity, where that is stable.
-    pub error_to_extrapolation: [Option<f64>; 5],
+    pub error_to_extrapolation: [Option<f64>; QUANTITIES],
 }
 
 /// A Richardson extrapolation of one quantity from the last three levels.
@@ -286,13 +294,13 @@ pub fn run_ladder(
             evaluations: sol.evaluations(),
             converged: sol.steps.iter().all(|r| r.converged),
             quantities: Quantities::of(&analysis, area),
-            error_to_finest: [0.0; 5],
+            error_to_finest: [0.0; QUANTITIES],
             l2_to_finest: 0.0,
             h1_to_finest: 0.0,
             difference_to_next: None,
             l2_to_next: None,
             h1_to_next: None,
-            error_to_extrapolation: [None; 5],
+            error_to_extrapolation: [None; QUANTITIES],
         });
         centres.push(sol.centres.clone());
         displacements.push(sol.u);
@@ -395,7 +403,7 @@ fn extrapolate(levels: &mut [Level]) -> Vec<Extrapolation> {
     if n < 3 {
         return Vec::new();
     }
-    let values: Vec<[f64; 5]> = levels.iter().map(|l| l.quantities.values()).collect();
+    let values: Vec<[f64; QUANTITIES]> = levels.iter().map(|l| l.quantities.values()).collect();
     let order_at = |k: usize, end: usize| -> Option<f64> {
         let (a, b, c) = (values[end - 2][k], values[end - 1][k], values[end][k]);
         let ratio = (a - b) / (b - c);

@@ -46,5 +46,8 @@ fn curved_p2_converges_at_the_orders_of_theory_and_straight_p2_does_not() {
     assert!((h1 - 2.0).abs() < 0.3, "H1 order {h1}");
     let [e, _, _] = last_orders(Degree::P2, 1);
     eprintln!("straight P2 energy order {e:.2}");
-    assert!(e < 3.0, "straight P2 energy order {e}: the chords should cap it near 2");
+    assert!(
+        e < 3.0,
+        "straight P2 energy order {e}: the chords should cap it near 2"
+    );
 }
