@@ -66,6 +66,12 @@ fn coarse_tether_pair_writes_every_output_and_they_hold_what_they_claim() {
         assert!(summary.get(key).is_some(), "summary lacks {key}");
     }
     assert_eq!(summary["tether"], true);
+    // A mesh scale edits the preset: the ladder's error estimate does not apply to it.
+    assert!(
+        summary["error_estimate"].is_null(),
+        "{}",
+        summary["error_estimate"]
+    );
     assert!(summary["grad_inf_norm"].as_f64().unwrap() < 1e-5);
     assert_eq!(summary["termination"], "gradient tolerance");
     // The HDF5 file holds the mesh the summary counts and a displacement per node.

@@ -173,6 +173,8 @@ struct Summary<'a> {
     tether: bool,
     tethers: &'a [[usize; 2]],
     tether_width: Option<f64>,
+    /// The preset's measured discretisation error; null for an edited scenario.
+    error_estimate: Option<scenarios::ErrorEstimate>,
     cells: usize,
     dofs: usize,
     degree: &'a str,
@@ -595,6 +597,7 @@ fn write_outputs(dir: &RunDir, s: &Scenario, a: &RunArgs, sol: &Solution) -> any
         tether: analysis.tether,
         tethers: &analysis.tethers,
         tether_width: analysis.tether_width,
+        error_estimate: scenarios::error_estimate(s),
         cells: analysis.cells,
         dofs: analysis.dofs,
         degree,
@@ -647,6 +650,14 @@ fn write_outputs(dir: &RunDir, s: &Scenario, a: &RunArgs, sol: &Solution) -> any
             analysis.max_density_ratio,
             dir.target.display()
         );
+        if let Some(e) = summary.error_estimate {
+            eprintln!(
+                "estimated discretisation error (summary.json error_estimate): energy {:.1e} relative, densified area {:.1} %, tether width {:.2}",
+                e.energy_relative,
+                100.0 * e.densified_area_relative,
+                e.tether_width
+            );
+        }
     }
     Ok(())
 }

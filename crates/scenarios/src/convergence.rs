@@ -22,7 +22,7 @@ use serde::Serialize;
 use crate::analysis::{Analysis, analyse};
 use crate::error::ScenarioError;
 use crate::scenario::{MethodName, Scenario};
-use crate::solve::{Event, mesh, solve_on_mesh, space};
+use crate::solve::{Event, StartState, mesh, solve_on_mesh, space};
 
 /// How close two consecutive observed orders must be for the Richardson estimate to be used.
 pub const STABLE_ORDER: f64 = 0.3;
@@ -252,18 +252,11 @@ pub fn run_ladder(
                 let fs = space(&s, &current);
                 let u = fem::transfer::prolong(coarse, &cs, &current, &fs, &displacements[l - 1])
                     .map_err(ScenarioError::Discretisation)?;
-                let f = crate::solve::functional(
-                    &one_step,
-                    &current,
-                    &fs,
-                    crate::solve::load_at(&one_step, 1.0),
-                )?;
-                let mut x = f.dofs().restrict(&u);
-                if f.dim() > x.len() {
-                    // Free centres: start from the coarse level's.
-                    x.extend(centres[l - 1].iter().flatten());
-                }
-                (&one_step, Some(x))
+                let state = StartState {
+                    u,
+                    centres: centres[l - 1].clone(),
+                };
+                (&one_step, Some(state))
             }
             _ => (&s, None),
         };

@@ -31,13 +31,15 @@ pub use error::ScenarioError;
 pub use fem::{Parallelism, ParticleModel};
 pub use objective::FeObjective;
 pub use preflight::{RunEstimate, estimate};
-pub use presets::{PRESETS, preset, reference_pair, tether_pair};
+pub use presets::{
+    ErrorEstimate, PRESETS, error_estimate, preset, reference_pair, tether_pair, tether_pair_p1,
+};
 pub use scenario::{
     Discretisation, Loading, Material, MethodName, OuterBoundary, Particles, PreconditionerName,
     Scenario, Solver,
 };
 pub use solve::{
-    Event, HistoryRow, InitialGuess, LoadSteps, Solution, StepRecord, first_step, functional,
-    initial_guess, load_at, load_factors, load_steps, load_steps_from, mesh, outer_dofs,
-    particle_set, preconditioner, solve, solve_on_mesh, solve_with, space,
+    Event, HistoryRow, InitialGuess, LoadSteps, Solution, StartState, StepRecord, first_step,
+    functional, initial_guess, load_at, load_factors, load_steps, load_steps_from, mesh,
+    outer_dofs, particle_set, preconditioner, solve, solve_on_mesh, solve_with, space,
 };

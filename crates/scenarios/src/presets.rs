@@ -9,10 +9,14 @@ use crate::scenario::{
 };
 
 /// (name, one-line description) of every preset.
-pub const PRESETS: [(&str, &str); 5] = [
+pub const PRESETS: [(&str, &str); 6] = [
     (
         "tether-pair",
-        "Fig. 3a,b: two active particles (75.8 and 72.6 µm, 227.7 µm apart) contract to 52 and 49.6 µm; bistable, k = 10, free centres",
+        "Fig. 3a,b: two active particles (75.8 and 72.6 µm, 227.7 µm apart) contract to 52 and 49.6 µm; bistable, k = 10, free centres; P2 on curved cells, ε = 0.01 R",
+    ),
+    (
+        "tether-pair-p1",
+        "the tether pair with P1 and ε = 0: bands one cell wide whose number moves with the mesh (Fig. 1f)",
     ),
     (
         "reference-pair",
@@ -40,10 +44,11 @@ fn scale(radii_um: &[f64]) -> f64 {
 pub fn preset(name: &str) -> Result<Scenario, ScenarioError> {
     match name {
         "tether-pair" => Ok(tether_pair()),
+        "tether-pair-p1" => Ok(tether_pair_p1()),
         "reference-pair" => Ok(reference_pair()),
         "smooth-pair" => Ok(smooth_pair()),
-        "single-particle" => Ok(single_particle(PRESETS[3], 50.1, 25.3)),
-        "expanding-particle" => Ok(single_particle(PRESETS[4], 21.7, 38.1)),
+        "single-particle" => Ok(single_particle(PRESETS[4], 50.1, 25.3)),
+        "expanding-particle" => Ok(single_particle(PRESETS[5], 21.7, 38.1)),
         other => Err(ScenarioError::UnknownPreset(other.to_string())),
     }
 }
@@ -83,12 +88,27 @@ fn active_particles(
 }
 
 /// Table S2, Fig. 3a,b: radii 75.8 and 72.6 µm, centre distance 227.7 µm, contracted radii 52
-/// and 49.6 µm, scaled so that the mean radius is 2.
+/// and 49.6 µm, scaled so that the mean radius is 2; the paper's discretisation, P2 on cells
+/// curved along the circles, with the higher-gradient term at ε = 0.01 R = 0.02 (R = 2, the mean
+/// radius), which makes the result a limit under refinement (docs/convergence/README.md: its
+/// energy is within 2·10⁻⁴ of the finest of four levels at this mesh).
 pub fn tether_pair() -> Scenario {
+    let mut s = tether_pair_p1();
+    s.name = PRESETS[0].0.into();
+    s.description = PRESETS[0].1.into();
+    s.discretisation.degree = fem::Degree::P2;
+    s.epsilon = 0.02;
+    s
+}
+
+/// [`tether_pair`] with P1 and ε = 0, the discretisation of the project's first presets: fast,
+/// and the bands are one cell wide, so their number and the energy move with the mesh
+/// (Fig. 1f).
+pub fn tether_pair_p1() -> Scenario {
     let s = scale(&[75.8, 72.6]);
     let (r1, r2, d) = (75.8 * s, 72.6 * s, 227.7 * s);
     active_particles(
-        PRESETS[0],
+        PRESETS[1],
         Geometry::disk_with_pair(15.0, 0.5 * d, [r1, r2]),
         MeshSizing {
             h: 1.0,
@@ -114,7 +134,7 @@ pub fn tether_pair() -> Scenario {
 /// The authors' `example.py` (outer radius 15 fixed, particles of radius 2 at (±4, 0), u0 = 1).
 pub fn reference_pair() -> Scenario {
     active_particles(
-        PRESETS[1],
+        PRESETS[2],
         Geometry::disk_with_pair(15.0, 4.0, [2.0, 2.0]),
         // h = 0.3175 gives 24 276 triangles, the count of the authors' mshr mesh at resolution 80 (24 377).
         MeshSizing::uniform(0.3175),
@@ -133,8 +153,8 @@ pub fn reference_pair() -> Scenario {
 /// discretisation error (3·10⁻⁷ relative at level 2 of P2), at a fifth of the evaluations.
 pub fn smooth_pair() -> Scenario {
     let mut s = reference_pair();
-    s.name = PRESETS[2].0.into();
-    s.description = PRESETS[2].1.into();
+    s.name = PRESETS[3].0.into();
+    s.description = PRESETS[3].1.into();
     s.mesh = MeshSizing {
         h: 1.2,
         local: vec![LocalSize::NearHoles {
@@ -173,4 +193,39 @@ fn single_particle(preset: (&str, &str), from_um: f64, to_um: f64) -> Scenario {
         vec![(from_um - to_um) * s],
         4,
     )
+}
+
+/// The discretisation error of a preset, as a refinement ladder measured it at exactly the
+/// preset's own discretisation (docs/convergence/README.md).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct ErrorEstimate {
+    /// Relative error of the total energy.
+    pub energy_relative: f64,
+    /// Relative error of the densified area.
+    pub densified_area_relative: f64,
+    /// Absolute error of the tether width (reference lengths).
+    pub tether_width: f64,
+    /// How the numbers were obtained.
+    pub basis: &'static str,
+}
+
+/// The measured error of `s` when it is a preset unchanged (any edit, a mesh scale included,
+/// voids the measurement: `None`).
+pub fn error_estimate(s: &Scenario) -> Option<ErrorEstimate> {
+    if preset(&s.name).ok().as_ref() != Some(s) {
+        return None;
+    }
+    match s.name.as_str() {
+        // The cold ladder in docs/convergence/tether-pair-p2-eps0.02 (four levels from twice the
+        // preset's sizes; level 1 has the preset's sizes): level 1 against level 3, plus the
+        // last difference (level 2 to 3) for the finest level's own error. The tether width
+        // was the same at all four levels; its error is one cell of the preset's mesh.
+        "tether-pair" => Some(ErrorEstimate {
+            energy_relative: 2.3e-4,
+            densified_area_relative: 0.019,
+            tether_width: 0.06,
+            basis: "refinement ladder (docs/convergence/README.md): error against the finest of four levels plus the last difference between levels",
+        }),
+        _ => None,
+    }
 }

@@ -595,19 +595,26 @@ pub fn solve_with(
     solve_from(s, mesh, from, start, parallelism, progress, checkpointing)
 }
 
+/// A state to start from on another mesh: the full displacement (two entries per node of the
+/// scenario's space on that mesh) and the centres.
+pub struct StartState {
+    pub u: Vec<f64>,
+    pub centres: Vec<[f64; 2]>,
+}
+
 /// [`solve`] on a given mesh of the scenario's geometry (a refined one, say), from the initial
-/// guess, or from the unknowns `x` when given (the initial guess is then skipped: `x` must
-/// be admissible for the first load step).
+/// guess, or from `start` when given (the initial guess is then skipped: the state must be
+/// admissible for the first load step; prescribed dofs take the functional's values).
 pub fn solve_on_mesh(
     s: &Scenario,
     mesh: Mesh,
-    x: Option<Vec<f64>>,
+    start: Option<StartState>,
     parallelism: Parallelism,
     progress: &mut dyn FnMut(Event),
 ) -> Result<Solution, ScenarioError> {
     s.validate()?;
-    let from = match x {
-        Some(x) => Start::From(x),
+    let from = match start {
+        Some(state) => Start::From(state),
         None => Start::Fresh,
     };
     solve_from(s, mesh, from, Instant::now(), parallelism, progress, None)
@@ -619,8 +626,8 @@ enum Start {
     Fresh,
     /// From a checkpoint of the same scenario.
     Resume(Checkpoint),
-    /// From given unknowns at step 1.
-    From(Vec<f64>),
+    /// From a given state at step 1.
+    From(StartState),
 }
 
 fn solve_from(
@@ -661,10 +668,21 @@ fn solve_from(
     interrupted(&checkpointing, first)?;
     let from = match from {
         Start::Resume(c) => c,
-        Start::From(x) => {
+        Start::From(state) => {
+            if state.u.len() != space.n_dofs() {
+                return Err(ScenarioError::Invalid(format!(
+                    "the starting displacement has {} entries, the space {}",
+                    state.u.len(),
+                    space.n_dofs()
+                )));
+            }
+            let mut x = functional.dofs().restrict(&state.u);
+            if functional.dim() > x.len() {
+                x.extend(state.centres.iter().flatten());
+            }
             if x.len() != functional.dim() {
                 return Err(ScenarioError::Invalid(format!(
-                    "the starting state has {} unknowns, the functional {}",
+                    "the starting state gives {} unknowns, the functional has {}",
                     x.len(),
                     functional.dim()
                 )));

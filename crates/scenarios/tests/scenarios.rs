@@ -1,12 +1,14 @@
 //! Scenarios as data, their validation, and the physics the paper reports for a pair.
 
 use fem::Parallelism;
-use scenarios::{Scenario, ScenarioError, analyse, preset, solve, tether_pair};
+use scenarios::{Scenario, ScenarioError, analyse, preset, solve, tether_pair, tether_pair_p1};
 
-/// The tether pair on a mesh 2.5 times coarser, in two load steps: seconds, same physics.
+/// The P1, ε = 0 tether pair on a mesh twice as coarse, in two load steps: seconds, and the
+/// physics of Fig. 3a,b with bands one cell wide. (At 2.5 times coarser, 3 680 cells, the
+/// strands are one cell wide, below the tether's minimum width.)
 fn coarse_pair() -> Scenario {
-    let mut s = tether_pair();
-    s.mesh.scale(2.5);
+    let mut s = tether_pair_p1();
+    s.mesh.scale(2.0);
     s.loading.steps = 2;
     s
 }
@@ -29,6 +31,30 @@ fn tether_forms_between_two_contracting_particles() {
     let change = a.centre_distance_change.unwrap();
     assert!(change < -0.05 && change > -0.2 * 6.14, "{change}");
     assert!(a.centre_displacements[0][0] > 0.0 && a.centre_displacements[1][0] < 0.0);
+}
+
+/// The default tether pair (P2 on curved cells, ε = 0.01 R) on a mesh twice as coarse: the
+/// tether is two strands beside the centre line about 0.48 wide, and the regularised bands are
+/// few (the P1, ε = 0 pair has five or more per particle on a coarser mesh still).
+#[test]
+fn the_regularised_tether_pair_forms_a_tether_of_two_strands() {
+    let mut s = tether_pair();
+    s.mesh.scale(2.0);
+    let sol = solve(&s, Parallelism::Rayon, &mut |_| {}).unwrap();
+    assert!(sol.steps.iter().all(|s| s.converged), "{:?}", sol.steps);
+    assert!(sol.functional.curved_cells() > 0);
+    let a = analyse(&sol);
+    assert!(a.tether && a.energy.higher_gradient > 0.0, "{a:?}");
+    let w = a.tether_width.unwrap();
+    assert!((0.35..0.65).contains(&w), "tether width {w}");
+    assert!(
+        a.radial_bands.iter().all(|&b| b <= 4),
+        "{:?}",
+        a.radial_bands
+    );
+    // The ladder's estimate belongs to the preset as it is, not to this coarser mesh.
+    assert!(scenarios::error_estimate(&tether_pair()).is_some());
+    assert!(scenarios::error_estimate(&s).is_none());
 }
 
 #[test]
@@ -64,7 +90,10 @@ fn every_validation_error_names_its_field() {
         ("particles.k", Box::new(|s| s.particles.k = -1.0)),
         (
             "epsilon > 0 needs discretisation.degree",
-            Box::new(|s| s.epsilon = 0.1),
+            Box::new(|s| {
+                s.discretisation.degree = fem::Degree::P1;
+                s.epsilon = 0.1
+            }),
         ),
         ("epsilon = -0.1", Box::new(|s| s.epsilon = -0.1)),
         ("dg_alpha", Box::new(|s| s.dg_alpha = 0.0)),
