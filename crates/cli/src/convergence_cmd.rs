@@ -91,13 +91,7 @@ fn specs(s: &Scenario, a: &ConvergenceArgs) -> anyhow::Result<Vec<LadderSpec>> {
     let degrees: Vec<Degree> = if a.degrees.is_empty() {
         vec![s.discretisation.degree]
     } else {
-        a.degrees
-            .iter()
-            .map(|d| match d {
-                DegreeArg::P1 => Degree::P1,
-                DegreeArg::P2 => Degree::P2,
-            })
-            .collect()
+        a.degrees.iter().map(|d| d.degree()).collect()
     };
     if s.epsilon > 0.0 && degrees.contains(&Degree::P1) {
         return Err(input_error(
@@ -107,15 +101,7 @@ fn specs(s: &Scenario, a: &ConvergenceArgs) -> anyhow::Result<Vec<LadderSpec>> {
     let methods: Vec<MethodName> = if a.methods.is_empty() {
         vec![s.solver.method]
     } else {
-        a.methods
-            .iter()
-            .map(|m| match m {
-                MethodArg::PrCg => MethodName::PrCg,
-                MethodArg::HzCg => MethodName::HzCg,
-                MethodArg::Lbfgs => MethodName::Lbfgs,
-                MethodArg::TrustRegion => MethodName::TrustRegion,
-            })
-            .collect()
+        a.methods.iter().map(|m| m.method()).collect()
     };
     let starts = match a.start {
         StartArg::Cold => vec![LevelStart::Cold],

@@ -34,6 +34,26 @@ pub enum MethodArg {
     TrustRegion,
 }
 
+impl DegreeArg {
+    pub fn degree(self) -> fem::Degree {
+        match self {
+            DegreeArg::P1 => fem::Degree::P1,
+            DegreeArg::P2 => fem::Degree::P2,
+        }
+    }
+}
+
+impl MethodArg {
+    pub fn method(self) -> scenarios::MethodName {
+        match self {
+            MethodArg::PrCg => scenarios::MethodName::PrCg,
+            MethodArg::HzCg => scenarios::MethodName::HzCg,
+            MethodArg::Lbfgs => scenarios::MethodName::Lbfgs,
+            MethodArg::TrustRegion => scenarios::MethodName::TrustRegion,
+        }
+    }
+}
+
 /// Overrides of the common knobs of a scenario.
 #[derive(Debug, Args, Clone)]
 pub struct RunArgs {
@@ -91,10 +111,7 @@ pub fn apply_overrides(s: &mut Scenario, a: &RunArgs) -> anyhow::Result<()> {
         s.mesh.scale(f);
     }
     if let Some(d) = a.degree {
-        s.discretisation.degree = match d {
-            DegreeArg::P1 => fem::Degree::P1,
-            DegreeArg::P2 => fem::Degree::P2,
-        };
+        s.discretisation.degree = d.degree();
     }
     if let Some(e) = a.energy {
         s.material = scenarios::Material::of(e.preset());
@@ -112,12 +129,7 @@ pub fn apply_overrides(s: &mut Scenario, a: &RunArgs) -> anyhow::Result<()> {
         s.loading.steps = n;
     }
     if let Some(m) = a.method {
-        s.solver.method = match m {
-            MethodArg::PrCg => scenarios::MethodName::PrCg,
-            MethodArg::HzCg => scenarios::MethodName::HzCg,
-            MethodArg::Lbfgs => scenarios::MethodName::Lbfgs,
-            MethodArg::TrustRegion => scenarios::MethodName::TrustRegion,
-        };
+        s.solver.method = m.method();
     }
     if let Some(t) = a.tolerance {
         s.solver.gradient_tolerance = t;

@@ -2,11 +2,14 @@
 //! scenario, and the analysis of its solution (MODEL.md §6–7).
 //!
 //! A [`Scenario`] is plain data read from TOML and validated field by field; [`solve`] runs
-//! the named stages of `solve.rs` — [`mesh`], the space, [`functional`] (only the energy terms
+//! the named stages of `solve.rs` — [`mesh`], [`space`] (P2 curved along circles),
+//! [`functional`] (only the energy terms
 //! the scene needs: no centre unknowns when centres are fixed, no G_ε when ε = 0),
 //! [`initial_guess`], [`preconditioner`], [`load_steps`] (the load changed in place between
 //! steps) — and returns a [`Solution`]; [`analyse`] turns that into the numbers of MODEL.md §7.
-//! [`solve_with`] also saves [`Checkpoint`]s and continues from one.
+//! [`solve_with`] also saves [`Checkpoint`]s and continues from one. [`convergence`] runs a
+//! scenario on a ladder of nested refinements and measures its discretisation error;
+//! [`error_estimate`] gives what such a ladder measured for a preset as it is.
 
 mod analysis;
 mod checkpoint;
