@@ -90,14 +90,17 @@ fn active_particles(
 /// Table S2, Fig. 3a,b: radii 75.8 and 72.6 µm, centre distance 227.7 µm, contracted radii 52
 /// and 49.6 µm, scaled so that the mean radius is 2; the paper's discretisation, P2 on cells
 /// curved along the circles, with the higher-gradient term at ε = 0.01 R = 0.02 (R = 2, the mean
-/// radius), which makes the result a limit under refinement (docs/convergence/README.md: its
-/// energy is within 2·10⁻⁴ of the finest of four levels at this mesh).
+/// radius), which makes the result a limit under refinement (docs/convergence/README.md), and a
+/// gradient tolerance of 10⁻⁶: at the authors' 10⁻⁵ the last load step stops on a slow stretch
+/// of the descent, 5.6·10⁻³ (relative) above the state that 10⁻⁶ and 10⁻⁷ both reach (their
+/// energies agree to 3·10⁻⁹), with less than half its densified area.
 pub fn tether_pair() -> Scenario {
     let mut s = tether_pair_p1();
     s.name = PRESETS[0].0.into();
     s.description = PRESETS[0].1.into();
     s.discretisation.degree = fem::Degree::P2;
     s.epsilon = 0.02;
+    s.solver.gradient_tolerance = 1e-6;
     s
 }
 
