@@ -154,12 +154,23 @@ pub fn run(a: &ConvergenceArgs) -> anyhow::Result<()> {
     // One clock for the ladder's lines and the solves' own.
     let mut solve_progress = crate::run_cmd::progress_printer(a.run.quiet);
     let mut ladders = Vec::new();
+    let partial = out.join(PARTIAL_CSV);
+    let mut finished: Vec<Level> = Vec::new();
     for spec in &specs {
         let label = label(spec.degree, spec.method, spec.start);
         let quiet = a.run.quiet;
         let ladder = pool
             .install(|| {
                 run_ladder(&s, spec, Parallelism::Rayon, &mut |e| {
+                    if let LadderEvent::LevelFinished(l) = &e {
+                        // Levels finished so far survive an interrupted ladder; the errors
+                        // come only with the finest level.
+                        finished.push((*l).clone());
+                        let _ = write_atomically(&partial, |tmp| {
+                            std::fs::write(tmp, partial_text(&finished))
+                                .map_err(anyhow::Error::from)
+                        });
+                    }
                     if quiet {
                         return;
                     }
@@ -200,6 +211,7 @@ pub fn run(a: &ConvergenceArgs) -> anyhow::Result<()> {
     write_atomically(&csv, |tmp| {
         std::fs::write(tmp, csv_text(&ladders)).map_err(anyhow::Error::from)
     })?;
+    let _ = std::fs::remove_file(&partial);
     let json = out.join("convergence.json");
     write_atomically(&json, |tmp| {
         let text = serde_json::to_string_pretty(&ladders)?;
@@ -231,6 +243,26 @@ pub fn label(degree: Degree, method: MethodName, start: LevelStart) -> String {
     )
 }
 
+/// The table of the levels finished so far, rewritten after each level and removed once
+/// `convergence.csv` is written.
+const PARTIAL_CSV: &str = "levels_so_far.csv";
+
+/// The leading columns of [`csv_text`] and each quantity's value, without errors.
+fn partial_text(levels: &[Level]) -> String {
+    let mut text = csv_header()[..15].join(",");
+    for q in QUANTITY_NAMES {
+        text += &format!(",{q}");
+    }
+    text += "\n";
+    for l in levels {
+        let mut r = row(l)[..15].to_vec();
+        r.extend(l.quantities.values().iter().map(|&v| fmt(v)));
+        text += &r.join(",");
+        text += "\n";
+    }
+    text
+}
+
 fn fmt(v: f64) -> String {
     format!("{v:.12e}")
 }
@@ -242,6 +274,17 @@ fn opt(v: Option<f64>) -> String {
 /// One row per level of every ladder; empty cells where a value does not exist (differences
 /// on the finest level, extrapolated errors where the extrapolation is not stable).
 fn csv_text(ladders: &[Ladder]) -> String {
+    let mut text = csv_header().join(",") + "\n";
+    for ladder in ladders {
+        for l in &ladder.levels {
+            text += &row(l).join(",");
+            text += "\n";
+        }
+    }
+    text
+}
+
+fn csv_header() -> Vec<String> {
     let mut header = vec![
         "level",
         "h",
@@ -272,14 +315,7 @@ fn csv_text(ladders: &[Ladder]) -> String {
         header.push(format!("{n}_error"));
         header.push(format!("{n}_difference"));
     }
-    let mut text = header.join(",") + "\n";
-    for ladder in ladders {
-        for l in &ladder.levels {
-            text += &row(l).join(",");
-            text += "\n";
-        }
-    }
-    text
+    header
 }
 
 fn row(l: &Level) -> Vec<String> {

@@ -664,7 +664,12 @@ fn write_outputs(dir: &RunDir, s: &Scenario, a: &RunArgs, sol: &Solution) -> any
         );
         if let Some(e) = summary.error_estimate {
             eprintln!(
-                "estimated discretisation error (summary.json error_estimate): energy {:.1e} relative, densified area {:.1} %, tether width {:.2}",
+                "{} (summary.json error_estimate): energy {:.1e} relative, densified area {:.1} %, tether width {:.2}",
+                if e.converged {
+                    "estimated discretisation error"
+                } else {
+                    "discretisation error at least (the refinement ladder had not converged)"
+                },
                 e.energy_relative,
                 100.0 * e.densified_area_relative,
                 e.tether_width

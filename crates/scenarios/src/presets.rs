@@ -90,10 +90,11 @@ fn active_particles(
 /// Table S2, Fig. 3a,b: radii 75.8 and 72.6 µm, centre distance 227.7 µm, contracted radii 52
 /// and 49.6 µm, scaled so that the mean radius is 2; the paper's discretisation, P2 on cells
 /// curved along the circles, with the higher-gradient term at ε = 0.01 R = 0.02 (R = 2, the mean
-/// radius), which makes the result a limit under refinement (docs/convergence/README.md), and a
-/// gradient tolerance of 10⁻⁶: at the authors' 10⁻⁵ the last load step stops on a slow stretch
-/// of the descent, 5.6·10⁻³ (relative) above the state that 10⁻⁶ and 10⁻⁷ both reach (their
-/// energies agree to 3·10⁻⁹), with less than half its densified area.
+/// radius), and a gradient tolerance of 10⁻⁶: at the authors' 10⁻⁵ the last load step stops on
+/// a slow stretch of the descent, 5.6·10⁻³ (relative) above the state that 10⁻⁶ and 10⁻⁷ both
+/// reach (their energies agree to 3·10⁻⁹), with less than half its densified area. Not yet a
+/// converged discretisation: on a refinement ladder the energy and densified area still move by
+/// 0.2–0.3 % and 12–24 % per level ([`error_estimate`]).
 pub fn tether_pair() -> Scenario {
     let mut s = tether_pair_p1();
     s.name = PRESETS[0].0.into();
@@ -208,6 +209,9 @@ pub struct ErrorEstimate {
     pub densified_area_relative: f64,
     /// Absolute error of the tether width (reference lengths).
     pub tether_width: f64,
+    /// Whether the ladder's differences were shrinking (the numbers estimate the error) or not
+    /// (they are the distance to the finest level: a lower bound).
+    pub converged: bool,
     /// How the numbers were obtained.
     pub basis: &'static str,
 }
@@ -219,15 +223,16 @@ pub fn error_estimate(s: &Scenario) -> Option<ErrorEstimate> {
         return None;
     }
     match s.name.as_str() {
-        // The cold ladder in docs/convergence/tether-pair-p2-eps0.02 (four levels from twice the
-        // preset's sizes; level 1 has the preset's sizes): level 1 against level 3, plus the
-        // last difference (level 2 to 3) for the finest level's own error. The tether width
-        // was the same at all four levels; its error is one cell of the preset's mesh.
+        // The cold ladder in docs/convergence/tether-pair (four levels from twice the preset's
+        // sizes, tolerance 1e-6; level 1 has the preset's sizes): level 1 against level 3
+        // (energy 0.81090 against 0.80688, densified area 4.04 against 5.64, tether width 0.485
+        // against 0.507). The differences between levels grew, so these are lower bounds.
         "tether-pair" => Some(ErrorEstimate {
-            energy_relative: 2.3e-4,
-            densified_area_relative: 0.019,
-            tether_width: 0.06,
-            basis: "refinement ladder (docs/convergence/README.md): error against the finest of four levels plus the last difference between levels",
+            energy_relative: 5.0e-3,
+            densified_area_relative: 0.28,
+            tether_width: 0.022,
+            converged: false,
+            basis: "refinement ladder (docs/convergence/README.md): distance of the preset's level to the finest of four levels; the ladder had not converged, so a lower bound",
         }),
         _ => None,
     }
