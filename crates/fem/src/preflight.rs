@@ -21,6 +21,11 @@ const LIMIT_SLACK: f64 = 1e-9;
 /// 0.28 measured on a disk of radius 15 with two holes at h = 0.3175 (24 192 cells).
 const CELL_AREA_PER_H2: f64 = 0.28;
 
+/// Triangle area per h² inside a region seeded with a lattice at its size: the equilateral
+/// lattice's √3/4. With the global 0.28 there the tether pair's estimate was 42 % high (30 919
+/// against 21 757 cells) once the seeded regions kept their size.
+const SEEDED_CELL_AREA_PER_H2: f64 = 0.433;
+
 /// Checks that every hole and every cut end keeps at least one local mesh size from the outer
 /// boundary, and every hole half of one from every other hole and cut (the mesher failed below
 /// about 0.8 h, 0.15–0.3 h and 0.1 h, measured on disks, rectangles, unequal radii and radial
@@ -137,7 +142,12 @@ fn estimate_cells(g: &Geometry, s: &MeshSizing) -> f64 {
             let p: Point = [lo[0] + (c as f64 + 0.5) * dx, lo[1] + (r as f64 + 0.5) * dy];
             if g.contains(p) {
                 let h = s.size_at(g, p);
-                cells += dx * dy / (CELL_AREA_PER_H2 * h * h);
+                let c = if h < s.h {
+                    SEEDED_CELL_AREA_PER_H2
+                } else {
+                    CELL_AREA_PER_H2
+                };
+                cells += dx * dy / (c * h * h);
             }
         }
     }
@@ -161,7 +171,20 @@ mod tests {
             h: 0.1,
             distance: 1.0,
         });
-        for sizing in [MeshSizing::uniform(0.6), MeshSizing::uniform(0.3), graded] {
+        // The tether pair's sizing: two seeded regions that overlap.
+        let mut overlapping = graded.clone();
+        overlapping.local.push(LocalSize::BetweenHoles {
+            a: 0,
+            b: 1,
+            h: 0.1,
+            half_width: 1.0,
+        });
+        for sizing in [
+            MeshSizing::uniform(0.6),
+            MeshSizing::uniform(0.3),
+            graded,
+            overlapping,
+        ] {
             let e = preflight(&pair(4.0), &sizing).unwrap().cells as f64;
             let m = mesh_geometry(&pair(4.0), &sizing).unwrap().triangles.len() as f64;
             assert!((e / m - 1.0).abs() < 0.3, "estimate {e}, mesh {m}");
