@@ -230,15 +230,18 @@ pub fn run_ladder(
     let h0 = s.mesh.h;
     let h0_finest = s.mesh.local.iter().map(|l| l.h()).fold(h0, f64::min);
     let area = s.geometry.area();
+    // Each level's mesh and space as its solve built them, kept for the transfers.
     let mut meshes: Vec<Mesh> = Vec::new();
+    let mut spaces: Vec<Space> = Vec::new();
     let mut displacements: Vec<Vec<f64>> = Vec::new();
     let mut centres: Vec<Vec<[f64; 2]>> = Vec::new();
     let mut levels: Vec<Level> = Vec::new();
-    let mut current = mesh(&s)?;
     for level in 0..spec.levels {
-        if level > 0 {
-            current = meshes[level - 1].refine_uniformly(Some(&s.geometry));
-        }
+        let current = if level == 0 {
+            mesh(&s)?
+        } else {
+            meshes[level - 1].refine_uniformly(Some(&s.geometry))
+        };
         progress(LadderEvent::LevelStarted {
             level,
             levels: spec.levels,
@@ -247,11 +250,15 @@ pub fn run_ladder(
         let started = Instant::now();
         let (scenario, start) = match (spec.start, level) {
             (LevelStart::Prolonged, l) if l > 0 => {
-                let coarse = &meshes[l - 1];
-                let cs = space(&s, coarse);
                 let fs = space(&s, &current);
-                let u = fem::transfer::prolong(coarse, &cs, &current, &fs, &displacements[l - 1])
-                    .map_err(ScenarioError::Discretisation)?;
+                let u = fem::transfer::prolong(
+                    &meshes[l - 1],
+                    &spaces[l - 1],
+                    &current,
+                    &fs,
+                    &displacements[l - 1],
+                )
+                .map_err(ScenarioError::Discretisation)?;
                 let state = StartState {
                     u,
                     centres: centres[l - 1].clone(),
@@ -260,7 +267,8 @@ pub fn run_ladder(
             }
             _ => (&s, None),
         };
-        let sol = solve_on_mesh(scenario, current.clone(), start, parallelism, &mut |e| {
+        let cells = current.triangles.len();
+        let sol = solve_on_mesh(scenario, current, start, parallelism, &mut |e| {
             progress(LadderEvent::Solve(e))
         })?;
         let wall_time_s = started.elapsed().as_secs_f64();
@@ -270,7 +278,7 @@ pub fn run_ladder(
             level,
             h: h0 * scale,
             h_finest: h0_finest * scale,
-            cells: current.triangles.len(),
+            cells,
             curved_cells: sol.functional.curved_cells(),
             dofs: sol.functional.dim(),
             degree: spec.degree,
@@ -295,12 +303,13 @@ pub fn run_ladder(
             h1_to_next: None,
             error_to_extrapolation: [None; QUANTITIES],
         });
-        centres.push(sol.centres.clone());
+        centres.push(sol.centres);
         displacements.push(sol.u);
-        meshes.push(current.clone());
+        meshes.push(sol.mesh);
+        spaces.push(sol.space);
         progress(LadderEvent::LevelFinished(levels.last().unwrap()));
     }
-    fill_errors(&s, &meshes, &displacements, &mut levels)?;
+    fill_errors(&s, &spaces, &displacements, &mut levels)?;
     let orders = observed_orders(&levels);
     let extrapolations = extrapolate(&mut levels);
     Ok(Ladder {
@@ -316,13 +325,12 @@ pub fn run_ladder(
 /// Errors against the finest level and differences to the next, in place.
 fn fill_errors(
     s: &Scenario,
-    meshes: &[Mesh],
+    spaces: &[Space],
     displacements: &[Vec<f64>],
     levels: &mut [Level],
 ) -> Result<(), ScenarioError> {
     let n = levels.len();
     let finest = levels[n - 1].quantities.values();
-    let spaces: Vec<Space> = meshes.iter().map(|m| space(s, m)).collect();
     let q = 2 * s.discretisation.degree.nodes_per_edge();
     let distance = |coarse: usize, fine: usize| {
         fem::transfer::distance(
