@@ -3,7 +3,8 @@
 //! Owns geometry ([`Geometry`]), meshing ([`mesh_geometry`]), meshes and their refinement
 //! ([`Mesh`]), P1/P2 spaces ([`Space`]), the dof layer ([`DofMap`]), particles and their load
 //! ([`ParticleSet`], [`Load`]), quadrature, the energy functional with one module per term
-//! ([`EnergyFunctional`]), transfer between refinement levels ([`transfer`]) and XDMF/HDF5
+//! ([`EnergyFunctional`]), transfer between refinement levels ([`transfer`]), error indicators and
+//! markings for adaptive refinement ([`estimate`]) and XDMF/HDF5
 //! output ([`io`]). Pointwise densities come from the
 //! `energy` crate; nothing here knows a scenario.
 
@@ -13,6 +14,7 @@
 mod assembly;
 mod dofs;
 mod error;
+pub mod estimate;
 mod geometry;
 pub mod gmsh;
 pub mod io;

@@ -206,7 +206,7 @@ impl Mesh {
     /// disk or hole are moved onto the circle when `geometry` is given.
     pub fn refine_uniformly(&self, geometry: Option<&Geometry>) -> Mesh {
         let all = vec![true; self.triangles.len()];
-        self.refine_marked(&all, geometry, true)
+        self.refine_marked(&all, geometry, true).0
     }
 
     /// Refines the marked triangles by longest-edge bisection with conformity closure: every
@@ -214,10 +214,25 @@ impl Mesh {
     /// closure repeats until no triangle has a split edge other than (also) its longest. Angles
     /// stay bounded below by half the smallest angle of the input.
     pub fn refine(&self, marked: &[bool], geometry: Option<&Geometry>) -> Mesh {
+        self.refine_marked(marked, geometry, false).0
+    }
+
+    /// [`Mesh::refine`], and for each cell of the refined mesh the cell of `self` it lies in
+    /// (what [`crate::transfer::prolong_to_children`] needs to move a solution onto it).
+    pub fn refine_with_parents(
+        &self,
+        marked: &[bool],
+        geometry: Option<&Geometry>,
+    ) -> (Mesh, Vec<usize>) {
         self.refine_marked(marked, geometry, false)
     }
 
-    fn refine_marked(&self, marked: &[bool], geometry: Option<&Geometry>, all_edges: bool) -> Mesh {
+    fn refine_marked(
+        &self,
+        marked: &[bool],
+        geometry: Option<&Geometry>,
+        all_edges: bool,
+    ) -> (Mesh, Vec<usize>) {
         let edges = self.edges();
         let longest: Vec<usize> = (0..self.triangles.len())
             .map(|t| {
@@ -287,7 +302,9 @@ impl Mesh {
             }
         }
         let mut triangles = Vec::with_capacity(self.triangles.len() * 2);
+        let mut parents = Vec::with_capacity(self.triangles.len() * 2);
         for (t, tri) in self.triangles.iter().enumerate() {
+            let before = triangles.len();
             let es = edges.of_triangle[t];
             let l = longest[t];
             // Rotate so that local edge 0 is the longest: vertices (a, b, c), edge a–b longest.
@@ -295,6 +312,7 @@ impl Mesh {
             let (e_ab, e_bc, e_ca) = (es[l], es[(l + 1) % 3], es[(l + 2) % 3]);
             if !split[e_ab] {
                 triangles.push(*tri);
+                parents.push(t);
                 continue;
             }
             let m = midpoint[e_ab];
@@ -320,13 +338,15 @@ impl Mesh {
                     triangles.push(half);
                 }
             }
+            parents.resize(parents.len() + triangles.len() - before, t);
         }
         let boundary = rebuild_boundary(&triangles, &self.boundary, &edges, &midpoint);
-        Mesh {
+        let mesh = Mesh {
             vertices,
             triangles,
             boundary,
-        }
+        };
+        (mesh, parents)
     }
 }
 

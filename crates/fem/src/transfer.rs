@@ -1,6 +1,7 @@
 //! Functions between the levels of a nested ladder ([`Mesh::refine_uniformly`]): prolongation
 //! of a coarse displacement onto the refined mesh, and the L2 and H1 distances between
-//! displacements of two levels.
+//! displacements of two levels; and prolongation onto a marked (adaptive) refinement
+//! ([`Mesh::refine_with_parents`]) through its parent map.
 //!
 //! Uniform refinement keeps the coarse vertices first, appends one vertex per coarse edge (in
 //! the coarse [`Mesh::edges`] order) and writes the four children of coarse cell t as fine
@@ -102,6 +103,65 @@ pub fn prolong(
             }
             out[2 * node] = value[0];
             out[2 * node + 1] = value[1];
+        }
+    }
+    Ok(out)
+}
+
+/// The coarse displacement `u` as a displacement on `fine_space`, where the fine mesh came from
+/// [`Mesh::refine_with_parents`] (marked refinement) and `parents[t]` is the coarse cell that
+/// fine cell t lies in: the coarse function's value at every fine node, located in the parent
+/// by inverting its map. Nodes shared by several fine cells are written once per cell with the
+/// same value (up to the parents' agreement on their common edge, exact for a conforming space).
+pub fn prolong_to_children(
+    coarse_space: &Space,
+    fine_space: &Space,
+    parents: &[usize],
+    u: &[f64],
+) -> Result<Vec<f64>, FemError> {
+    if parents.len() != fine_space.cell_nodes.len() {
+        return Err(FemError::Meshing(format!(
+            "{} parents for {} fine cells",
+            parents.len(),
+            fine_space.cell_nodes.len()
+        )));
+    }
+    if u.len() != coarse_space.n_dofs() {
+        return Err(FemError::Meshing(format!(
+            "the coarse displacement has {} entries, its space {}",
+            u.len(),
+            coarse_space.n_dofs()
+        )));
+    }
+    if let Some(&p) = parents
+        .iter()
+        .find(|&&p| p >= coarse_space.cell_nodes.len())
+    {
+        return Err(FemError::Meshing(format!(
+            "parent cell {p} is not a cell of the coarse mesh ({} cells)",
+            coarse_space.cell_nodes.len()
+        )));
+    }
+    let degree = coarse_space.degree;
+    let n_coarse = degree.nodes_per_cell();
+    let mut out = vec![0.0; fine_space.n_dofs()];
+    let mut done = vec![false; fine_space.n_nodes()];
+    for (tf, &parent) in parents.iter().enumerate() {
+        for &node in &fine_space.cell_nodes[tf][..fine_space.degree.nodes_per_cell()] {
+            if done[node] {
+                continue;
+            }
+            done[node] = true;
+            let p = coarse_space.reference_point(parent, fine_space.nodes[node], [1.0 / 3.0; 2]);
+            let shape = degree.shape(p);
+            let (mut vx, mut vy) = (0.0, 0.0);
+            for (b, &s) in shape.iter().enumerate().take(n_coarse) {
+                let c = coarse_space.cell_nodes[parent][b];
+                vx += s * u[2 * c];
+                vy += s * u[2 * c + 1];
+            }
+            out[2 * node] = vx;
+            out[2 * node + 1] = vy;
         }
     }
     Ok(out)
@@ -272,6 +332,47 @@ mod tests {
             rates[1..].iter().all(|r| (r - 2.0).abs() < 0.15),
             "{h1s:?} {rates:?}"
         );
+    }
+
+    /// Marked refinement: the coarse polynomial is reproduced at every fine node, on straight
+    /// P1 and P2 and (for a field the coarse curved space interpolates exactly, a linear one)
+    /// on curved P2.
+    #[test]
+    fn prolongation_to_marked_children_reproduces_the_coarse_polynomials() {
+        let g = Geometry::disk_with_pair(4.0, 1.2, [0.5, 0.6]);
+        let coarse = mesh_geometry(&g, &MeshSizing::uniform(0.9)).unwrap();
+        let marked: Vec<bool> = (0..coarse.triangles.len()).map(|t| t % 3 == 0).collect();
+        let (fine, parents) = coarse.refine_with_parents(&marked, Some(&g));
+        assert!(fine.triangles.len() > coarse.triangles.len());
+        let linear = |p: [f64; 2]| [0.4 * p[0] - 0.1 * p[1] + 0.2, 0.3 * p[1]];
+        let cases: [(Degree, bool, &dyn Fn([f64; 2]) -> [f64; 2]); 3] = [
+            (Degree::P1, false, &linear),
+            (Degree::P2, false, &field),
+            (Degree::P2, true, &linear),
+        ];
+        for (degree, curved, f) in cases {
+            let space = |m: &Mesh| {
+                if curved {
+                    Space::curved(m, degree, &g)
+                } else {
+                    Space::new(m, degree)
+                }
+            };
+            let (cs, fs) = (space(&coarse), space(&fine));
+            let u: Vec<f64> = cs.nodes.iter().flat_map(|&p| f(p)).collect();
+            let v = prolong_to_children(&cs, &fs, &parents, &u).unwrap();
+            for (n, &p) in fs.nodes.iter().enumerate() {
+                let e = f(p);
+                assert!(
+                    (v[2 * n] - e[0]).abs() < 1e-12 && (v[2 * n + 1] - e[1]).abs() < 1e-12,
+                    "{degree:?} curved {curved} node {n} at {p:?}"
+                );
+            }
+        }
+        let cs = Space::new(&coarse, Degree::P1);
+        let fs = Space::new(&fine, Degree::P1);
+        let u = vec![0.0; cs.n_dofs()];
+        assert!(prolong_to_children(&cs, &fs, &parents[1..], &u).is_err());
     }
 
     #[test]
