@@ -255,3 +255,67 @@ fn a_convergence_ladder_writes_its_table_and_plots() {
         assert_eq!(&bytes[1..4], b"PNG", "{png}");
     }
 }
+
+#[test]
+fn an_adaptive_run_writes_its_cycles_against_the_uniform_ladder() {
+    let dir = scratch("adaptive");
+    let d = dir.to_str().unwrap();
+    let out = cli(&[
+        "convergence",
+        "smooth-pair",
+        "--levels",
+        "3",
+        "--mesh-scale",
+        "3",
+        "--degrees",
+        "p2",
+        "--adaptive",
+        "4",
+        "--out",
+        d,
+    ]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{stderr}");
+    assert!(
+        stderr.contains("adaptive (gradient_jump) cycle 3 done"),
+        "{stderr}"
+    );
+    assert!(
+        stdout.contains("p2 pr-cg adaptive (gradient_jump): 4 cycles"),
+        "{stdout}"
+    );
+    let csv = std::fs::read_to_string(dir.join("adaptive.csv")).unwrap();
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), 4);
+    assert!(rows.iter().all(|r| r.len() == header.len()));
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let num = |r: &Vec<&str>, name: &str| r[col(name)].parse::<f64>().unwrap();
+    // The reference is the uniform ladder's finest energy (three levels: no stable Richardson
+    // value); the adaptive meshes stay below its cells, grow every cycle, and their energy
+    // error shrinks every cycle.
+    let uniform = std::fs::read_to_string(dir.join("convergence.csv")).unwrap();
+    let finest: Vec<&str> = uniform.lines().last().unwrap().split(',').collect();
+    let uh: Vec<&str> = uniform.lines().next().unwrap().split(',').collect();
+    let ucol = |name: &str| uh.iter().position(|h| *h == name).unwrap();
+    let finest_energy: f64 = finest[ucol("energy")].parse().unwrap();
+    let finest_cells: f64 = finest[ucol("cells")].parse().unwrap();
+    for w in rows.windows(2) {
+        assert!(num(&w[1], "cells") > num(&w[0], "cells"));
+        assert!(num(&w[1], "cells") <= finest_cells);
+        assert!(num(&w[1], "energy_error") < num(&w[0], "energy_error"));
+    }
+    for r in &rows {
+        assert_eq!(num(r, "energy_reference"), finest_energy);
+        let e = (num(r, "energy") - finest_energy).abs();
+        // The CSV keeps 13 significant digits of each value.
+        assert!((num(r, "energy_error") - e).abs() <= 1e-13);
+    }
+    let bytes = std::fs::read(dir.join("adaptive.png")).unwrap();
+    assert_eq!(&bytes[1..4], b"PNG");
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("adaptive.json")).unwrap()).unwrap();
+    assert_eq!(json[0]["reference_basis"][0], "finest uniform level");
+}

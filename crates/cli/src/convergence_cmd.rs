@@ -1,5 +1,7 @@
 //! `convergence`: a scenario on a ladder of nested uniform refinements, per degree, method and
-//! start; writes `convergence.csv`, `convergence.json` and the error plots.
+//! start; writes `convergence.csv`, `convergence.json` and the error plots. With `--adaptive N`
+//! also N cycles of adaptive refinement per degree and method, measured against the uniform
+//! ladder's best value (`adaptive.csv`, `adaptive.png`).
 
 use std::io::Write;
 use std::path::PathBuf;
@@ -7,8 +9,9 @@ use std::time::Instant;
 
 use clap::{Args, ValueEnum};
 use fem::{Degree, Parallelism};
+use scenarios::adaptive::{AdaptiveRun, AdaptiveSpec, Marker, run_adaptive};
 use scenarios::convergence::{
-    Ladder, LadderEvent, LadderSpec, Level, LevelStart, QUANTITY_NAMES, run_ladder,
+    Ladder, LadderEvent, LadderSpec, Level, LevelStart, QUANTITIES, QUANTITY_NAMES, run_ladder,
 };
 use scenarios::{MethodName, Scenario};
 
@@ -25,6 +28,17 @@ pub enum StartArg {
     /// Both, as separate ladders.
     Both,
 }
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum MarkerArg {
+    /// Dörfler marking on the jumps of the displacement gradient across edges.
+    GradientJump,
+    /// Cells at a phase interface (J across the densified threshold) and one ring around them.
+    PhaseInterface,
+}
+
+/// The most adaptive cycles one run may ask for.
+pub const MAX_ADAPTIVE_CYCLES: usize = 30;
 
 #[derive(Debug, Args)]
 pub struct ConvergenceArgs {
@@ -43,18 +57,29 @@ pub struct ConvergenceArgs {
     /// Where each level starts.
     #[arg(long, value_enum, default_value = "cold")]
     pub start: StartArg,
+    /// Cycles of adaptive refinement to run after the uniform ladders, per degree and method,
+    /// up to the cells of the finest uniform level (0: none; at most 30).
+    #[arg(long, default_value_t = 0, allow_negative_numbers = true)]
+    pub adaptive: usize,
+    /// Which cells an adaptive cycle refines.
+    #[arg(long, value_enum, default_value = "gradient-jump")]
+    pub marker: MarkerArg,
+    /// Dörfler's bulk fraction for `--marker gradient-jump`: the marked cells carry this share
+    /// of the squared indicator, in (0, 1].
+    #[arg(long, default_value_t = 0.5, allow_negative_numbers = true)]
+    pub marking_fraction: f64,
     #[command(flatten)]
     pub run: RunArgs,
 }
 
-fn degree_name(d: Degree) -> &'static str {
+pub(crate) fn degree_name(d: Degree) -> &'static str {
     match d {
         Degree::P1 => "p1",
         Degree::P2 => "p2",
     }
 }
 
-fn method_name(m: MethodName) -> &'static str {
+pub(crate) fn method_name(m: MethodName) -> &'static str {
     match m {
         MethodName::PrCg => "pr-cg",
         MethodName::HzCg => "hz-cg",
@@ -81,6 +106,23 @@ fn specs(s: &Scenario, a: &ConvergenceArgs) -> anyhow::Result<Vec<LadderSpec>> {
             "",
         ),
     ];
+    if a.adaptive > MAX_ADAPTIVE_CYCLES {
+        return Err(input_error(format!(
+            "--adaptive = {} is out of range: allowed 0 to {MAX_ADAPTIVE_CYCLES}",
+            a.adaptive
+        )));
+    }
+    if !(a.marking_fraction > 0.0 && a.marking_fraction <= 1.0) {
+        return Err(input_error(format!(
+            "--marking-fraction = {} is out of range: allowed (0, 1]",
+            a.marking_fraction
+        )));
+    }
+    if a.adaptive > 0 && s.loading.reverse {
+        return Err(input_error(
+            "--adaptive needs a loading without reverse: later cycles restart from the final state",
+        ));
+    }
     if let Some((flag, _, instead)) = ignored.iter().find(|(_, given, _)| *given) {
         return Err(input_error(if instead.is_empty() {
             format!("{flag} does not apply to a convergence ladder")
@@ -201,6 +243,7 @@ pub fn run(a: &ConvergenceArgs) -> anyhow::Result<()> {
                                 if l.converged { "" } else { " (not converged)" }
                             );
                         }
+                        LadderEvent::CycleFinished(_) => {}
                     }
                 })
             })
@@ -217,21 +260,243 @@ pub fn run(a: &ConvergenceArgs) -> anyhow::Result<()> {
         let text = serde_json::to_string_pretty(&ladders)?;
         std::fs::write(tmp, text).map_err(anyhow::Error::from)
     })?;
-    let plots = crate::convergence_plot::write_plots(&out, &ladders)?;
+    let mut plots = crate::convergence_plot::write_plots(&out, &ladders)?;
     for l in &ladders {
         println!("{}", orders_report(l));
     }
+    let mut written = vec![csv, json];
+    if a.adaptive > 0 {
+        let marker = match a.marker {
+            MarkerArg::GradientJump => Marker::GradientJump {
+                fraction: a.marking_fraction,
+            },
+            MarkerArg::PhaseInterface => Marker::PhaseInterface,
+        };
+        let mut runs: Vec<(AdaptiveRun, Reference)> = Vec::new();
+        let mut pairs: Vec<(Degree, MethodName)> = Vec::new();
+        for spec in &specs {
+            if !pairs.contains(&(spec.degree, spec.method)) {
+                pairs.push((spec.degree, spec.method));
+            }
+        }
+        for (degree, method) in pairs {
+            let reference = Reference::of(&ladders, degree, method)
+                .expect("every degree and method has a uniform ladder");
+            let spec = AdaptiveSpec {
+                cycles: a.adaptive,
+                max_cells: reference.max_cells,
+                degree,
+                method,
+                marker,
+            };
+            let label = format!(
+                "{} {} adaptive ({})",
+                degree_name(degree),
+                method_name(method),
+                marker.name()
+            );
+            let quiet = a.run.quiet;
+            let mut run = pool
+                .install(|| {
+                    run_adaptive(&s, &spec, Parallelism::Rayon, &mut |e| {
+                        if quiet {
+                            return;
+                        }
+                        let t = started.elapsed().as_secs_f64();
+                        let mut err = std::io::stderr().lock();
+                        match e {
+                            LadderEvent::LevelStarted { level, cells, .. } => {
+                                let _ = writeln!(
+                                    err,
+                                    "[{t:7.1}s] {label} cycle {level}: {cells} cells"
+                                );
+                            }
+                            LadderEvent::Solve(e) => solve_progress(e),
+                            LadderEvent::CycleFinished(c) => {
+                                let _ = writeln!(
+                                    err,
+                                    "[{t:7.1}s] {label} cycle {} done: {} unknowns, {:.2} s, {} evaluations, energy {:.12e}, {} cells marked{}",
+                                    c.cycle,
+                                    c.dofs,
+                                    c.wall_time_s,
+                                    c.evaluations,
+                                    c.quantities.energy,
+                                    c.marked,
+                                    if c.converged { "" } else { " (not converged)" }
+                                );
+                            }
+                            LadderEvent::LevelFinished(_) => {}
+                        }
+                    })
+                })
+                .map_err(scenario_error)?;
+            run.measure_against(reference.values);
+            println!(
+                "{label}: {} cycles, stopped by {}; relative energy error {}",
+                run.cycles.len(),
+                run.stopped_by,
+                run.cycles
+                    .iter()
+                    .map(|c| format!(
+                        "{:.2e}",
+                        c.error_to_reference.unwrap()[0] / reference.values[0].abs()
+                    ))
+                    .collect::<Vec<_>>()
+                    .join(" ")
+            );
+            runs.push((run, reference));
+        }
+        let csv = out.join("adaptive.csv");
+        write_atomically(&csv, |tmp| {
+            std::fs::write(
+                tmp,
+                adaptive_csv(&runs, a.marking_fraction, s.solver.gradient_tolerance),
+            )
+            .map_err(anyhow::Error::from)
+        })?;
+        let json = out.join("adaptive.json");
+        write_atomically(&json, |tmp| {
+            let body: Vec<serde_json::Value> = runs
+                .iter()
+                .map(|(run, r)| {
+                    serde_json::json!({
+                        "run": run,
+                        "reference": r.values,
+                        "reference_basis": r.basis,
+                        "reference_ladder": label(run.degree, run.method, r.start),
+                    })
+                })
+                .collect();
+            std::fs::write(tmp, serde_json::to_string_pretty(&body)?).map_err(anyhow::Error::from)
+        })?;
+        plots.push(crate::convergence_plot::write_adaptive_plot(
+            &out, &ladders, &runs,
+        )?);
+        written.push(csv);
+        written.push(json);
+    }
     println!(
-        "done in {:.1} s: {}, {}{}",
+        "done in {:.1} s: {}{}",
         started.elapsed().as_secs_f64(),
-        csv.display(),
-        json.display(),
+        written
+            .iter()
+            .map(|p| p.display().to_string())
+            .collect::<Vec<_>>()
+            .join(", "),
         plots
             .iter()
             .map(|p| format!(", {}", p.display()))
             .collect::<String>()
     );
     Ok(())
+}
+
+/// The values an adaptive run is measured against: per quantity, the uniform ladder's stable
+/// Richardson value where there is one, else its finest level.
+pub struct Reference {
+    pub values: [f64; QUANTITIES],
+    pub basis: [&'static str; QUANTITIES],
+    /// The cells of the uniform ladder's finest level: the adaptive run's budget.
+    pub max_cells: usize,
+    pub start: LevelStart,
+}
+
+impl Reference {
+    /// From the first ladder of `degree` and `method` (the cold one when both ran).
+    fn of(ladders: &[Ladder], degree: Degree, method: MethodName) -> Option<Self> {
+        let ladder = ladders
+            .iter()
+            .find(|l| l.spec_degree == degree && l.spec_method == method)?;
+        let finest = ladder.levels.last()?;
+        let mut values = finest.quantities.values();
+        let mut basis = ["finest uniform level"; QUANTITIES];
+        for (k, name) in QUANTITY_NAMES.iter().enumerate() {
+            if let Some(e) = ladder
+                .extrapolations
+                .iter()
+                .find(|e| e.quantity == *name && e.stable)
+            {
+                values[k] = e.value;
+                basis[k] = "richardson";
+            }
+        }
+        Some(Self {
+            values,
+            basis,
+            max_cells: finest.cells,
+            start: ladder.spec_start,
+        })
+    }
+}
+
+/// One row per cycle of every adaptive run, with each quantity, its reference and its error.
+fn adaptive_csv(runs: &[(AdaptiveRun, Reference)], fraction: f64, tolerance: f64) -> String {
+    let mut header: Vec<String> = [
+        "marker",
+        "marking_fraction",
+        "cycle",
+        "cells",
+        "curved_cells",
+        "dofs",
+        "h_min",
+        "h_max",
+        "min_angle_deg",
+        "degree",
+        "method",
+        "tolerance",
+        "wall_time_s",
+        "cumulative_time_s",
+        "evaluations",
+        "converged",
+        "jump_estimate",
+        "marked",
+    ]
+    .into_iter()
+    .map(String::from)
+    .collect();
+    for q in QUANTITY_NAMES {
+        header.push(q.to_string());
+        header.push(format!("{q}_reference"));
+        header.push(format!("{q}_error"));
+    }
+    let mut text = header.join(",") + "\n";
+    for (run, reference) in runs {
+        for c in &run.cycles {
+            let mut r = vec![
+                run.marker.name().to_string(),
+                match run.marker {
+                    Marker::GradientJump { .. } => fmt(fraction),
+                    Marker::PhaseInterface => String::new(),
+                },
+                c.cycle.to_string(),
+                c.cells.to_string(),
+                c.curved_cells.to_string(),
+                c.dofs.to_string(),
+                fmt(c.h_min),
+                fmt(c.h_max),
+                format!("{:.2}", c.min_angle_deg),
+                degree_name(run.degree).into(),
+                method_name(run.method).into(),
+                fmt(tolerance),
+                format!("{:.3}", c.wall_time_s),
+                format!("{:.3}", c.cumulative_time_s),
+                c.evaluations.to_string(),
+                c.converged.to_string(),
+                fmt(c.jump_estimate),
+                c.marked.to_string(),
+            ];
+            let values = c.quantities.values();
+            let errors = c.error_to_reference.unwrap_or([f64::NAN; QUANTITIES]);
+            for k in 0..QUANTITIES {
+                r.push(fmt(values[k]));
+                r.push(fmt(reference.values[k]));
+                r.push(fmt(errors[k]));
+            }
+            text += &r.join(",");
+            text += "\n";
+        }
+    }
+    text
 }
 
 pub fn label(degree: Degree, method: MethodName, start: LevelStart) -> String {

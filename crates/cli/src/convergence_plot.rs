@@ -1,13 +1,15 @@
 //! PNG plots of refinement ladders: error against h with fitted slopes, and error against wall
-//! time (the work–precision plot), one curve per ladder (degree, method, start).
+//! time (the work–precision plot), one curve per ladder (degree, method, start); and uniform
+//! against adaptive refinement, error against unknowns and against time.
 
 use std::path::{Path, PathBuf};
 
 use anyhow::anyhow;
 use plotters::prelude::*;
+use scenarios::adaptive::AdaptiveRun;
 use scenarios::convergence::{Ladder, LevelStart};
 
-use crate::convergence_cmd::label;
+use crate::convergence_cmd::{Reference, degree_name, label, method_name};
 use crate::output::write_atomically;
 
 const FONT: &str = "sans-serif";
@@ -23,6 +25,8 @@ struct Series {
     /// Prolonged starts draw thin lines and open markers, so a cold ladder they repeat stays
     /// visible beneath them.
     prolonged: bool,
+    /// Adaptive runs draw crosses.
+    adaptive: bool,
 }
 
 /// Least-squares slope of log e against log x.
@@ -70,6 +74,7 @@ fn series(ladders: &[Ladder], m: &Measure, x: fn(&Ladder, usize) -> f64) -> Vec<
                 label: label(l.spec_degree, l.spec_method, l.spec_start),
                 points: (0..n - 1).map(|i| (x(l, i), (m.1)(l, i))).collect(),
                 prolonged: l.spec_start == LevelStart::Prolonged,
+                adaptive: false,
             }
         })
         .collect()
@@ -93,15 +98,20 @@ fn panel(
     area: &DrawingArea<BitMapBackend<'_>, plotters::coord::Shift>,
     title: &str,
     x_desc: &str,
+    y_desc: &str,
     all: &[Series],
     with_slopes: bool,
 ) -> anyhow::Result<()> {
-    // Errors fall with h towards the lower left, and with time towards the lower right: the
-    // legend goes in the other lower corner.
-    let legend_at = if with_slopes {
-        SeriesLabelPosition::LowerRight
-    } else {
+    // Errors fall with h towards the lower left, and with time or unknowns towards the lower
+    // right: the legend goes in the other lower corner.
+    let falling: usize = all
+        .iter()
+        .filter(|s| slope(&s.points).is_some_and(|p| p < 0.0))
+        .count();
+    let legend_at = if 2 * falling > all.len() {
         SeriesLabelPosition::LowerLeft
+    } else {
+        SeriesLabelPosition::LowerRight
     };
     let (Some(xr), Some(yr)) = (range(all, |p| p.0), range(all, |p| p.1)) else {
         area.titled(&format!("{title}: no nonzero error"), (FONT, 18))
@@ -118,9 +128,15 @@ fn panel(
     chart
         .configure_mesh()
         .x_desc(x_desc)
-        .y_desc("error against the finest level")
+        .y_desc(y_desc)
         .y_label_formatter(&|v| format!("{v:.0e}"))
-        .x_label_formatter(&|v| format!("{v:.2}"))
+        .x_label_formatter(&|v| {
+            if xr.1 > 1e3 {
+                format!("{v:.0e}")
+            } else {
+                format!("{v:.2}")
+            }
+        })
         .label_style((FONT, 14))
         .draw()
         .map_err(err)?;
@@ -146,10 +162,16 @@ fn panel(
             .map_err(err)?
             .label(name)
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));
-        let radius = if s.prolonged { 7 } else { 4 };
-        chart
-            .draw_series(pts.iter().map(|&p| Circle::new(p, radius, marker)))
-            .map_err(err)?;
+        if s.adaptive {
+            chart
+                .draw_series(pts.iter().map(|&p| Cross::new(p, 6, color.stroke_width(2))))
+                .map_err(err)?;
+        } else {
+            let radius = if s.prolonged { 7 } else { 4 };
+            chart
+                .draw_series(pts.iter().map(|&p| Circle::new(p, radius, marker)))
+                .map_err(err)?;
+        }
     }
     chart
         .configure_series_labels()
@@ -174,7 +196,14 @@ fn sheet(
         root.fill(&WHITE).map_err(err)?;
         let panels = root.split_evenly((2, 2));
         for (area, m) in panels.iter().zip(MEASURES.iter()) {
-            panel(area, m.0, x_desc, &series(ladders, m, x), with_slopes)?;
+            panel(
+                area,
+                m.0,
+                x_desc,
+                "error against the finest level",
+                &series(ladders, m, x),
+                with_slopes,
+            )?;
         }
         root.present().map_err(err)
     })
@@ -199,6 +228,117 @@ pub fn write_plots(dir: &Path, ladders: &[Ladder]) -> anyhow::Result<Vec<PathBuf
         false,
     )?;
     Ok(vec![h, w])
+}
+
+/// Writes `adaptive.png` into `dir`: the relative energy error and the densified area's error
+/// of every uniform ladder and adaptive run, against unknowns and against time, all measured
+/// against the reference each adaptive run used (that of its degree and method). The time of
+/// a cold uniform level is its own solve; that of a prolonged level or an adaptive cycle is
+/// cumulative, since its start needs every coarser solve.
+pub fn write_adaptive_plot(
+    dir: &Path,
+    ladders: &[Ladder],
+    runs: &[(AdaptiveRun, Reference)],
+) -> anyhow::Result<PathBuf> {
+    type Pick = fn(f64, f64) -> f64;
+    // (title, quantity index, error scaled by the reference)
+    let measures: [(&str, usize, Pick); 2] = [
+        ("energy, relative error", 0, |e, r| {
+            e / r.abs().max(f64::MIN_POSITIVE)
+        }),
+        ("densified area, absolute error", 1, |e, _| e),
+    ];
+    let build = |k: usize, pick: Pick, by_time: bool| -> Vec<Series> {
+        let mut out = Vec::new();
+        for l in ladders {
+            let Some((_, r)) = runs
+                .iter()
+                .find(|(a, _)| a.degree == l.spec_degree && a.method == l.spec_method)
+            else {
+                continue;
+            };
+            let prolonged = l.spec_start == LevelStart::Prolonged;
+            let mut elapsed = 0.0;
+            let points = l
+                .levels
+                .iter()
+                .map(|v| {
+                    elapsed += v.wall_time_s;
+                    let x = if !by_time {
+                        v.dofs as f64
+                    } else if prolonged {
+                        elapsed
+                    } else {
+                        v.wall_time_s
+                    };
+                    let e = (v.quantities.values()[k] - r.values[k]).abs();
+                    (x, pick(e, r.values[k]))
+                })
+                .collect();
+            out.push(Series {
+                label: format!(
+                    "{} uniform",
+                    label(l.spec_degree, l.spec_method, l.spec_start)
+                ),
+                points,
+                prolonged,
+                adaptive: false,
+            });
+        }
+        for (a, r) in runs {
+            out.push(Series {
+                label: format!(
+                    "{} {} adaptive ({})",
+                    degree_name(a.degree),
+                    method_name(a.method),
+                    a.marker.name()
+                ),
+                points: a
+                    .cycles
+                    .iter()
+                    .map(|c| {
+                        let x = if by_time {
+                            c.cumulative_time_s
+                        } else {
+                            c.dofs as f64
+                        };
+                        let e = c.error_to_reference.map_or(f64::NAN, |e| e[k]);
+                        (x, pick(e, r.values[k]))
+                    })
+                    .collect(),
+                prolonged: false,
+                adaptive: true,
+            });
+        }
+        out
+    };
+    let path = dir.join("adaptive.png");
+    let y_desc = "error against the reference";
+    write_atomically(&path, |tmp| {
+        let root = BitMapBackend::new(tmp, (1400, 1100)).into_drawing_area();
+        root.fill(&WHITE).map_err(err)?;
+        let panels = root.split_evenly((2, 2));
+        for (row, &(title, k, pick)) in measures.iter().enumerate() {
+            panel(
+                &panels[2 * row],
+                title,
+                "unknowns",
+                y_desc,
+                &build(k, pick, false),
+                true,
+            )?;
+            panel(
+                &panels[2 * row + 1],
+                title,
+                "wall time (s; cumulative for prolonged and adaptive)",
+                y_desc,
+                &build(k, pick, true),
+                false,
+            )?;
+        }
+        root.present().map_err(err)
+    })?;
+    Ok(path)
 }
 
 #[cfg(test)]

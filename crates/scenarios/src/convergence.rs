@@ -86,7 +86,7 @@ pub const QUANTITY_NAMES: [&str; QUANTITIES] = [
 ];
 
 impl Quantities {
-    fn of(a: &Analysis, area: f64) -> Self {
+    pub(crate) fn of(a: &Analysis, area: f64) -> Self {
         let d = a
             .centre_displacements
             .first()
@@ -189,6 +189,9 @@ pub enum LadderEvent<'a> {
     },
     Solve(Event),
     LevelFinished(&'a Level),
+    /// A cycle of an adaptive run ([`crate::adaptive`]) is done (its `level` was announced by
+    /// `LevelStarted`).
+    CycleFinished(&'a crate::adaptive::Cycle),
 }
 
 fn order(coarse: f64, fine: f64) -> Option<f64> {

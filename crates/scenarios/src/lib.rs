@@ -8,9 +8,11 @@
 //! [`initial_guess`], [`preconditioner`], [`load_steps`] (the load changed in place between
 //! steps) — and returns a [`Solution`]; [`analyse`] turns that into the numbers of MODEL.md §7.
 //! [`solve_with`] also saves [`Checkpoint`]s and continues from one. [`convergence`] runs a
-//! scenario on a ladder of nested refinements and measures its discretisation error;
+//! scenario on a ladder of nested refinements and measures its discretisation error,
+//! [`adaptive`] refines where an indicator says the error is;
 //! [`error_estimate`] gives what such a ladder measured for a preset as it is.
 
+pub mod adaptive;
 mod analysis;
 mod checkpoint;
 pub mod convergence;

@@ -51,3 +51,74 @@ fn curved_p2_converges_at_the_orders_of_theory_and_straight_p2_does_not() {
         "straight P2 energy order {e}: the chords should cap it near 2"
     );
 }
+
+/// Adaptive refinement on the smooth case: with the gradient-jump indicator, P2 reaches a
+/// smaller energy error than uniform level 1 with fewer cells (measured: 2.9e-5 at 2 791 cells
+/// against 4.3e-5 at 3 516, relative to a level-3 reference), and the error falls every cycle.
+#[test]
+fn adaptive_p2_beats_uniform_refinement_per_cell_on_the_smooth_case() {
+    use scenarios::adaptive::{AdaptiveSpec, Marker, run_adaptive};
+    let mut s = scenarios::preset("smooth-pair").unwrap();
+    s.mesh.scale(2.0);
+    let uniform = run_ladder(
+        &s,
+        &LadderSpec {
+            levels: 4,
+            degree: Degree::P2,
+            method: MethodName::PrCg,
+            start: LevelStart::Prolonged,
+        },
+        Parallelism::Rayon,
+        &mut |_| {},
+    )
+    .unwrap();
+    let reference = uniform.levels[3].quantities.values();
+    let level1 = &uniform.levels[1];
+    let mut run = run_adaptive(
+        &s,
+        &AdaptiveSpec {
+            cycles: 8,
+            max_cells: level1.cells,
+            degree: Degree::P2,
+            method: MethodName::PrCg,
+            marker: Marker::GradientJump { fraction: 0.5 },
+        },
+        Parallelism::Rayon,
+        &mut |_| {},
+    )
+    .unwrap();
+    run.measure_against(reference);
+    let errors: Vec<(usize, f64)> = run
+        .cycles
+        .iter()
+        .map(|c| (c.cells, c.error_to_reference.unwrap()[0]))
+        .collect();
+    eprintln!("adaptive (cells, energy error): {errors:?}");
+    eprintln!(
+        "uniform level 1: {} cells, {:.3e}",
+        level1.cells, level1.error_to_finest[0]
+    );
+    assert!(run.cycles.iter().all(|c| c.converged));
+    assert!(
+        errors
+            .windows(2)
+            .all(|w| w[1].0 > w[0].0 && w[1].1 < w[0].1)
+    );
+    let last = errors.last().unwrap();
+    assert!(last.0 <= level1.cells);
+    assert!(
+        last.1 < level1.error_to_finest[0],
+        "adaptive {last:?} against uniform {} cells {:.3e}",
+        level1.cells,
+        level1.error_to_finest[0]
+    );
+    // The refinement is local: the shortest edge is less than half of level 0's, on fewer
+    // cells than level 1 has, whose shortest edge is half of level 0's.
+    let c = run.cycles.last().unwrap();
+    assert!(
+        c.h_min < 0.5 * run.cycles[0].h_min,
+        "{} {}",
+        c.h_min,
+        run.cycles[0].h_min
+    );
+}
