@@ -345,7 +345,8 @@ mod tests {
         let (fine, parents) = coarse.refine_with_parents(&marked, Some(&g));
         assert!(fine.triangles.len() > coarse.triangles.len());
         let linear = |p: [f64; 2]| [0.4 * p[0] - 0.1 * p[1] + 0.2, 0.3 * p[1]];
-        let cases: [(Degree, bool, &dyn Fn([f64; 2]) -> [f64; 2]); 3] = [
+        type Field<'a> = &'a dyn Fn([f64; 2]) -> [f64; 2];
+        let cases: [(Degree, bool, Field); 3] = [
             (Degree::P1, false, &linear),
             (Degree::P2, false, &field),
             (Degree::P2, true, &linear),

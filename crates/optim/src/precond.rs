@@ -45,34 +45,64 @@ pub struct SparseCholeskyPreconditioner {
 
 impl SparseCholeskyPreconditioner {
     pub fn new(n: usize, triplets: &[(usize, usize, f64)]) -> Result<Self, OptimError> {
-        let lower: Vec<Triplet<usize, usize, f64>> = triplets
-            .iter()
-            .filter(|(i, j, _)| i >= j)
-            .map(|&(i, j, v)| Triplet::new(i, j, v))
+        // The diagonal goes into the pattern (explicit zeros) so a shift has somewhere to go.
+        let lower: Vec<Triplet<usize, usize, f64>> = (0..n)
+            .map(|i| Triplet::new(i, i, 0.0))
+            .chain(
+                triplets
+                    .iter()
+                    .filter(|(i, j, _)| i >= j)
+                    .map(|&(i, j, v)| Triplet::new(i, j, v)),
+            )
             .collect();
-        let mut diag_max = 0.0f64;
-        let mut diag = vec![0.0; n];
-        for t in &lower {
-            if t.row == t.col {
-                diag[t.row] += t.val;
-            }
+        let a = SparseColMat::<usize, f64>::try_new_from_triplets(n, n, &lower)
+            .map_err(|e| OptimError::Factorisation(format!("{e:?}")))?;
+        drop(lower);
+        Self::from_lower(a)
+    }
+
+    /// [`Self::new`] from the lower triangle already compressed, with every diagonal entry in
+    /// its pattern (entries above the diagonal are not read). The shift is added to the
+    /// diagonal in place: no copy of the matrix is made.
+    pub fn from_lower(mut a: SparseColMat<usize, f64>) -> Result<Self, OptimError> {
+        let n = a.nrows();
+        if a.ncols() != n {
+            return Err(OptimError::Factorisation(format!(
+                "the matrix is {} × {}, not square",
+                n,
+                a.ncols()
+            )));
         }
-        for v in &diag {
-            diag_max = diag_max.max(v.abs());
-        }
+        let diagonal: Vec<usize> = {
+            let (col_ptr, row_idx) = (a.symbolic().col_ptr(), a.symbolic().row_idx());
+            (0..n)
+                .map(|j| {
+                    (col_ptr[j]..col_ptr[j + 1])
+                        .find(|&k| row_idx[k] == j)
+                        .ok_or_else(|| {
+                            OptimError::Factorisation(format!(
+                                "column {j} has no diagonal entry in its pattern"
+                            ))
+                        })
+                })
+                .collect::<Result<_, _>>()?
+        };
+        let diag_max = diagonal
+            .iter()
+            .map(|&k| a.val()[k].abs())
+            .fold(0.0f64, f64::max);
         let diag_max = if diag_max > 0.0 { diag_max } else { 1.0 };
         let mut shift = 0.0;
         for attempt in 0..17 {
-            let mut entries = lower.clone();
-            if shift > 0.0 {
-                entries.extend((0..n).map(|i| Triplet::new(i, i, shift)));
-            }
-            let a = SparseColMat::<usize, f64>::try_new_from_triplets(n, n, &entries)
-                .map_err(|e| OptimError::Factorisation(format!("{e:?}")))?;
             if let Ok(llt) = a.sp_cholesky(Side::Lower) {
                 return Ok(Self { n, llt, shift });
             }
-            shift = diag_max * 10f64.powi(attempt - 8);
+            let next = diag_max * 10f64.powi(attempt - 8);
+            let values = a.val_mut();
+            for &k in &diagonal {
+                values[k] += next - shift;
+            }
+            shift = next;
         }
         Err(OptimError::Factorisation(
             "not positive definite even with a shift of 10⁸ max|A_ii|".into(),

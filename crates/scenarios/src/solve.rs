@@ -236,11 +236,13 @@ fn stiffness_at_rest<S: energy::StrainEnergy>(
             .map_err(ScenarioError::Discretisation)?;
     }
     let rest = f.unknowns(&vec![0.0; f.dofs().free_index.len()]);
-    let t = f.hessian_triplets(&rest);
+    let a = f
+        .hessian_lower_matrix(&rest)
+        .map_err(ScenarioError::Discretisation)?;
     if let Some(load) = load {
         f.set_load(&load).map_err(ScenarioError::Discretisation)?;
     }
-    SparseCholeskyPreconditioner::new(f.dim(), &t).map_err(ScenarioError::Preconditioner)
+    SparseCholeskyPreconditioner::from_lower(a).map_err(ScenarioError::Preconditioner)
 }
 
 /// The start of the first load step, with the evaluations it took.

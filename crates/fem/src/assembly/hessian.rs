@@ -43,8 +43,46 @@ impl<S: StrainEnergy> EnergyFunctional<S> {
     /// The Hessian at x as (row, column, value) triplets over the unknowns (duplicates to be
     /// summed), both triangles.
     pub fn hessian_triplets(&self, x: &[f64]) -> Vec<(usize, usize, f64)> {
-        let n = self.cell_dofs.stride;
-        let mut t = Vec::with_capacity(self.cells.len() * n * n);
+        let mut t = Vec::with_capacity(self.hessian_entries(false));
+        self.push_hessian(x, false, &mut |i, j, v| t.push((i, j, v)));
+        t
+    }
+
+    /// About how many entries [`Self::push_hessian`] pushes (an upper bound but for the few of
+    /// the springs), so the triplet vectors are allocated once and not doubled as they grow.
+    fn hessian_entries(&self, lower: bool) -> usize {
+        let s = self.cell_dofs.stride;
+        let k = self.higher_gradient.as_ref().map_or(0, |h| h.entries());
+        let springs = 64 * self.particles().map_or(0, |p| p.particles.len()) * s;
+        if lower {
+            self.cells.len() * s * (s + 1) / 2 + k + self.dim() + springs
+        } else {
+            self.cells.len() * s * s + 2 * k + springs
+        }
+    }
+
+    /// The lower triangle (row ≥ column) of the Hessian at x, duplicates summed, with every
+    /// diagonal entry in the pattern (explicit zeros where the Hessian has none), as a faer
+    /// column-compressed matrix: what a Cholesky factorisation reads. Only the lower triplets
+    /// are ever held, and they are dropped once compressed: the memory peak of the
+    /// preconditioner's set-up.
+    pub fn hessian_lower_matrix(
+        &self,
+        x: &[f64],
+    ) -> Result<faer::sparse::SparseColMat<usize, f64>, FemError> {
+        use faer::sparse::Triplet;
+        let n = self.dim();
+        let mut t: Vec<Triplet<usize, usize, f64>> =
+            Vec::with_capacity(n + self.hessian_entries(true));
+        t.extend((0..n).map(|i| Triplet::new(i, i, 0.0)));
+        self.push_hessian(x, true, &mut |i, j, v| t.push(Triplet::new(i, j, v)));
+        faer::sparse::SparseColMat::try_new_from_triplets(n, n, &t)
+            .map_err(|e| FemError::SparseMatrix(format!("{e:?}")))
+    }
+
+    /// Calls `push(i, j, H_ij)` for the Hessian's entries (duplicates to be summed), only those
+    /// with i ≥ j when `lower`.
+    fn push_hessian(&self, x: &[f64], lower: bool, push: &mut dyn FnMut(usize, usize, f64)) {
         let mut e = vec![0.0; self.dim()];
         let mut col = vec![0.0; 12];
         for cell in 0..self.cells.len() {
@@ -57,15 +95,18 @@ impl<S: StrainEnergy> EnergyFunctional<S> {
                 e[b] = 0.0;
                 for (a, &da) in dofs.iter().enumerate() {
                     if let Some(i) = da.free() {
-                        if col[a] != 0.0 {
-                            t.push((i, b, col[a]));
+                        if col[a] != 0.0 && (!lower || i >= b) {
+                            push(i, b, col[a]);
                         }
                     }
                 }
             }
         }
-        self.boundary_and_gradient_terms(x, &mut |i, j, h| t.push((i, j, h)));
-        t
+        self.boundary_and_gradient_terms(x, &mut |i, j, h| {
+            if !lower || i >= j {
+                push(i, j, h)
+            }
+        });
     }
 
     /// The Hessian at x as a faer sparse matrix (column-compressed, duplicates summed).

@@ -102,6 +102,11 @@ impl HigherGradient {
         energy
     }
 
+    /// How many (i, j) pairs [`Self::hessian`] can push: K's entries for each of two components.
+    pub(crate) fn entries(&self) -> usize {
+        2 * self.vals.len()
+    }
+
     /// Calls `push(i, j, ε² K_ij)` for every free pair.
     pub(crate) fn hessian(&self, push: &mut dyn FnMut(usize, usize, f64)) {
         for r in 0..self.node_dofs.len() {
