@@ -243,7 +243,7 @@ pub fn run(a: &ConvergenceArgs) -> anyhow::Result<()> {
                                 if l.converged { "" } else { " (not converged)" }
                             );
                         }
-                        LadderEvent::CycleFinished(_) => {}
+                        LadderEvent::CycleFinished(_) | LadderEvent::CycleSolved(_) => {}
                     }
                 })
             })
@@ -296,9 +296,27 @@ pub fn run(a: &ConvergenceArgs) -> anyhow::Result<()> {
                 marker.name()
             );
             let quiet = a.run.quiet;
+            let picture = out.join(format!(
+                "adaptive_mesh_{}_{}.png",
+                degree_name(degree),
+                method_name(method)
+            ));
             let mut run = pool
                 .install(|| {
                     run_adaptive(&s, &spec, Parallelism::Rayon, &mut |e| {
+                        if let LadderEvent::CycleSolved(sol) = &e {
+                            // Redrawn every cycle: the file shows the last one solved.
+                            let (fields, _) = scenarios::cell_fields(sol);
+                            let _ = write_atomically(&picture, |tmp| {
+                                crate::density_plot::write_density_png(
+                                    tmp,
+                                    sol,
+                                    &fields.density_ratio,
+                                    true,
+                                )
+                            });
+                            return;
+                        }
                         if quiet {
                             return;
                         }
@@ -325,7 +343,7 @@ pub fn run(a: &ConvergenceArgs) -> anyhow::Result<()> {
                                     if c.converged { "" } else { " (not converged)" }
                                 );
                             }
-                            LadderEvent::LevelFinished(_) => {}
+                            LadderEvent::LevelFinished(_) | LadderEvent::CycleSolved(_) => {}
                         }
                     })
                 })
@@ -344,6 +362,9 @@ pub fn run(a: &ConvergenceArgs) -> anyhow::Result<()> {
                     .collect::<Vec<_>>()
                     .join(" ")
             );
+            if picture.exists() {
+                plots.push(picture);
+            }
             runs.push((run, reference));
         }
         let csv = out.join("adaptive.csv");

@@ -33,7 +33,14 @@ fn view(sol: &Solution) -> ((f64, f64), (f64, f64)) {
     ((c[0] - half, c[0] + half), (c[1] - half, c[1] + half))
 }
 
-pub fn write_density_png(path: &Path, sol: &Solution, density_ratio: &[f64]) -> anyhow::Result<()> {
+/// Draws the density ratio per cell; with `edges`, also every cell's outline (to show where a
+/// mesh is refined).
+pub fn write_density_png(
+    path: &Path,
+    sol: &Solution,
+    density_ratio: &[f64],
+    edges: bool,
+) -> anyhow::Result<()> {
     let root = BitMapBackend::new(path, (1000, 860)).into_drawing_area();
     root.fill(&WHITE).map_err(err)?;
     let (main, bar) = root.split_horizontally(880);
@@ -89,6 +96,15 @@ pub fn write_density_png(path: &Path, sol: &Solution, density_ratio: &[f64]) -> 
                 }),
         )
         .map_err(err)?;
+    if edges {
+        let line = WHITE.mix(0.35).stroke_width(1);
+        chart
+            .draw_series(sol.mesh.triangles.iter().filter_map(|tri| {
+                let p = tri.map(deformed);
+                overlaps(&p).then(|| PathElement::new(vec![p[0], p[1], p[2], p[0]], line))
+            }))
+            .map_err(err)?;
+    }
     for (i, _) in sol.scenario.geometry.holes.iter().enumerate() {
         chart
             .draw_series(sol.mesh.boundary_with(BoundaryTag::Hole(i)).map(|e| {

@@ -630,7 +630,7 @@ fn write_outputs(dir: &RunDir, s: &Scenario, a: &RunArgs, sol: &Solution) -> any
         &fields,
     )?;
     write_atomically(&dir.file("density.png"), |p| {
-        crate::density_plot::write_density_png(p, sol, &fields.density_ratio)
+        crate::density_plot::write_density_png(p, sol, &fields.density_ratio, false)
     })?;
     write_atomically(&dir.file("history.csv"), |p| {
         let mut text = String::from("step,iteration,evaluations,energy,grad_inf_norm\n");

@@ -158,6 +158,7 @@ pub fn run_adaptive(
             progress(LadderEvent::Solve(e))
         })?;
         let wall_time_s = solve_began.elapsed().as_secs_f64();
+        progress(LadderEvent::CycleSolved(&sol));
         let (fields, wells) = cell_fields(&sol);
         let analysis = analyse_fields(&sol, &fields, wells);
         let eta2 = gradient_jumps(&sol.mesh, &sol.space, &sol.u);

@@ -192,6 +192,8 @@ pub enum LadderEvent<'a> {
     /// A cycle of an adaptive run ([`crate::adaptive`]) is done (its `level` was announced by
     /// `LevelStarted`).
     CycleFinished(&'a crate::adaptive::Cycle),
+    /// The solution of an adaptive cycle, before it is refined (to draw it, say).
+    CycleSolved(&'a crate::solve::Solution),
 }
 
 fn order(coarse: f64, fine: f64) -> Option<f64> {
