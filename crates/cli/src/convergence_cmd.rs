@@ -365,6 +365,21 @@ pub fn run(a: &ConvergenceArgs) -> anyhow::Result<()> {
             if picture.exists() {
                 plots.push(picture);
             }
+            // A minimiser on a finer space reaches a lower energy: an adaptive energy below a
+            // reference that is only the finest uniform level says that level is not converged.
+            let below: Vec<String> = run
+                .cycles
+                .iter()
+                .filter(|c| c.quantities.energy < reference.values[0])
+                .map(|c| c.cycle.to_string())
+                .collect();
+            if !below.is_empty() && reference.basis[0] != "richardson" {
+                println!(
+                    "{label}: cycles {} reach a lower energy than the reference (the finest uniform level, {:.10e}): the reference is not converged, and their energy errors are distances to it",
+                    below.join(", "),
+                    reference.values[0]
+                );
+            }
             runs.push((run, reference));
         }
         let csv = out.join("adaptive.csv");

@@ -165,3 +165,44 @@ fn every_paper_geometry_meshes_with_tagged_boundaries() {
         );
     }
 }
+
+/// Every cell of a marked refinement lies in the cell its parent map names: its centroid is
+/// inside the parent, the children of a parent tile it (areas sum), and unmarked cells far from
+/// the marked ones are their own single child.
+#[test]
+fn marked_refinement_names_each_cells_parent() {
+    let g = Geometry::rectangle([0.0, 0.0], [4.0, 3.0]);
+    let m = mesh_geometry(&g, &MeshSizing::uniform(0.5)).unwrap();
+    let marked: Vec<bool> = (0..m.triangles.len()).map(|t| t % 5 == 0).collect();
+    let (fine, parents) = m.refine_with_parents(&marked, Some(&g));
+    assert_eq!(parents.len(), fine.triangles.len());
+    let mut area = vec![0.0; m.triangles.len()];
+    let mut children = vec![0usize; m.triangles.len()];
+    for (t, &p) in parents.iter().enumerate() {
+        area[p] += fine.area(t);
+        children[p] += 1;
+        let c = centroid(fine.corners(t));
+        let q = m.corners(p);
+        // Barycentric coordinates of c in the parent are all non-negative.
+        let d =
+            (q[1][0] - q[0][0]) * (q[2][1] - q[0][1]) - (q[2][0] - q[0][0]) * (q[1][1] - q[0][1]);
+        let l1 =
+            ((c[0] - q[0][0]) * (q[2][1] - q[0][1]) - (q[2][0] - q[0][0]) * (c[1] - q[0][1])) / d;
+        let l2 =
+            ((q[1][0] - q[0][0]) * (c[1] - q[0][1]) - (c[0] - q[0][0]) * (q[1][1] - q[0][1])) / d;
+        assert!(
+            l1 > -1e-12 && l2 > -1e-12 && 1.0 - l1 - l2 > -1e-12,
+            "cell {t} outside parent {p}"
+        );
+    }
+    for p in 0..m.triangles.len() {
+        assert!(
+            (area[p] - m.area(p)).abs() < 1e-12 * m.area(p).max(1.0),
+            "parent {p}"
+        );
+        if marked[p] {
+            assert!(children[p] >= 2, "marked cell {p} was split");
+        }
+    }
+    assert!(children.iter().any(|&c| c == 1), "some cells stay whole");
+}
