@@ -68,6 +68,9 @@ pub struct ConvergenceArgs {
     /// of the squared indicator, in (0, 1].
     #[arg(long, default_value_t = 0.5, allow_negative_numbers = true)]
     pub marking_fraction: f64,
+    /// The most cells an adaptive mesh may have (default: the finest uniform level's).
+    #[arg(long, allow_negative_numbers = true)]
+    pub adaptive_cells: Option<usize>,
     #[command(flatten)]
     pub run: RunArgs,
 }
@@ -117,6 +120,18 @@ fn specs(s: &Scenario, a: &ConvergenceArgs) -> anyhow::Result<Vec<LadderSpec>> {
             "--marking-fraction = {} is out of range: allowed (0, 1]",
             a.marking_fraction
         )));
+    }
+    if let Some(cells) = a.adaptive_cells {
+        if a.adaptive == 0 {
+            return Err(input_error(
+                "--adaptive-cells needs --adaptive N with N >= 1",
+            ));
+        }
+        if !(100..=50_000_000).contains(&cells) {
+            return Err(input_error(format!(
+                "--adaptive-cells = {cells} is out of range: allowed 100 to 50000000"
+            )));
+        }
     }
     if a.adaptive > 0 && s.loading.reverse {
         return Err(input_error(
@@ -173,6 +188,18 @@ fn specs(s: &Scenario, a: &ConvergenceArgs) -> anyhow::Result<Vec<LadderSpec>> {
     finest.mesh.scale(0.5f64.powi(a.levels as i32 - 1));
     finest.discretisation.degree = *degrees.iter().max_by_key(|d| d.nodes_per_cell()).unwrap();
     check_budget(&finest, &a.run).map_err(|e| e.context("the finest level of the ladder"))?;
+    if let Some(cells) = a.adaptive_cells {
+        // The largest adaptive mesh must fit like any run's mesh (at the memory per cell of
+        // the highest degree asked for).
+        let mut largest = s.clone();
+        largest.discretisation.degree = finest.discretisation.degree;
+        let (limit, from) = crate::run_cmd::cell_limit_for(&largest, &a.run)?;
+        if cells > limit {
+            return Err(input_error(format!(
+                "--adaptive-cells = {cells} is more than {limit} ({from}); lower it or raise --max-cells"
+            )));
+        }
+    }
     Ok(out)
 }
 
@@ -284,7 +311,7 @@ pub fn run(a: &ConvergenceArgs) -> anyhow::Result<()> {
                 .expect("every degree and method has a uniform ladder");
             let spec = AdaptiveSpec {
                 cycles: a.adaptive,
-                max_cells: reference.max_cells,
+                max_cells: a.adaptive_cells.unwrap_or(reference.max_cells),
                 degree,
                 method,
                 marker,

@@ -291,13 +291,7 @@ pub(crate) struct Budget {
 pub(crate) fn check_budget(s: &Scenario, a: &RunArgs) -> anyhow::Result<Budget> {
     let e = scenarios::estimate(s).map_err(scenario_error)?;
     let available = available_memory();
-    let (limit, from) = match a.max_cells {
-        Some(n) => (n, "--max-cells"),
-        None => (
-            default_max_cells(&e, available),
-            "the default from 80 % of the available memory",
-        ),
-    };
+    let (limit, from) = cell_limit(&e, a, available);
     if e.cells > limit {
         return Err(input_error(format!(
             "the mesh would have about {} cells ({} unknowns, about {:.1} GiB): more than {limit} ({from}); coarsen it (--mesh-scale > 1, larger mesh sizes) or raise --max-cells",
@@ -310,6 +304,28 @@ pub(crate) fn check_budget(s: &Scenario, a: &RunArgs) -> anyhow::Result<Budget> 
         estimate: e,
         large: e.cells > 1_000_000 || available.is_some_and(|m| e.memory_bytes as f64 > 0.25 * m),
     })
+}
+
+/// The most cells a run of `s` may have, and where that limit comes from: `--max-cells`, or what
+/// 80 % of the available memory holds at the estimate's memory per cell.
+pub(crate) fn cell_limit(
+    e: &scenarios::RunEstimate,
+    a: &RunArgs,
+    available: Option<f64>,
+) -> (usize, &'static str) {
+    match a.max_cells {
+        Some(n) => (n, "--max-cells"),
+        None => (
+            default_max_cells(e, available),
+            "the default from 80 % of the available memory",
+        ),
+    }
+}
+
+/// The cell limit of [`cell_limit`] for a mesh of `s`'s kind (degree, ε).
+pub(crate) fn cell_limit_for(s: &Scenario, a: &RunArgs) -> anyhow::Result<(usize, &'static str)> {
+    let e = scenarios::estimate(s).map_err(scenario_error)?;
+    Ok(cell_limit(&e, a, available_memory()))
 }
 
 /// When to checkpoint: every this many iterations (0: not by count), and by time.
