@@ -223,16 +223,18 @@ pub fn error_estimate(s: &Scenario) -> Option<ErrorEstimate> {
         return None;
     }
     match s.name.as_str() {
-        // The cold ladder in docs/convergence/tether-pair (four levels from twice the preset's
-        // sizes, tolerance 1e-6; level 1 has the preset's sizes): level 1 against level 3
-        // (energy 0.81090 against 0.80688, densified area 4.04 against 5.64, tether width 0.485
-        // against 0.507). The differences between levels grew, so these are lower bounds.
+        // Level 1 of the cold ladder in docs/convergence/tether-pair (the preset's sizes) against
+        // the best state measured, the last cycle of the adaptive run in
+        // docs/convergence/adaptive-tether-pair (78 641 cells): energy 0.810902 against
+        // 0.805600, densified area 4.04 against 6.42, tether width 0.485 against 0.511. That
+        // run was still changing (energy -8.7e-5 and area +0.8 % in its last cycle), so these
+        // are lower bounds.
         "tether-pair" => Some(ErrorEstimate {
-            energy_relative: 5.0e-3,
-            densified_area_relative: 0.28,
-            tether_width: 0.022,
+            energy_relative: 6.6e-3,
+            densified_area_relative: 0.37,
+            tether_width: 0.026,
             converged: false,
-            basis: "refinement ladder (docs/convergence/README.md): distance of the preset's level to the finest of four levels; the ladder had not converged, so a lower bound",
+            basis: "refinement studies (docs/convergence/README.md): distance of the preset's sizes to the best-resolved state measured, an adaptive mesh of 78 641 cells; that state was still changing, so a lower bound",
         }),
         _ => None,
     }
