@@ -212,7 +212,11 @@ fn interior_penalty_matrix(
         .iter()
         .map(|g| std::array::from_fn(|a| physical_hessian(ref_h[a], g.ji)))
         .collect();
-    let mut t: Vec<(u32, u32, f64)> = Vec::new();
+    let edges = &space.edges;
+    let interior = edges.multiplicity.iter().filter(|&&m| m == 2).count();
+    // Sized once: the raw entries are the memory peak of building K (a growing vector would
+    // double its capacity past them).
+    let mut t: Vec<(u32, u32, f64)> = Vec::with_capacity(36 * cells.len() + 144 * interior);
     // ½ Σ_K ∫_K |∇∇u|²: the form's matrix is area · H_a : H_b.
     for (c, nodes) in space.cell_nodes.iter().enumerate() {
         for a in 0..6 {
@@ -228,7 +232,6 @@ fn interior_penalty_matrix(
         }
     }
     let rule = line_rule(3);
-    let edges = &space.edges;
     for (e, cells) in edges.triangles.iter().enumerate() {
         if edges.multiplicity[e] != 2 {
             continue;
@@ -248,6 +251,8 @@ fn interior_penalty_matrix(
             .collect();
         let sign = |d: usize| if d < 6 { 1.0 } else { -1.0 };
         let cell_of = |d: usize| if d < 6 { c1 } else { c2 };
+        // The edge's 12 × 12 matrix, summed over the quadrature points before it is pushed.
+        let mut local = [[0.0f64; 12]; 12];
         for (q, w) in rule.points.iter().zip(&rule.weights) {
             let x = [
                 pa[0] + q[0] * (pb[0] - pa[0]),
@@ -279,10 +284,14 @@ fn interior_penalty_matrix(
                     let dot = |a: [f64; 2], b: [f64; 2]| a[0] * b[0] + a[1] * b[1];
                     let consistency = dot(avg_hn[d], jump[d2]) + dot(avg_hn[d2], jump[d]);
                     let penalty = alpha / h * dot(jump[d], jump[d2]);
-                    let v = wl * (penalty - consistency);
-                    if v != 0.0 {
-                        t.push((nodes[d] as u32, nodes[d2] as u32, v));
-                    }
+                    local[d][d2] += wl * (penalty - consistency);
+                }
+            }
+        }
+        for d in 0..12 {
+            for d2 in 0..12 {
+                if local[d][d2] != 0.0 {
+                    t.push((nodes[d] as u32, nodes[d2] as u32, local[d][d2]));
                 }
             }
         }
