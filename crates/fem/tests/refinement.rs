@@ -204,5 +204,5 @@ fn marked_refinement_names_each_cells_parent() {
             assert!(children[p] >= 2, "marked cell {p} was split");
         }
     }
-    assert!(children.iter().any(|&c| c == 1), "some cells stay whole");
+    assert!(children.contains(&1), "some cells stay whole");
 }

@@ -45,16 +45,25 @@ pub struct SparseCholeskyPreconditioner {
 
 impl SparseCholeskyPreconditioner {
     pub fn new(n: usize, triplets: &[(usize, usize, f64)]) -> Result<Self, OptimError> {
-        // The diagonal goes into the pattern (explicit zeros) so a shift has somewhere to go.
-        let lower: Vec<Triplet<usize, usize, f64>> = (0..n)
-            .map(|i| Triplet::new(i, i, 0.0))
-            .chain(
-                triplets
-                    .iter()
-                    .filter(|(i, j, _)| i >= j)
-                    .map(|&(i, j, v)| Triplet::new(i, j, v)),
-            )
+        // Every diagonal goes into the pattern so a shift has somewhere to go: explicit zeros
+        // where one is missing, and only there, since an extra triplet changes the order in
+        // which faer sums duplicates (round-off that can steer a nonconvex descent).
+        let mut has_diagonal = vec![false; n];
+        let mut lower: Vec<Triplet<usize, usize, f64>> = triplets
+            .iter()
+            .filter(|(i, j, _)| i >= j)
+            .map(|&(i, j, v)| {
+                if i == j && i < n {
+                    has_diagonal[i] = true;
+                }
+                Triplet::new(i, j, v)
+            })
             .collect();
+        lower.extend(
+            (0..n)
+                .filter(|&i| !has_diagonal[i])
+                .map(|i| Triplet::new(i, i, 0.0)),
+        );
         let a = SparseColMat::<usize, f64>::try_new_from_triplets(n, n, &lower)
             .map_err(|e| OptimError::Factorisation(format!("{e:?}")))?;
         drop(lower);
@@ -87,22 +96,22 @@ impl SparseCholeskyPreconditioner {
                 })
                 .collect::<Result<_, _>>()?
         };
-        let diag_max = diagonal
-            .iter()
-            .map(|&k| a.val()[k].abs())
-            .fold(0.0f64, f64::max);
+        // Each try sets A_ii + σ from the unshifted A_ii, one rounding as when σ was a triplet
+        // of its own; adding the increments instead rounds differently, and on an indefinite
+        // two-phase Hessian that is enough to steer the descent to another metastable state.
+        let unshifted: Vec<f64> = diagonal.iter().map(|&k| a.val()[k]).collect();
+        let diag_max = unshifted.iter().map(|v| v.abs()).fold(0.0f64, f64::max);
         let diag_max = if diag_max > 0.0 { diag_max } else { 1.0 };
         let mut shift = 0.0;
         for attempt in 0..17 {
             if let Ok(llt) = a.sp_cholesky(Side::Lower) {
                 return Ok(Self { n, llt, shift });
             }
-            let next = diag_max * 10f64.powi(attempt - 8);
+            shift = diag_max * 10f64.powi(attempt - 8);
             let values = a.val_mut();
-            for &k in &diagonal {
-                values[k] += next - shift;
+            for (&k, &v) in diagonal.iter().zip(&unshifted) {
+                values[k] = v + shift;
             }
-            shift = next;
         }
         Err(OptimError::Factorisation(
             "not positive definite even with a shift of 10⁸ max|A_ii|".into(),

@@ -74,8 +74,19 @@ impl<S: StrainEnergy> EnergyFunctional<S> {
         let n = self.dim();
         let mut t: Vec<Triplet<usize, usize, f64>> =
             Vec::with_capacity(n + self.hessian_entries(true));
-        t.extend((0..n).map(|i| Triplet::new(i, i, 0.0)));
-        self.push_hessian(x, true, &mut |i, j, v| t.push(Triplet::new(i, j, v)));
+        let mut has_diagonal = vec![false; n];
+        self.push_hessian(x, true, &mut |i, j, v| {
+            has_diagonal[i] |= i == j;
+            t.push(Triplet::new(i, j, v))
+        });
+        // Explicit zeros only where a diagonal is missing: any extra triplet changes the order
+        // in which faer sums the duplicates, and that round-off in the preconditioner was
+        // enough to send the P1, ε = 0 tether pair to a metastable state without a tether.
+        t.extend(
+            (0..n)
+                .filter(|&i| !has_diagonal[i])
+                .map(|i| Triplet::new(i, i, 0.0)),
+        );
         faer::sparse::SparseColMat::try_new_from_triplets(n, n, &t)
             .map_err(|e| FemError::SparseMatrix(format!("{e:?}")))
     }
