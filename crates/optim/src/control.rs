@@ -17,6 +17,14 @@ pub struct Stopping {
     pub gradient_weights: Option<Vec<f64>>,
     /// Stop when f_{k−1} − f_k ≤ this · max(|f_k|, |f_{k−1}|, 1); 0 disables.
     pub relative_decrease: f64,
+    /// The plateau check: once the gradient test passes, go on for this many iterations and
+    /// stop (at the next iterate that passes the gradient test) only if f fell by at most
+    /// `confirm_decrease` · max(|f|, 1) meanwhile. A larger fall means the gradient was small
+    /// on a slow stretch of descent, not at a minimum: the run goes on and checks again. On a
+    /// two-phase landscape such stretches pass max|∇f| < 10⁻⁶. 0 disables.
+    pub confirm_iterations: usize,
+    /// See `confirm_iterations`.
+    pub confirm_decrease: f64,
     pub max_iterations: usize,
     pub max_evaluations: usize,
     pub wall_time: Option<Duration>,
@@ -28,6 +36,8 @@ impl Default for Stopping {
             gradient_tolerance: 1e-5,
             gradient_weights: None,
             relative_decrease: 0.0,
+            confirm_iterations: 0,
+            confirm_decrease: 1e-9,
             max_iterations: usize::MAX,
             max_evaluations: usize::MAX,
             wall_time: None,
@@ -47,6 +57,12 @@ impl Stopping {
             "relative_decrease",
             self.relative_decrease,
             self.relative_decrease >= 0.0,
+            ">= 0",
+        )?;
+        check(
+            "confirm_decrease",
+            self.confirm_decrease,
+            self.confirm_decrease >= 0.0,
             ">= 0",
         )?;
         if let Some(w) = &self.gradient_weights {
@@ -138,6 +154,9 @@ pub struct Minimum {
     pub hessian_products: usize,
     /// Line searches that ended without meeting their conditions.
     pub line_search_failures: usize,
+    /// Times the gradient test passed on a slow stretch of descent and the plateau check
+    /// (`Stopping::confirm_iterations`) sent the run on.
+    pub plateaus: usize,
     /// max_i |∇f_i| at x.
     pub grad_inf_norm: f64,
     /// The measure the gradient tolerance was applied to (weighted if weights were given).
@@ -206,6 +225,9 @@ pub(crate) struct Progress<'a, 'o> {
     pub evaluations: usize,
     pub hessian_products: usize,
     pub line_search_failures: usize,
+    /// (iteration, f) where the gradient test passed and the plateau check began.
+    confirming: Option<(usize, f64)>,
+    plateaus: usize,
 }
 
 impl<'a, 'o> Progress<'a, 'o> {
@@ -218,6 +240,8 @@ impl<'a, 'o> Progress<'a, 'o> {
             evaluations: 0,
             hessian_products: 0,
             line_search_failures: 0,
+            confirming: None,
+            plateaus: 0,
         }
     }
 
@@ -269,7 +293,11 @@ impl<'a, 'o> Progress<'a, 'o> {
                 stop |= o.observe_at(&state, x).is_break();
             }
         }
-        if let Some(r) = self.check_point(g) {
+        let measure = self.stopping.gradient_measure(g);
+        if measure < self.stopping.gradient_tolerance && self.confirmed(f_new, measure) {
+            return Some(TerminationReason::GradientTolerance);
+        }
+        if let Some(r) = self.check_budget() {
             return Some(r);
         }
         let rd = self.stopping.relative_decrease;
@@ -277,6 +305,35 @@ impl<'a, 'o> Progress<'a, 'o> {
             return Some(TerminationReason::EnergyDecrease);
         }
         stop.then_some(TerminationReason::StoppedByObserver)
+    }
+
+    /// Whether the gradient test, passed now at value f, ends the run: at once without the
+    /// plateau check, else once `confirm_iterations` have gone by since it first passed with
+    /// f fallen by no more than `confirm_decrease` relative (a larger fall restarts the check).
+    /// A gradient measure a hundredth of the tolerance ends it at once: the slow stretches the
+    /// check is for have gradients near the tolerance, and below that the line searches only
+    /// chase round-off (200 evaluations for 6 iterations on the tether pair's first step).
+    fn confirmed(&mut self, f: f64, measure: f64) -> bool {
+        let window = self.stopping.confirm_iterations;
+        if window == 0 || measure < 1e-2 * self.stopping.gradient_tolerance {
+            return true;
+        }
+        match self.confirming {
+            None => {
+                self.confirming = Some((self.iterations, f));
+                false
+            }
+            Some((k, f0)) if self.iterations >= k + window => {
+                if f0 - f <= self.stopping.confirm_decrease * f0.abs().max(f.abs()).max(1.0) {
+                    true
+                } else {
+                    self.plateaus += 1;
+                    self.confirming = Some((self.iterations, f));
+                    false
+                }
+            }
+            Some(_) => false,
+        }
     }
 
     pub fn finish(
@@ -289,6 +346,20 @@ impl<'a, 'o> Progress<'a, 'o> {
         let elapsed = self.start.elapsed();
         let grad_inf_norm = norm_inf(&gradient);
         let grad_measure = self.stopping.gradient_measure(&gradient);
+        // A run that meets the gradient test and then cannot go on (no descent left along the
+        // search direction, or a budget) during its plateau check ends converged: the test
+        // holds at x, and a failed line search means there was no slope left to slide down.
+        let termination = match termination {
+            TerminationReason::LineSearchFailed
+            | TerminationReason::MaxIterations
+            | TerminationReason::MaxEvaluations
+            | TerminationReason::WallTime
+                if self.confirming.is_some() && grad_measure < self.stopping.gradient_tolerance =>
+            {
+                TerminationReason::GradientTolerance
+            }
+            t => t,
+        };
         // The last state for observers that sample every n iterations.
         let state = IterationState {
             iteration: self.iterations,
@@ -312,6 +383,7 @@ impl<'a, 'o> Progress<'a, 'o> {
             evaluations: self.evaluations,
             hessian_products: self.hessian_products,
             line_search_failures: self.line_search_failures,
+            plateaus: self.plateaus,
             grad_inf_norm,
             grad_measure,
             elapsed,

@@ -388,3 +388,60 @@ fn bad_starts_and_parameters_are_errors() {
         TrustRegionNewtonCg::default().minimize(&NoHessian, vec![1.0], &tol(1e-6), None, &mut []);
     assert_eq!(r.unwrap_err(), OptimError::HessianUnavailable);
 }
+
+/// f(x) = e^(−x) + 10⁻⁹ (x − 100)²: a steep start, then from x ≈ 14 on a stretch whose slope is
+/// below 10⁻⁶ all the way to the minimum at x ≈ 100, 7·10⁻⁶ lower.
+struct SlowStretch;
+
+impl Objective for SlowStretch {
+    fn dim(&self) -> usize {
+        1
+    }
+    fn value_and_gradient(&self, x: &[f64], g: &mut [f64]) -> f64 {
+        let (e, d) = ((-x[0]).exp(), x[0] - 100.0);
+        g[0] = -e + 2e-9 * d;
+        e + 1e-9 * d * d
+    }
+}
+
+#[test]
+fn the_plateau_check_goes_past_a_slow_stretch_the_gradient_test_stops_on() {
+    let f_min = {
+        // The minimiser solves e^(−x) = 2·10⁻⁹ (x − 100): x = 100 − e^(−100)/2e-9 to round-off.
+        let mut g = [0.0];
+        SlowStretch.value_and_gradient(&[100.0], &mut g)
+    };
+    // The trust region needs a Hessian, which this objective does not give.
+    for (name, m) in common::standard_methods()
+        .into_iter()
+        .filter(|(_, m)| !matches!(m, Method::TrustRegion(_)))
+    {
+        let plain = m
+            .minimize(&SlowStretch, vec![0.0], &tol(1e-6), None, &mut [])
+            .unwrap();
+        assert_eq!(plain.termination, TerminationReason::GradientTolerance);
+        assert!(
+            plain.value - f_min > 1e-6,
+            "{name}: without the check the run stops on the stretch, at x = {}",
+            plain.x[0]
+        );
+        let checked = Stopping {
+            confirm_iterations: 20,
+            ..tol(1e-6)
+        };
+        let r = m
+            .minimize(&SlowStretch, vec![0.0], &checked, None, &mut [])
+            .unwrap();
+        assert!(r.termination.converged(), "{name}: {:?}", r.termination);
+        // The check resolves 10⁻⁹ per window, and a gradient below 10⁻⁸ ends it at once (L-BFGS
+        // stops at x = 98.7, 1.8·10⁻⁹ above the minimum): within 10⁻⁸, against 7·10⁻⁶ without.
+        assert!(
+            r.value - f_min < 1e-8,
+            "{name}: stopped at x = {}, f − f_min = {:.2e} after {} iterations",
+            r.x[0],
+            r.value - f_min,
+            r.iterations
+        );
+        assert!(r.iterations > plain.iterations);
+    }
+}
