@@ -319,3 +319,45 @@ fn an_adaptive_run_writes_its_cycles_against_the_uniform_ladder() {
         serde_json::from_str(&std::fs::read_to_string(dir.join("adaptive.json")).unwrap()).unwrap();
     assert_eq!(json[0]["reference_basis"][0], "finest uniform level");
 }
+
+#[test]
+fn a_scenario_with_adaptive_cycles_reports_each_cycle_and_ends_on_the_refined_mesh() {
+    let dir = scratch("adaptive-scenario");
+    let file = std::env::temp_dir().join(format!("cli-run-{}-adaptive.toml", std::process::id()));
+    let toml = String::from_utf8(cli(&["scenario", "show", "smooth-pair"]).stdout)
+        .unwrap()
+        .replace(
+            "quadrature_degree = 2\n",
+            "quadrature_degree = 2\nadaptive_cycles = 2\n",
+        );
+    assert!(toml.contains("adaptive_cycles = 2"), "{toml}");
+    std::fs::write(&file, toml).unwrap();
+    let out = cli(&[
+        "run",
+        file.to_str().unwrap(),
+        "--mesh-scale",
+        "2",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert!(
+        stderr.contains("adaptive refinement 1/2") && stderr.contains("adaptive refinement 2/2"),
+        "{stderr}"
+    );
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    let cycles = summary["adaptive_cycles"].as_array().unwrap();
+    assert_eq!(cycles.len(), 2);
+    assert_eq!(summary["cells"], cycles[1]["cells"]);
+    assert!(cycles[1]["cells"].as_u64() > cycles[0]["cells"].as_u64());
+    let step_energy = summary["steps"].as_array().unwrap().last().unwrap()["energy"]
+        .as_f64()
+        .unwrap();
+    let energy = summary["energy"].as_f64().unwrap();
+    assert!(energy < step_energy, "{energy} against {step_energy}");
+    assert_eq!(summary["converged"], true);
+    let written = std::fs::read_to_string(dir.join("scenario.toml")).unwrap();
+    assert!(written.contains("adaptive_cycles = 2"));
+}

@@ -97,11 +97,21 @@ pub fn write_density_png(
         )
         .map_err(err)?;
     if edges {
+        // Outlines of cells at least 6 pixels across: finer cells would paint the picture
+        // white, so where the mesh is refined the density shows through instead.
         let line = WHITE.mix(0.35).stroke_width(1);
+        let min_size = 6.0 * (x1 - x0) / 880.0;
         chart
             .draw_series(sol.mesh.triangles.iter().filter_map(|tri| {
                 let p = tri.map(deformed);
-                overlaps(&p).then(|| PathElement::new(vec![p[0], p[1], p[2], p[0]], line))
+                let size = (0..3)
+                    .map(|k| {
+                        let (a, b) = (p[k], p[(k + 1) % 3]);
+                        (a.0 - b.0).hypot(a.1 - b.1)
+                    })
+                    .fold(0.0, f64::max);
+                (size >= min_size && overlaps(&p))
+                    .then(|| PathElement::new(vec![p[0], p[1], p[2], p[0]], line))
             }))
             .map_err(err)?;
     }

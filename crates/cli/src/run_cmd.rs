@@ -196,7 +196,12 @@ struct Summary<'a> {
     centre_distance_change: Option<f64>,
     radial_bands: &'a [usize],
     ring_coverage: &'a [f64],
+    /// The load steps, on the scenario's own mesh.
     steps: &'a [scenarios::StepRecord],
+    /// The adaptive cycles after them (`discretisation.adaptive_cycles`); the fields above
+    /// are those of the last.
+    #[serde(skip_serializing_if = "<[_]>::is_empty")]
+    adaptive_cycles: &'a [scenarios::adaptive::Cycle],
 }
 
 pub(crate) fn progress_printer(quiet: bool) -> impl FnMut(Event) {
@@ -240,6 +245,14 @@ pub(crate) fn progress_printer(quiet: bool) -> impl FnMut(Event) {
                 state.iteration, state.evaluations, state.value, state.grad_inf_norm
             ),
             Event::Iteration { .. } => Ok(()),
+            Event::Refined {
+                cycle,
+                cycles,
+                cells,
+            } => writeln!(
+                err,
+                "[{t:7.1}s] adaptive refinement {cycle}/{cycles}: {cells} triangles (the cells carrying the largest gradient jumps bisected)"
+            ),
             Event::StepFinished { step, record } => writeln!(
                 err,
                 "[{t:7.1}s] step {step} done: energy {:.10e}, {} iterations, {} evaluations, max|grad| {:.2e} ({})",
@@ -298,6 +311,12 @@ pub(crate) fn check_budget(s: &Scenario, a: &RunArgs) -> anyhow::Result<Budget> 
             e.cells,
             e.unknowns,
             gib(e.memory_bytes)
+        )));
+    }
+    let adaptive = s.discretisation.adaptive_max_cells;
+    if s.discretisation.adaptive_cycles > 0 && adaptive > limit {
+        return Err(input_error(format!(
+            "discretisation.adaptive_max_cells = {adaptive} is more than {limit} ({from}): the adaptive meshes may grow to it; lower it or raise --max-cells"
         )));
     }
     Ok(Budget {
@@ -615,9 +634,15 @@ fn write_outputs(dir: &RunDir, s: &Scenario, a: &RunArgs, sol: &Solution) -> any
         iterations: sol.iterations(),
         evaluations: sol.evaluations(),
         wall_time_s: sol.wall_time_s,
-        grad_inf_norm: last.grad_inf_norm,
-        termination: last.termination,
-        converged: sol.steps.iter().all(|s| s.converged),
+        grad_inf_norm: sol
+            .cycles
+            .last()
+            .map_or(last.grad_inf_norm, |c| c.grad_inf_norm),
+        termination: sol
+            .cycles
+            .last()
+            .map_or(last.termination, |c| c.termination),
+        converged: sol.converged(),
         min_j: analysis.min_j,
         max_density_ratio: analysis.max_density_ratio,
         densified_below_j: analysis.densified_below_j,
@@ -636,6 +661,7 @@ fn write_outputs(dir: &RunDir, s: &Scenario, a: &RunArgs, sol: &Solution) -> any
         radial_bands: &analysis.radial_bands,
         ring_coverage: &analysis.ring_coverage,
         steps: &sol.steps,
+        adaptive_cycles: &sol.cycles,
     };
     fem::io::write_fields(
         &dir.staging,
@@ -646,7 +672,12 @@ fn write_outputs(dir: &RunDir, s: &Scenario, a: &RunArgs, sol: &Solution) -> any
         &fields,
     )?;
     write_atomically(&dir.file("density.png"), |p| {
-        crate::density_plot::write_density_png(p, sol, &fields.density_ratio, false)
+        crate::density_plot::write_density_png(
+            p,
+            sol,
+            &fields.density_ratio,
+            !sol.cycles.is_empty(),
+        )
     })?;
     write_atomically(&dir.file("history.csv"), |p| {
         let mut text = String::from("step,iteration,evaluations,energy,grad_inf_norm\n");
@@ -666,6 +697,12 @@ fn write_outputs(dir: &RunDir, s: &Scenario, a: &RunArgs, sol: &Solution) -> any
         eprintln!(
             "warning: load step {} stopped by '{}' at max|grad| {:.2e} (tolerance {:.1e}); summary.json has converged = false",
             r.step, r.termination, r.grad_inf_norm, s.solver.gradient_tolerance
+        );
+    }
+    for c in sol.cycles.iter().filter(|c| !c.converged) {
+        eprintln!(
+            "warning: adaptive cycle {} stopped by '{}' at max|grad| {:.2e} (tolerance {:.1e}); summary.json has converged = false",
+            c.cycle, c.termination, c.grad_inf_norm, s.solver.gradient_tolerance
         );
     }
     if !a.quiet {

@@ -27,7 +27,7 @@ use crate::analysis::{analyse_fields, cell_fields, densified_threshold};
 use crate::convergence::{LadderEvent, QUANTITIES, Quantities};
 use crate::error::ScenarioError;
 use crate::scenario::{MethodName, Scenario};
-use crate::solve::{StartState, mesh, solve_on_mesh, space};
+use crate::solve::{Event, Solution, StartState, mesh, solve_on_mesh, space};
 
 /// Which cells a cycle refines.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -75,6 +75,9 @@ pub struct Cycle {
     pub cumulative_time_s: f64,
     pub evaluations: usize,
     pub converged: bool,
+    /// Why the cycle's minimisation stopped, and max|∇Π| there.
+    pub termination: &'static str,
+    pub grad_inf_norm: f64,
     pub quantities: Quantities,
     /// (Σ_T η_T²)^½ of the gradient-jump indicator on this cycle's solution.
     pub jump_estimate: f64,
@@ -104,13 +107,9 @@ impl AdaptiveRun {
     }
 }
 
-/// Runs `s` adaptively as `spec` says.
-pub fn run_adaptive(
-    s: &Scenario,
-    spec: &AdaptiveSpec,
-    parallelism: Parallelism,
-    progress: &mut dyn FnMut(LadderEvent),
-) -> Result<AdaptiveRun, ScenarioError> {
+/// Checks `spec` against `s` and returns `s` with its degree and method, and the scenario of
+/// the later cycles (the final load in one step).
+fn prepare(s: &Scenario, spec: &AdaptiveSpec) -> Result<(Scenario, Scenario), ScenarioError> {
     if spec.cycles < 1 {
         return Err(ScenarioError::Invalid(
             "cycles = 0 is out of range: an adaptive run needs at least 1".into(),
@@ -140,24 +139,145 @@ pub fn run_adaptive(
     s.validate()?;
     let mut one_step = s.clone();
     one_step.loading.steps = 1;
-    let area = s.geometry.area();
+    // The cycles' own solves do not refine again.
+    one_step.discretisation.adaptive_cycles = 0;
+    s.discretisation.adaptive_cycles = 0;
+    Ok((s, one_step))
+}
+
+/// Runs `s` adaptively as `spec` says.
+pub fn run_adaptive(
+    s: &Scenario,
+    spec: &AdaptiveSpec,
+    parallelism: Parallelism,
+    progress: &mut dyn FnMut(LadderEvent),
+) -> Result<AdaptiveRun, ScenarioError> {
+    let (s, one_step) = prepare(s, spec)?;
     let began = Instant::now();
-    let mut current = mesh(&s)?;
-    let mut start: Option<StartState> = None;
+    let first_mesh = mesh(&s)?;
+    progress(LadderEvent::LevelStarted {
+        level: 0,
+        levels: spec.cycles,
+        cells: first_mesh.triangles.len(),
+    });
+    let first = solve_on_mesh(&s, first_mesh, None, parallelism, &mut |e| {
+        progress(LadderEvent::Solve(e))
+    })?;
+    let first_time = began.elapsed().as_secs_f64();
+    let (_, cycles, stopped_by) = cycles_from(
+        &s,
+        &one_step,
+        spec,
+        first,
+        first_time,
+        began,
+        parallelism,
+        progress,
+        &|| false,
+    )?;
+    Ok(AdaptiveRun {
+        degree: spec.degree,
+        method: spec.method,
+        marker: spec.marker,
+        cycles,
+        stopped_by,
+    })
+}
+
+/// Refines the solution of a scenario whose `discretisation.adaptive_cycles` > 0 (what
+/// [`crate::solve_with`] does after the load steps): that many cycles with the gradient-jump
+/// marker at its `marking_fraction`, no mesh above `max_cells`. `stop` is asked between
+/// cycles; when it says so the run ends as interrupted in the last load step (a checkpoint
+/// of the load steps resumes it, cycles and all). The returned solution is the last cycle's,
+/// with the scenario, load steps and history of `first` and the cycles in `cycles`.
+pub(crate) fn refine_solution(
+    s: &Scenario,
+    first: Solution,
+    max_cells: usize,
+    parallelism: Parallelism,
+    progress: &mut dyn FnMut(Event),
+    stop: &dyn Fn() -> bool,
+) -> Result<Solution, ScenarioError> {
+    let spec = AdaptiveSpec {
+        cycles: s.discretisation.adaptive_cycles + 1,
+        max_cells,
+        degree: s.discretisation.degree,
+        method: s.solver.method,
+        marker: Marker::GradientJump {
+            fraction: s.discretisation.marking_fraction,
+        },
+    };
+    let (plain, one_step) = prepare(s, &spec)?;
+    let began = Instant::now();
+    let before = first.wall_time_s;
+    let steps = first.steps.clone();
+    let history = first.history.clone();
+    let initial_guess_evaluations = first.initial_guess_evaluations;
+    let n_steps = steps.len();
+    let (mut last, cycles, _) = cycles_from(
+        &plain,
+        &one_step,
+        &spec,
+        first,
+        0.0,
+        began,
+        parallelism,
+        &mut |e| match e {
+            LadderEvent::Solve(e) => progress(e),
+            LadderEvent::LevelStarted {
+                level,
+                levels,
+                cells,
+            } if level > 0 => progress(Event::Refined {
+                cycle: level,
+                cycles: levels - 1,
+                cells,
+            }),
+            _ => {}
+        },
+        &|| {
+            // Interrupting between cycles ends the run as the load steps' checkpoint left it.
+            stop()
+        },
+    )
+    .map_err(|e| match e {
+        ScenarioError::Interrupted { .. } => ScenarioError::Interrupted {
+            step: n_steps,
+            checkpoint_error: None,
+        },
+        e => e,
+    })?;
+    // The record of cycle 0 is the load steps' own result: the cycles are the rest.
+    let cycles: Vec<Cycle> = cycles.into_iter().skip(1).collect();
+    last.scenario = s.clone();
+    last.steps = steps;
+    last.history = history;
+    last.initial_guess_evaluations = initial_guess_evaluations;
+    last.wall_time_s = before + began.elapsed().as_secs_f64();
+    last.cycles = cycles;
+    Ok(last)
+}
+
+/// The cycles from `first`, the solution on the scenario's own mesh that took `first_time`
+/// seconds: its record, then refine, prolong and solve `one_step` until `spec` stops it.
+#[allow(clippy::too_many_arguments)]
+fn cycles_from(
+    s: &Scenario,
+    one_step: &Scenario,
+    spec: &AdaptiveSpec,
+    first: Solution,
+    first_time: f64,
+    began: Instant,
+    parallelism: Parallelism,
+    progress: &mut dyn FnMut(LadderEvent),
+    stop: &dyn Fn() -> bool,
+) -> Result<(Solution, Vec<Cycle>, &'static str), ScenarioError> {
+    let area = s.geometry.area();
+    let mut sol = first;
+    let mut wall_time_s = first_time;
     let mut cycles: Vec<Cycle> = Vec::new();
-    let mut stopped_by = "cycles";
-    for cycle in 0..spec.cycles {
-        progress(LadderEvent::LevelStarted {
-            level: cycle,
-            levels: spec.cycles,
-            cells: current.triangles.len(),
-        });
-        let scenario = if start.is_some() { &one_step } else { &s };
-        let solve_began = Instant::now();
-        let sol = solve_on_mesh(scenario, current, start.take(), parallelism, &mut |e| {
-            progress(LadderEvent::Solve(e))
-        })?;
-        let wall_time_s = solve_began.elapsed().as_secs_f64();
+    let mut cycle = 0;
+    let stopped_by = loop {
         progress(LadderEvent::CycleSolved(&sol));
         let (fields, wells) = cell_fields(&sol);
         let analysis = analyse_fields(&sol, &fields, wells);
@@ -177,6 +297,7 @@ pub fn run_adaptive(
             }
         };
         let n_marked = marked.iter().filter(|&&m| m).count();
+        let final_step = sol.steps.last();
         let mut record = Cycle {
             cycle,
             cells: sol.mesh.triangles.len(),
@@ -189,49 +310,57 @@ pub fn run_adaptive(
             cumulative_time_s: 0.0,
             evaluations: sol.evaluations(),
             converged: sol.steps.iter().all(|r| r.converged),
+            termination: final_step.map_or("", |r| r.termination),
+            grad_inf_norm: final_step.map_or(f64::NAN, |r| r.grad_inf_norm),
             quantities: Quantities::of(&analysis, area),
             jump_estimate: eta2.iter().sum::<f64>().sqrt(),
             marked: n_marked,
             error_to_reference: None,
         };
-        if last {
+        let mut finish = |record: &mut Cycle, cycles: &mut Vec<Cycle>| {
             record.cumulative_time_s = began.elapsed().as_secs_f64();
-            progress(LadderEvent::CycleFinished(&record));
-            cycles.push(record);
-            break;
+            progress(LadderEvent::CycleFinished(record));
+            cycles.push(record.clone());
+        };
+        if last {
+            finish(&mut record, &mut cycles);
+            break "cycles";
         }
         if n_marked == 0 {
-            record.cumulative_time_s = began.elapsed().as_secs_f64();
-            progress(LadderEvent::CycleFinished(&record));
-            cycles.push(record);
-            stopped_by = "nothing to mark";
-            break;
+            finish(&mut record, &mut cycles);
+            break "nothing to mark";
         }
         let (fine, parents) = sol.mesh.refine_with_parents(&marked, Some(&s.geometry));
         if fine.triangles.len() > spec.max_cells {
-            record.cumulative_time_s = began.elapsed().as_secs_f64();
-            progress(LadderEvent::CycleFinished(&record));
-            cycles.push(record);
-            stopped_by = "cell budget";
-            break;
+            finish(&mut record, &mut cycles);
+            break "cell budget";
         }
-        let fine_space = space(&s, &fine);
+        if stop() {
+            return Err(ScenarioError::Interrupted {
+                step: 1,
+                checkpoint_error: None,
+            });
+        }
+        let fine_space = space(s, &fine);
         let u = fem::transfer::prolong_to_children(&sol.space, &fine_space, &parents, &sol.u)
             .map_err(ScenarioError::Discretisation)?;
-        start = Some(StartState {
+        let start = StartState {
             u,
             centres: sol.centres.clone(),
+        };
+        finish(&mut record, &mut cycles);
+        cycle += 1;
+        progress(LadderEvent::LevelStarted {
+            level: cycle,
+            levels: spec.cycles,
+            cells: fine.triangles.len(),
         });
-        current = fine;
-        record.cumulative_time_s = began.elapsed().as_secs_f64();
-        progress(LadderEvent::CycleFinished(&record));
-        cycles.push(record);
-    }
-    Ok(AdaptiveRun {
-        degree: spec.degree,
-        method: spec.method,
-        marker: spec.marker,
-        cycles,
-        stopped_by,
-    })
+        let solve_began = Instant::now();
+        let next = solve_on_mesh(one_step, fine, Some(start), parallelism, &mut |e| {
+            progress(LadderEvent::Solve(e))
+        })?;
+        wall_time_s = solve_began.elapsed().as_secs_f64();
+        sol = next;
+    };
+    Ok((sol, cycles, stopped_by))
 }

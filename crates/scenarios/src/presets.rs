@@ -9,10 +9,14 @@ use crate::scenario::{
 };
 
 /// (name, one-line description) of every preset.
-pub const PRESETS: [(&str, &str); 6] = [
+pub const PRESETS: [(&str, &str); 7] = [
     (
         "tether-pair",
         "Fig. 3a,b: two active particles (75.8 and 72.6 µm, 227.7 µm apart) contract to 52 and 49.6 µm; bistable, k = 10, free centres; P2 on curved cells, ε = 0.01 R",
+    ),
+    (
+        "tether-pair-adaptive",
+        "the tether pair from twice the coarser mesh, then 13 cycles of adaptive refinement where the gradient jumps: a lower energy than the uniform 362 k-cell mesh in under 3 min",
     ),
     (
         "tether-pair-p1",
@@ -44,11 +48,12 @@ fn scale(radii_um: &[f64]) -> f64 {
 pub fn preset(name: &str) -> Result<Scenario, ScenarioError> {
     match name {
         "tether-pair" => Ok(tether_pair()),
+        "tether-pair-adaptive" => Ok(tether_pair_adaptive()),
         "tether-pair-p1" => Ok(tether_pair_p1()),
         "reference-pair" => Ok(reference_pair()),
         "smooth-pair" => Ok(smooth_pair()),
-        "single-particle" => Ok(single_particle(PRESETS[4], 50.1, 25.3)),
-        "expanding-particle" => Ok(single_particle(PRESETS[5], 21.7, 38.1)),
+        "single-particle" => Ok(single_particle(PRESETS[5], 50.1, 25.3)),
+        "expanding-particle" => Ok(single_particle(PRESETS[6], 21.7, 38.1)),
         other => Err(ScenarioError::UnknownPreset(other.to_string())),
     }
 }
@@ -105,6 +110,23 @@ pub fn tether_pair() -> Scenario {
     s
 }
 
+/// [`tether_pair`] on its mesh at twice the sizes (5 651 cells), refined adaptively in 13
+/// cycles (Dörfler marking of half the gradient-jump indicator; docs/convergence, adaptive
+/// refinement): 22 270 cells, energy 0.806794, below the uniform ladder's 361 664-cell level
+/// (0.806884), in 177 s and 0.33 GB on the development machine. Which cells are marked
+/// depends on where each cycle's minimisation stopped (within the gradient tolerance), so a
+/// change at round-off parts the meshes after a few cycles: builds that differed so ended at
+/// 22 270, 22 322 and 22 995 cells, energies within 2.7·10⁻⁵. One whose load steps stopped on
+/// a slow stretch (before the plateau check) ended 3·10⁻⁴ higher.
+pub fn tether_pair_adaptive() -> Scenario {
+    let mut s = tether_pair();
+    s.name = PRESETS[1].0.into();
+    s.description = PRESETS[1].1.into();
+    s.mesh.scale(2.0);
+    s.discretisation.adaptive_cycles = 13;
+    s
+}
+
 /// [`tether_pair`] with P1 and ε = 0, the discretisation of the project's first presets: fast,
 /// and the bands are one cell wide, so their number and the energy move with the mesh
 /// (Fig. 1f).
@@ -112,7 +134,7 @@ pub fn tether_pair_p1() -> Scenario {
     let s = scale(&[75.8, 72.6]);
     let (r1, r2, d) = (75.8 * s, 72.6 * s, 227.7 * s);
     active_particles(
-        PRESETS[1],
+        PRESETS[2],
         Geometry::disk_with_pair(15.0, 0.5 * d, [r1, r2]),
         MeshSizing {
             h: 1.0,
@@ -138,7 +160,7 @@ pub fn tether_pair_p1() -> Scenario {
 /// The authors' `example.py` (outer radius 15 fixed, particles of radius 2 at (±4, 0), u0 = 1).
 pub fn reference_pair() -> Scenario {
     active_particles(
-        PRESETS[2],
+        PRESETS[3],
         Geometry::disk_with_pair(15.0, 4.0, [2.0, 2.0]),
         // h = 0.3175 gives 24 276 triangles, the count of the authors' mshr mesh at resolution 80 (24 377).
         MeshSizing::uniform(0.3175),
@@ -157,8 +179,8 @@ pub fn reference_pair() -> Scenario {
 /// discretisation error (3·10⁻⁷ relative at level 2 of P2), at a fifth of the evaluations.
 pub fn smooth_pair() -> Scenario {
     let mut s = reference_pair();
-    s.name = PRESETS[3].0.into();
-    s.description = PRESETS[3].1.into();
+    s.name = PRESETS[4].0.into();
+    s.description = PRESETS[4].1.into();
     s.mesh = MeshSizing {
         h: 1.2,
         local: vec![LocalSize::NearHoles {
@@ -235,6 +257,16 @@ pub fn error_estimate(s: &Scenario) -> Option<ErrorEstimate> {
             tether_width: 0.026,
             converged: false,
             basis: "refinement studies (docs/convergence/README.md): distance of the preset's sizes to the best-resolved state measured, an adaptive mesh of 78 641 cells; that state was still changing, so a lower bound",
+        }),
+        // Its last cycle (22 270 cells: energy 0.806794, densified area 5.881, tether width
+        // 0.520) against the last of the adaptive run in docs/convergence/adaptive-tether-pair
+        // (cycle 21, 78 641 cells: 0.805600, 6.423, 0.511); lower bounds too.
+        "tether-pair-adaptive" => Some(ErrorEstimate {
+            energy_relative: 1.5e-3,
+            densified_area_relative: 0.085,
+            tether_width: 0.009,
+            converged: false,
+            basis: "refinement studies (docs/convergence/README.md): distance of the preset's last cycle to the best-resolved state measured, the same adaptive refinement eight cycles further (78 641 cells); that state was still changing, so a lower bound",
         }),
         _ => None,
     }

@@ -44,11 +44,52 @@ pub struct Discretisation {
     /// every cell straight. P1 cells are always straight (they have no node to curve with).
     #[serde(default = "default_geometry_order")]
     pub geometry_order: usize,
+    /// Cycles of adaptive refinement after the load steps (0: none, at most 30): each marks
+    /// the cells carrying `marking_fraction` of the gradient-jump indicator, bisects them and
+    /// minimises again under the final load ([`crate::adaptive`]).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub adaptive_cycles: usize,
+    /// Dörfler's bulk fraction for `adaptive_cycles`, in (0, 1].
+    #[serde(
+        default = "default_marking_fraction",
+        skip_serializing_if = "is_default_marking_fraction"
+    )]
+    pub marking_fraction: f64,
+    /// No adaptive mesh above this many cells (the cycle that would exceed it is not run);
+    /// 100 to 50 000 000.
+    #[serde(
+        default = "default_adaptive_max_cells",
+        skip_serializing_if = "is_default_adaptive_max_cells"
+    )]
+    pub adaptive_max_cells: usize,
+}
+
+fn default_adaptive_max_cells() -> usize {
+    200_000
+}
+
+fn is_default_adaptive_max_cells(n: &usize) -> bool {
+    *n == default_adaptive_max_cells()
 }
 
 fn default_geometry_order() -> usize {
     2
 }
+
+fn default_marking_fraction() -> f64 {
+    0.5
+}
+
+fn is_zero(n: &usize) -> bool {
+    *n == 0
+}
+
+fn is_default_marking_fraction(f: &f64) -> bool {
+    *f == default_marking_fraction()
+}
+
+/// The most adaptive cycles a scenario may ask for.
+pub const MAX_ADAPTIVE_CYCLES: usize = 30;
 
 impl Default for Discretisation {
     fn default() -> Self {
@@ -56,6 +97,9 @@ impl Default for Discretisation {
             degree: Degree::P1,
             quadrature_degree: 2,
             geometry_order: default_geometry_order(),
+            adaptive_cycles: 0,
+            marking_fraction: default_marking_fraction(),
+            adaptive_max_cells: default_adaptive_max_cells(),
         }
     }
 }
@@ -171,6 +215,24 @@ pub struct Solver {
     pub max_iterations: usize,
     /// Start the first load step from the polyconvex solve of MODEL.md §5.
     pub polyconvex_initial_guess: bool,
+    /// The plateau check ([`optim::Stopping::confirm_iterations`]): once the gradient test
+    /// passes, this many more iterations, and the minimisation stops only if the energy fell
+    /// by at most 10⁻⁹ relative meanwhile; 0 stops at once, as the authors' scripts do. Without
+    /// it the tether pair at twice its sizes stopped at max|∇Π| < 10⁻⁶ on a slow stretch 0.4 %
+    /// above the minimum, or not, depending on round-off. 0 to 100 000.
+    #[serde(
+        default = "default_confirm_iterations",
+        skip_serializing_if = "is_default_confirm_iterations"
+    )]
+    pub confirm_iterations: usize,
+}
+
+fn default_confirm_iterations() -> usize {
+    20
+}
+
+fn is_default_confirm_iterations(n: &usize) -> bool {
+    *n == default_confirm_iterations()
 }
 
 impl Default for Solver {
@@ -181,6 +243,7 @@ impl Default for Solver {
             gradient_tolerance: 1e-5,
             max_iterations: 200_000,
             polyconvex_initial_guess: true,
+            confirm_iterations: default_confirm_iterations(),
         }
     }
 }
@@ -249,6 +312,33 @@ impl Scenario {
             o == 1.0 || o == 2.0,
             "1 (straight cells) or 2 (curved P2 cells along circles)",
         )?;
+        let c = self.discretisation.adaptive_cycles as f64;
+        range(
+            "discretisation.adaptive_cycles",
+            c,
+            c <= MAX_ADAPTIVE_CYCLES as f64,
+            "0 to 30",
+        )?;
+        let f = self.discretisation.marking_fraction;
+        range(
+            "discretisation.marking_fraction",
+            f,
+            f > 0.0 && f <= 1.0,
+            "(0, 1]",
+        )?;
+        let m = self.discretisation.adaptive_max_cells as f64;
+        range(
+            "discretisation.adaptive_max_cells",
+            m,
+            (100.0..=5e7).contains(&m),
+            "100 to 50000000",
+        )?;
+        if self.discretisation.adaptive_cycles > 0 && self.loading.reverse {
+            return Err(ScenarioError::Invalid(
+                "discretisation.adaptive_cycles > 0 needs loading.reverse = false: the cycles refine the final state"
+                    .into(),
+            ));
+        }
         let p = self.material.parameters();
         energy::presets::fibre_density(&p).map_err(ScenarioError::Material)?;
         let n = self.geometry.holes.len();
@@ -310,6 +400,13 @@ impl Scenario {
         range("solver.gradient_tolerance", t, t >= 1e-14, ">= 1e-14")?;
         let it = self.solver.max_iterations as f64;
         range("solver.max_iterations", it, it >= 1.0, ">= 1")?;
+        let c = self.solver.confirm_iterations as f64;
+        range(
+            "solver.confirm_iterations",
+            c,
+            c <= 100_000.0,
+            "0 to 100000",
+        )?;
         Ok(())
     }
 

@@ -51,6 +51,13 @@ pub enum Event {
         step: usize,
         record: StepRecord,
     },
+    /// Adaptive refinement (`discretisation.adaptive_cycles`): cycle `cycle` of `cycles` starts
+    /// on a mesh of `cells` cells.
+    Refined {
+        cycle: usize,
+        cycles: usize,
+        cells: usize,
+    },
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -136,14 +143,25 @@ pub struct Solution {
     pub history: Vec<HistoryRow>,
     pub initial_guess_evaluations: usize,
     pub wall_time_s: f64,
+    /// The adaptive cycles after the load steps (`discretisation.adaptive_cycles`), each with
+    /// its mesh, cost and quantities; empty without. The fields above are then the last
+    /// cycle's, but for `steps` and `history`, which are the load steps' on the first mesh.
+    pub cycles: Vec<crate::adaptive::Cycle>,
 }
 
 impl Solution {
+    /// Iterations of the load steps (the cycles count evaluations only).
     pub fn iterations(&self) -> usize {
         self.steps.iter().map(|s| s.iterations).sum()
     }
     pub fn evaluations(&self) -> usize {
-        self.initial_guess_evaluations + self.steps.iter().map(|s| s.evaluations).sum::<usize>()
+        self.initial_guess_evaluations
+            + self.steps.iter().map(|s| s.evaluations).sum::<usize>()
+            + self.cycles.iter().map(|c| c.evaluations).sum::<usize>()
+    }
+    /// Whether every load step and every adaptive cycle met the tolerance.
+    pub fn converged(&self) -> bool {
+        self.steps.iter().all(|s| s.converged) && self.cycles.iter().all(|c| c.converged)
     }
 }
 
@@ -473,6 +491,7 @@ pub fn load_steps_from(
         let stopping = Stopping {
             gradient_tolerance: s.solver.gradient_tolerance,
             max_iterations: s.solver.max_iterations.saturating_sub(iterations_before),
+            confirm_iterations: s.solver.confirm_iterations,
             ..Default::default()
         };
         let step_start = Instant::now();
@@ -594,7 +613,14 @@ pub fn solve_with(
         Some(c) => Start::Resume(c),
         None => Start::Fresh,
     };
-    solve_from(s, mesh, from, start, parallelism, progress, checkpointing)
+    if s.discretisation.adaptive_cycles == 0 {
+        return solve_from(s, mesh, from, start, parallelism, progress, checkpointing);
+    }
+    let stop = checkpointing.as_ref().and_then(|c| c.stop);
+    let first = solve_from(s, mesh, from, start, parallelism, progress, checkpointing)?;
+    let stop_requested = || stop.is_some_and(|f| f.load(std::sync::atomic::Ordering::Relaxed));
+    let max_cells = s.discretisation.adaptive_max_cells;
+    crate::adaptive::refine_solution(s, first, max_cells, parallelism, progress, &stop_requested)
 }
 
 /// A state to start from on another mesh: the full displacement (two entries per node of the
@@ -724,5 +750,6 @@ fn solve_from(
         history: done.history,
         initial_guess_evaluations,
         wall_time_s: wall_time_before + start.elapsed().as_secs_f64(),
+        cycles: Vec::new(),
     })
 }

@@ -3,12 +3,15 @@
 use fem::Parallelism;
 use scenarios::{Scenario, ScenarioError, analyse, preset, solve, tether_pair, tether_pair_p1};
 
-/// The P1, ε = 0 tether pair on a mesh twice as coarse, in two load steps: seconds, and the
-/// physics of Fig. 3a,b with bands one cell wide. (At 2.5 times coarser, 3 680 cells, the
-/// strands are one cell wide, below the tether's minimum width.)
+/// The P1, ε = 0 tether pair on a mesh 1.7 times as coarse (7 765 cells), in two load steps:
+/// seconds, and the physics of Fig. 3a,b with bands one cell wide. With ε = 0 which bands
+/// survive depends on the mesh and on the path (Fig. 1f), down to round-off: twice as coarse
+/// (5 651 cells) the tether formed in 1 of 4 load-step counts (1 to 4), at 1.7 in 4 of 4, at
+/// 1.5 in 3 of 4 (measured with the plateau check on); at 2.5 the strands are one cell wide,
+/// below the tether's minimum width. The regularised pair's test below is the robust one.
 fn coarse_pair() -> Scenario {
     let mut s = tether_pair_p1();
-    s.mesh.scale(2.0);
+    s.mesh.scale(1.7);
     s.loading.steps = 2;
     s
 }
@@ -118,6 +121,29 @@ fn every_validation_error_names_its_field() {
         (
             "discretisation.quadrature_degree",
             Box::new(|s| s.discretisation.quadrature_degree = 0),
+        ),
+        (
+            "solver.confirm_iterations = 200000",
+            Box::new(|s| s.solver.confirm_iterations = 200_000),
+        ),
+        (
+            "discretisation.adaptive_cycles = 31",
+            Box::new(|s| s.discretisation.adaptive_cycles = 31),
+        ),
+        (
+            "discretisation.marking_fraction = 1.5",
+            Box::new(|s| s.discretisation.marking_fraction = 1.5),
+        ),
+        (
+            "discretisation.adaptive_max_cells = 99",
+            Box::new(|s| s.discretisation.adaptive_max_cells = 99),
+        ),
+        (
+            "discretisation.adaptive_cycles > 0 needs loading.reverse = false",
+            Box::new(|s| {
+                s.discretisation.adaptive_cycles = 2;
+                s.loading.reverse = true
+            }),
         ),
     ];
     for (needle, change) in cases {
