@@ -495,7 +495,7 @@ fn run_in(
             let staging = dir.staging.clone();
             let interrupted = matches!(
                 e.downcast_ref::<ScenarioError>(),
-                Some(ScenarioError::Interrupted { .. })
+                Some(ScenarioError::Interrupted { .. } | ScenarioError::InterruptedInCycle { .. })
             );
             // Bad input (a checkpoint that does not fit): resuming again would fail the same way.
             let input = e.downcast_ref::<crate::input::InputError>().is_some();

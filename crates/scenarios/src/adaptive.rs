@@ -187,8 +187,8 @@ pub fn run_adaptive(
 /// Refines the solution of a scenario whose `discretisation.adaptive_cycles` > 0 (what
 /// [`crate::solve_with`] does after the load steps): that many cycles with the gradient-jump
 /// marker at its `marking_fraction`, no mesh above `max_cells`. `stop` is asked between
-/// cycles; when it says so the run ends as interrupted in the last load step (a checkpoint
-/// of the load steps resumes it, cycles and all). The returned solution is the last cycle's,
+/// cycles; when it says so the run ends with [`ScenarioError::InterruptedInCycle`] (the load
+/// steps' last checkpoint resumes it, cycles and all). The returned solution is the last cycle's,
 /// with the scenario, load steps and history of `first` and the cycles in `cycles`.
 pub(crate) fn refine_solution(
     s: &Scenario,
@@ -235,15 +235,12 @@ pub(crate) fn refine_solution(
             }),
             _ => {}
         },
-        &|| {
-            // Interrupting between cycles ends the run as the load steps' checkpoint left it.
-            stop()
-        },
+        stop,
     )
     .map_err(|e| match e {
-        ScenarioError::Interrupted { .. } => ScenarioError::Interrupted {
+        ScenarioError::InterruptedInCycle { cycle, .. } => ScenarioError::InterruptedInCycle {
+            cycle,
             step: n_steps,
-            checkpoint_error: None,
         },
         e => e,
     })?;
@@ -336,9 +333,9 @@ fn cycles_from(
             break "cell budget";
         }
         if stop() {
-            return Err(ScenarioError::Interrupted {
+            return Err(ScenarioError::InterruptedInCycle {
+                cycle: cycle + 1,
                 step: 1,
-                checkpoint_error: None,
             });
         }
         let fine_space = space(s, &fine);

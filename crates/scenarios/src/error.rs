@@ -56,6 +56,12 @@ pub enum ScenarioError {
         step: usize,
         checkpoint_error: Option<String>,
     },
+    /// The stop flag was raised between adaptive cycles (`discretisation.adaptive_cycles`):
+    /// the checkpoint is the load steps' last, and a resume repeats the cycles.
+    #[error(
+        "interrupted before adaptive cycle {cycle}; a resume repeats load step {step} from its checkpoint, then the cycles"
+    )]
+    InterruptedInCycle { cycle: usize, step: usize },
 }
 
 impl ScenarioError {
