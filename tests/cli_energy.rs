@@ -99,7 +99,7 @@ fn stretches_file_gives_ellipticity_in_input_order() {
 }
 
 #[test]
-fn plot_writes_four_pngs_and_no_temporary_files() {
+fn plot_writes_five_pngs_and_no_temporary_files() {
     let dir = scratch("plots");
     let out = cli(&["energy", "--plot", dir.to_str().unwrap()]);
     assert!(
@@ -116,6 +116,7 @@ fn plot_writes_four_pngs_and_no_temporary_files() {
         names,
         [
             "ellipticity.png",
+            "gibbs_level_sets.png",
             "level_sets.png",
             "uniaxial_energy.png",
             "uniaxial_stress.png"

@@ -30,13 +30,26 @@ pub fn landscape_plots(
 ) -> anyhow::Result<Vec<PathBuf>> {
     std::fs::create_dir_all(dir)
         .with_context(|| format!("cannot create plot directory {}", dir.display()))?;
-    type Job<'a> = &'a dyn Fn(&Path) -> anyhow::Result<()>;
-    let jobs: [(&str, Job); 4] = [
-        ("uniaxial_stress.png", &|p| uniaxial_stress(p, s, l)),
-        ("uniaxial_energy.png", &|p| uniaxial_energy(p, s, l)),
-        ("level_sets.png", &|p| level_sets(p, s, l)),
-        ("ellipticity.png", &|p| ellipticity(p, s, l)),
+    type Job<'a> = Box<dyn Fn(&Path) -> anyhow::Result<()> + 'a>;
+    let mut jobs: Vec<(&str, Job)> = vec![
+        (
+            "uniaxial_stress.png",
+            Box::new(|p| uniaxial_stress(p, s, l)),
+        ),
+        (
+            "uniaxial_energy.png",
+            Box::new(|p| uniaxial_energy(p, s, l)),
+        ),
+        ("level_sets.png", Box::new(|p| level_sets(p, s, l))),
+        ("ellipticity.png", Box::new(|p| ellipticity(p, s, l))),
     ];
+    // Supplementary Fig. S2c, where a Maxwell stress exists (the monostable density).
+    if let Some(m) = l.uniaxial.maxwell {
+        jobs.push((
+            "gibbs_level_sets.png",
+            Box::new(move |p| gibbs_level_sets(p, s, m.stress)),
+        ));
+    }
     let mut written = Vec::new();
     for (name, job) in jobs {
         let path = dir.join(name);
@@ -323,18 +336,73 @@ fn plane_chart<'a, 'b>(
 }
 
 fn level_sets(path: &Path, s: &dyn StrainEnergy, l: &Landscape) -> anyhow::Result<()> {
+    let wells: Vec<(f64, f64)> = l
+        .wells
+        .iter()
+        .flat_map(|w| [(w.lambda1, w.lambda2), (w.lambda2, w.lambda1)])
+        .collect();
+    plane_level_sets(
+        path,
+        "Level sets of W(λ1, λ2) (colour: log10(W − min W + 1e-5)); wells in red",
+        &|l1, l2| principal_energy(s, l1, l2),
+        &wells,
+    )
+}
+
+/// Supplementary Fig. S2c: the Gibbs free energy G = W(λ1, λ2) − S0 λ1 under the uniaxial
+/// Maxwell stress S0 (`Landscape::uniaxial`), a compressive stress along direction 1 at which
+/// W(λ, 1) − S0 λ has two minima of equal depth. Its local minima on the plotting grid are
+/// marked; with the monostable density there are two, a densified and an undensified one.
+fn gibbs_level_sets(path: &Path, s: &dyn StrainEnergy, stress: f64) -> anyhow::Result<()> {
+    let gibbs = |l1: f64, l2: f64| principal_energy(s, l1, l2) - stress * l1;
+    let minima = grid_minima(&gibbs);
+    plane_level_sets(
+        path,
+        &format!("Gibbs energy W − S0 λ1, S0 = {stress:.4} (Maxwell stress); local minima in red"),
+        &gibbs,
+        &minima,
+    )
+}
+
+/// Points of the `n` × `n` plotting grid below all eight neighbours: the local minima of `f`
+/// to the grid's resolution.
+fn grid_minima(f: &dyn Fn(f64, f64) -> f64) -> Vec<(f64, f64)> {
     let n = 300;
     let step = (PLANE.1 - PLANE.0) / (n - 1) as f64;
     let at = |i: usize| PLANE.0 + step * i as f64;
-    let w: Vec<f64> = (0..n * n)
-        .map(|k| principal_energy(s, at(k / n), at(k % n)))
-        .collect();
+    let v: Vec<f64> = (0..n * n).map(|k| f(at(k / n), at(k % n))).collect();
+    let mut minima = Vec::new();
+    for i in 1..n - 1 {
+        for j in 1..n - 1 {
+            let c = v[i * n + j];
+            let lower = (0..9)
+                .filter(|&k| k != 4)
+                .all(|k| c < v[(i + k / 3 - 1) * n + (j + k % 3 - 1)]);
+            if c.is_finite() && lower {
+                minima.push((at(i), at(j)));
+            }
+        }
+    }
+    minima
+}
+
+/// Colour map and 15 contours of `f` on the principal-stretch plane (log scale above its
+/// minimum, so that shallow wells and the steep penalty both show), with `marks` in red.
+fn plane_level_sets(
+    path: &Path,
+    title: &str,
+    f: &dyn Fn(f64, f64) -> f64,
+    marks: &[(f64, f64)],
+) -> anyhow::Result<()> {
+    let n = 300;
+    let step = (PLANE.1 - PLANE.0) / (n - 1) as f64;
+    let at = |i: usize| PLANE.0 + step * i as f64;
+    let w: Vec<f64> = (0..n * n).map(|k| f(at(k / n), at(k % n))).collect();
     let w_min = w
         .iter()
         .copied()
         .filter(|v| v.is_finite())
         .fold(f64::INFINITY, f64::min);
-    // log scale above the lowest value, so that shallow wells and the steep penalty both show.
     let shift = 1e-5;
     let g: Vec<f64> = w.iter().map(|&v| (v - w_min + shift).log10()).collect();
     let (g_lo, g_hi) = g
@@ -346,10 +414,7 @@ fn level_sets(path: &Path, s: &dyn StrainEnergy, l: &Landscape) -> anyhow::Resul
     let g_hi = g_hi.min(g_lo + 8.0);
     let root = BitMapBackend::new(path, (820, 760)).into_drawing_area();
     root.fill(&WHITE).map_err(plot_err)?;
-    let mut chart = plane_chart(
-        &root,
-        "Level sets of W(λ1, λ2) (colour: log10(W − min W + 1e-5)); wells in red",
-    )?;
+    let mut chart = plane_chart(&root, title)?;
     chart
         .draw_series((0..n - 1).flat_map(|i| {
             let g = &g;
@@ -371,10 +436,7 @@ fn level_sets(path: &Path, s: &dyn StrainEnergy, l: &Landscape) -> anyhow::Resul
             .map_err(plot_err)?;
     }
     chart
-        .draw_series(l.wells.iter().flat_map(|w| {
-            [(w.lambda1, w.lambda2), (w.lambda2, w.lambda1)]
-                .map(|p| Circle::new(p, 6, RED.filled()))
-        }))
+        .draw_series(marks.iter().map(|&p| Circle::new(p, 6, RED.filled())))
         .map_err(plot_err)?;
     root.present().map_err(plot_err)
 }
@@ -406,4 +468,51 @@ fn ellipticity(path: &Path, s: &dyn StrainEnergy, _l: &Landscape) -> anyhow::Res
         .legend(|(x, y)| Circle::new((x + 10, y), 5, BLACK.filled()));
     legend(&mut chart, None)?;
     root.present().map_err(plot_err)
+}
+
+#[cfg(test)]
+mod gibbs_tests {
+    use super::*;
+    use energy::{DensitySpec, FibreLawKind, Preset, landscape};
+
+    fn density(preset: Preset) -> energy::Density {
+        DensitySpec {
+            preset,
+            fibre_law: FibreLawKind::Paper,
+            a: None,
+            penalty_a: None,
+            penalty_b: None,
+            no_penalty: false,
+            average_points: 256,
+        }
+        .build()
+        .unwrap()
+    }
+
+    /// Supplementary Fig. S2b,c: the monostable W has one minimum, the undeformed state; under
+    /// its Maxwell stress the Gibbs energy W − S0 λ1 has two, one densified and one not.
+    #[test]
+    fn the_monostable_gibbs_energy_at_the_maxwell_stress_is_a_double_well() {
+        let d = density(Preset::Monostable);
+        let s = d.energy.as_ref();
+        let w = grid_minima(&|l1, l2| principal_energy(s, l1, l2));
+        assert_eq!(w.len(), 1, "{w:?}");
+        assert!((w[0].0 - 1.0).abs() < 0.01 && (w[0].1 - 1.0).abs() < 0.01);
+        let stress = landscape(&d, None)
+            .unwrap()
+            .uniaxial
+            .maxwell
+            .unwrap()
+            .stress;
+        assert!(stress < 0.0, "compressive: {stress}");
+        let mut g = grid_minima(&|l1, l2| principal_energy(s, l1, l2) - stress * l1);
+        g.sort_by(|a, b| a.0.total_cmp(&b.0));
+        assert_eq!(g.len(), 2, "{g:?}");
+        assert!(g[0].0 < 0.4 && g[1].0 > 0.7, "{g:?}");
+        let depth = |p: (f64, f64)| principal_energy(s, p.0, p.1) - stress * p.0;
+        // Equal depth in 1D along λ2 = 1; in the plane the lateral stretch relaxes too.
+        let (a, b) = (depth(g[0]), depth(g[1]));
+        eprintln!("S0 = {stress}: minima {g:?}, depths {a:.5} and {b:.5}");
+        assert!((a - b).abs() < 0.2 * a.abs().max(b.abs()), "{a} {b}");
+    }
 }
