@@ -350,6 +350,7 @@ fn a_scenario_with_adaptive_cycles_reports_each_cycle_and_ends_on_the_refined_me
         serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
     let cycles = summary["adaptive_cycles"].as_array().unwrap();
     assert_eq!(cycles.len(), 2);
+    assert_eq!(summary["adaptive_stopped_by"], "cycles");
     assert_eq!(summary["cells"], cycles[1]["cells"]);
     assert!(cycles[1]["cells"].as_u64() > cycles[0]["cells"].as_u64());
     let step_energy = summary["steps"].as_array().unwrap().last().unwrap()["energy"]

@@ -172,7 +172,9 @@ struct Summary<'a> {
     scenario: &'a str,
     energy: f64,
     energy_parts: fem::EnergyParts,
+    /// Iterations of the load steps (each adaptive cycle records its evaluations only).
     iterations: usize,
+    /// Evaluations of the whole run: initial guess, load steps and adaptive cycles.
     evaluations: usize,
     wall_time_s: f64,
     grad_inf_norm: f64,
@@ -202,6 +204,9 @@ struct Summary<'a> {
     /// are those of the last.
     #[serde(skip_serializing_if = "<[_]>::is_empty")]
     adaptive_cycles: &'a [scenarios::adaptive::Cycle],
+    /// Why the cycles ended: "cycles" (as many as asked), "cell budget" or "nothing to mark".
+    #[serde(skip_serializing_if = "str::is_empty")]
+    adaptive_stopped_by: &'a str,
 }
 
 pub(crate) fn progress_printer(quiet: bool) -> impl FnMut(Event) {
@@ -662,6 +667,7 @@ fn write_outputs(dir: &RunDir, s: &Scenario, a: &RunArgs, sol: &Solution) -> any
         ring_coverage: &analysis.ring_coverage,
         steps: &sol.steps,
         adaptive_cycles: &sol.cycles,
+        adaptive_stopped_by: sol.adaptive_stopped_by,
     };
     fem::io::write_fields(
         &dir.staging,
@@ -697,6 +703,15 @@ fn write_outputs(dir: &RunDir, s: &Scenario, a: &RunArgs, sol: &Solution) -> any
         eprintln!(
             "warning: load step {} stopped by '{}' at max|grad| {:.2e} (tolerance {:.1e}); summary.json has converged = false",
             r.step, r.termination, r.grad_inf_norm, s.solver.gradient_tolerance
+        );
+    }
+    let asked = s.discretisation.adaptive_cycles;
+    if asked > 0 && sol.cycles.len() < asked {
+        eprintln!(
+            "warning: adaptive refinement ran {} of {asked} cycles, stopped by '{}' (discretisation.adaptive_max_cells = {})",
+            sol.cycles.len(),
+            sol.adaptive_stopped_by,
+            s.discretisation.adaptive_max_cells
         );
     }
     for c in sol.cycles.iter().filter(|c| !c.converged) {

@@ -245,9 +245,12 @@ impl<'a, 'o> Progress<'a, 'o> {
         }
     }
 
-    /// Checks that do not need a new iteration: the gradient, budgets, time.
-    pub fn check_point(&self, g: &[f64]) -> Option<TerminationReason> {
-        if self.stopping.gradient_measure(g) < self.stopping.gradient_tolerance {
+    /// The checks at the start point (value f, gradient g): the gradient test, which opens
+    /// the plateau check rather than ending the run when one is asked for (a start can be a
+    /// state saved mid-check, or one prolonged from a coarser mesh), then budgets and time.
+    pub fn check_start(&mut self, f: f64, g: &[f64]) -> Option<TerminationReason> {
+        let measure = self.stopping.gradient_measure(g);
+        if measure < self.stopping.gradient_tolerance && self.confirmed(f, measure) {
             return Some(TerminationReason::GradientTolerance);
         }
         self.check_budget()
@@ -346,14 +349,12 @@ impl<'a, 'o> Progress<'a, 'o> {
         let elapsed = self.start.elapsed();
         let grad_inf_norm = norm_inf(&gradient);
         let grad_measure = self.stopping.gradient_measure(&gradient);
-        // A run that meets the gradient test and then cannot go on (no descent left along the
-        // search direction, or a budget) during its plateau check ends converged: the test
-        // holds at x, and a failed line search means there was no slope left to slide down.
+        // A run that meets the gradient test and then finds no descent left (a failed line
+        // search, a collapsed trust region) during its plateau check ends converged: the test
+        // holds at x and there is no slope left to slide down. A budget that runs out during
+        // the check keeps its reason: the check did not finish.
         let termination = match termination {
-            TerminationReason::LineSearchFailed
-            | TerminationReason::MaxIterations
-            | TerminationReason::MaxEvaluations
-            | TerminationReason::WallTime
+            TerminationReason::LineSearchFailed | TerminationReason::TrustRegionCollapsed
                 if self.confirming.is_some() && grad_measure < self.stopping.gradient_tolerance =>
             {
                 TerminationReason::GradientTolerance

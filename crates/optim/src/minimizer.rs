@@ -45,7 +45,7 @@ pub trait Minimizer {
         self.validate()?;
         let mut progress = Progress::new(stopping, observers);
         let it = start(obj, x0, &mut progress)?;
-        if let Some(r) = progress.check_point(&it.g) {
+        if let Some(r) = progress.check_start(it.f, &it.g) {
             return Ok(progress.finish(it.x, it.f, it.g, r));
         }
         let m = preconditioner.unwrap_or(&IdentityPreconditioner);

@@ -443,5 +443,20 @@ fn the_plateau_check_goes_past_a_slow_stretch_the_gradient_test_stops_on() {
             r.iterations
         );
         assert!(r.iterations > plain.iterations);
+        // A start already on the stretch (a state saved mid-check, a prolonged start) opens
+        // the check instead of ending the run.
+        let on_stretch = m
+            .minimize(&SlowStretch, vec![20.0], &tol(1e-6), None, &mut [])
+            .unwrap();
+        assert_eq!(on_stretch.iterations, 0, "{name}");
+        let r = m
+            .minimize(&SlowStretch, vec![20.0], &checked, None, &mut [])
+            .unwrap();
+        assert!(r.termination.converged(), "{name}: {:?}", r.termination);
+        assert!(
+            r.value - f_min < 1e-8,
+            "{name}: from x = 20 stopped at {}",
+            r.x[0]
+        );
     }
 }

@@ -214,7 +214,7 @@ pub(crate) fn refine_solution(
     let history = first.history.clone();
     let initial_guess_evaluations = first.initial_guess_evaluations;
     let n_steps = steps.len();
-    let (mut last, cycles, _) = cycles_from(
+    let (mut last, cycles, stopped_by) = cycles_from(
         &plain,
         &one_step,
         &spec,
@@ -244,8 +244,17 @@ pub(crate) fn refine_solution(
         },
         e => e,
     })?;
-    // The record of cycle 0 is the load steps' own result: the cycles are the rest.
-    let cycles: Vec<Cycle> = cycles.into_iter().skip(1).collect();
+    // The record of cycle 0 is the load steps' own result: the cycles are the rest, timed
+    // from the start of the run.
+    let cycles: Vec<Cycle> = cycles
+        .into_iter()
+        .skip(1)
+        .map(|mut c| {
+            c.cumulative_time_s += before;
+            c
+        })
+        .collect();
+    last.adaptive_stopped_by = stopped_by;
     last.scenario = s.clone();
     last.steps = steps;
     last.history = history;

@@ -59,7 +59,7 @@ pub enum ScenarioError {
     /// The stop flag was raised between adaptive cycles (`discretisation.adaptive_cycles`):
     /// the checkpoint is the load steps' last, and a resume repeats the cycles.
     #[error(
-        "interrupted before adaptive cycle {cycle}; a resume repeats load step {step} from its checkpoint, then the cycles"
+        "interrupted before adaptive cycle {cycle}, after load step {step}; a resume starts from the load steps' last checkpoint, where one was saved, and runs the cycles again"
     )]
     InterruptedInCycle { cycle: usize, step: usize },
 }

@@ -147,6 +147,9 @@ pub struct Solution {
     /// its mesh, cost and quantities; empty without. The fields above are then the last
     /// cycle's, but for `steps` and `history`, which are the load steps' on the first mesh.
     pub cycles: Vec<crate::adaptive::Cycle>,
+    /// Why the adaptive cycles ended ([`crate::adaptive::AdaptiveRun::stopped_by`]: "cycles",
+    /// "cell budget" or "nothing to mark"); empty without cycles.
+    pub adaptive_stopped_by: &'static str,
 }
 
 impl Solution {
@@ -751,5 +754,6 @@ fn solve_from(
         initial_guess_evaluations,
         wall_time_s: wall_time_before + start.elapsed().as_secs_f64(),
         cycles: Vec::new(),
+        adaptive_stopped_by: "",
     })
 }

@@ -142,6 +142,7 @@ fn a_scenario_with_adaptive_cycles_solves_then_refines_as_run_adaptive_does() {
     .unwrap();
     assert!(sol.converged());
     assert_eq!(sol.cycles.len(), 3);
+    assert_eq!(sol.adaptive_stopped_by, "cycles");
     assert_eq!(sol.scenario, s, "the solution names the scenario asked for");
     assert_eq!(sol.steps.len(), s.loading.steps, "the load steps are kept");
     let cells: Vec<usize> = sol.cycles.iter().map(|c| c.cells).collect();
