@@ -13,32 +13,10 @@
 use crate::mesh::Mesh;
 use crate::quadrature::line_rule;
 use crate::space::Space;
+use crate::transfer::value_and_gradient;
 
 /// Reference coordinates of the corners of the reference triangle.
 const CORNERS: [[f64; 2]; 3] = [[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]];
-
-/// Gradient of displacement `u` in cell `t` at reference point `p` (rows: components).
-fn gradient(space: &Space, u: &[f64], t: usize, p: [f64; 2]) -> [[f64; 2]; 2] {
-    let degree = space.degree;
-    let grads = degree.shape_gradients(p);
-    let j = space.jacobian_at(t, p);
-    let det = j[0][0] * j[1][1] - j[0][1] * j[1][0];
-    let ji = [
-        [j[1][1] / det, -j[0][1] / det],
-        [-j[1][0] / det, j[0][0] / det],
-    ];
-    let mut g = [[0.0; 2]; 2];
-    for a in 0..degree.nodes_per_cell() {
-        let node = space.cell_nodes[t][a];
-        let (ux, uy) = (u[2 * node], u[2 * node + 1]);
-        for k in 0..2 {
-            let gx = grads[a][0] * ji[0][k] + grads[a][1] * ji[1][k];
-            g[0][k] += ux * gx;
-            g[1][k] += uy * gx;
-        }
-    }
-    g
-}
 
 fn lerp(a: [f64; 2], b: [f64; 2], s: f64) -> [f64; 2] {
     [a[0] + s * (b[0] - a[0]), a[1] + s * (b[1] - a[1])]
@@ -71,8 +49,8 @@ pub fn gradient_jumps(mesh: &Mesh, space: &Space, u: &[f64]) -> Vec<f64> {
         let (e1, e2) = (ends(t1, k1), ends(t2, k2));
         let mut integral = 0.0;
         for (&[s], &w) in rule.points.iter().zip(&rule.weights) {
-            let g1 = gradient(space, u, t1, lerp(e1.0, e1.1, s));
-            let g2 = gradient(space, u, t2, lerp(e2.0, e2.1, s));
+            let (_, g1) = value_and_gradient(space, u, t1, lerp(e1.0, e1.1, s));
+            let (_, g2) = value_and_gradient(space, u, t2, lerp(e2.0, e2.1, s));
             let mut jump2 = 0.0;
             for i in 0..2 {
                 for k in 0..2 {

@@ -171,8 +171,9 @@ fn mid(a: [f64; 2], b: [f64; 2]) -> [f64; 2] {
     [0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1])]
 }
 
-/// Value and gradient of displacement `u` in cell `t` of `space` at reference point `p`.
-fn value_and_gradient(
+/// Value and gradient of displacement `u` in cell `t` of `space` at reference point `p`
+/// (gradient rows: components).
+pub(crate) fn value_and_gradient(
     space: &Space,
     u: &[f64],
     t: usize,

@@ -24,7 +24,7 @@ use fem::{Degree, Parallelism};
 use serde::Serialize;
 
 use crate::analysis::{analyse_fields, cell_fields, densified_threshold};
-use crate::convergence::{LadderEvent, QUANTITIES, Quantities};
+use crate::convergence::{LadderEvent, QUANTITIES, Quantities, with_discretisation};
 use crate::error::ScenarioError;
 use crate::scenario::{MethodName, Scenario};
 use crate::solve::{Event, Solution, StartState, mesh, solve_on_mesh, space};
@@ -122,14 +122,7 @@ fn prepare(s: &Scenario, spec: &AdaptiveSpec) -> Result<(Scenario, Scenario), Sc
             )));
         }
     }
-    let mut s = s.clone();
-    s.discretisation.degree = spec.degree;
-    s.solver.method = spec.method;
-    if spec.degree == Degree::P1 && s.epsilon > 0.0 {
-        return Err(ScenarioError::Invalid(
-            "degree p1 with epsilon > 0: the higher-gradient term needs P2".into(),
-        ));
-    }
+    let mut s = with_discretisation(s, spec.degree, spec.method)?;
     if s.loading.reverse {
         return Err(ScenarioError::Invalid(
             "adaptive refinement needs a loading without reverse: later cycles restart from the final state"

@@ -196,6 +196,24 @@ pub enum LadderEvent<'a> {
     CycleSolved(&'a crate::solve::Solution),
 }
 
+/// `s` solved with `degree` and `method`, as a ladder or an adaptive run asks; P1 with ε > 0
+/// is refused (the higher-gradient term needs P2). The caller validates the result.
+pub(crate) fn with_discretisation(
+    s: &Scenario,
+    degree: Degree,
+    method: MethodName,
+) -> Result<Scenario, ScenarioError> {
+    if degree == Degree::P1 && s.epsilon > 0.0 {
+        return Err(ScenarioError::Invalid(
+            "degree p1 with epsilon > 0: the higher-gradient term needs P2".into(),
+        ));
+    }
+    let mut s = s.clone();
+    s.discretisation.degree = degree;
+    s.solver.method = method;
+    Ok(s)
+}
+
 fn order(coarse: f64, fine: f64) -> Option<f64> {
     (coarse > 0.0 && fine > 0.0).then(|| (coarse / fine).log2())
 }
@@ -214,14 +232,7 @@ pub fn run_ladder(
             spec.levels
         )));
     }
-    let mut s = s.clone();
-    s.discretisation.degree = spec.degree;
-    s.solver.method = spec.method;
-    if spec.degree == Degree::P1 && s.epsilon > 0.0 {
-        return Err(ScenarioError::Invalid(
-            "degree p1 with epsilon > 0: the higher-gradient term needs P2".into(),
-        ));
-    }
+    let s = with_discretisation(s, spec.degree, spec.method)?;
     if spec.start == LevelStart::Prolonged && s.loading.reverse {
         return Err(ScenarioError::Invalid(
             "start = prolonged needs a loading without reverse: the prolonged state is the final one"
