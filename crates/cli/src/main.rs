@@ -14,6 +14,7 @@ mod output;
 mod plot;
 mod run_cmd;
 mod run_dir;
+mod steps_out;
 
 use std::process::ExitCode;
 

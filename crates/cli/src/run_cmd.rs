@@ -198,6 +198,8 @@ struct Summary<'a> {
     centre_distance_change: Option<f64>,
     radial_bands: &'a [usize],
     ring_coverage: &'a [f64],
+    tether_contact: &'a [scenarios::Contact],
+    shapes: &'a [scenarios::ParticleShape],
     /// The load steps, on the scenario's own mesh.
     steps: &'a [scenarios::StepRecord],
     /// The adaptive cycles after them (`discretisation.adaptive_cycles`); the fields above
@@ -456,7 +458,7 @@ pub fn resume_run(dir: &Path, a: &RunArgs) -> anyhow::Result<PathBuf> {
         ))
     })?;
     checkpoint
-        .check(scenarios::load_factors(&s).len())
+        .check(scenarios::load_path(&s).len())
         .map_err(|e| input_error(format!("--resume {}: {}", dir.display(), e.chain())))?;
     // The scenario the run was started with: an edit of either file would mix two runs.
     let started = std::fs::read_to_string(run_dir.file("scenario.toml"))
@@ -665,6 +667,8 @@ fn write_outputs(dir: &RunDir, s: &Scenario, a: &RunArgs, sol: &Solution) -> any
         centre_distance_change: analysis.centre_distance_change,
         radial_bands: &analysis.radial_bands,
         ring_coverage: &analysis.ring_coverage,
+        tether_contact: &analysis.tether_contact,
+        shapes: &analysis.shapes,
         steps: &sol.steps,
         adaptive_cycles: &sol.cycles,
         adaptive_stopped_by: sol.adaptive_stopped_by,
@@ -695,6 +699,7 @@ fn write_outputs(dir: &RunDir, s: &Scenario, a: &RunArgs, sol: &Solution) -> any
         }
         std::fs::write(p, text).map_err(Into::into)
     })?;
+    crate::steps_out::write_step_outputs(dir, sol)?;
     write_atomically(&dir.file("summary.json"), |p| {
         std::fs::write(p, serde_json::to_string_pretty(&summary)? + "\n").map_err(Into::into)
     })?;

@@ -32,7 +32,7 @@ use std::f64::consts::TAU;
 
 use energy::{WellSearch, find_wells, standard_uniaxial_analysis};
 use fem::io::CellFields;
-use fem::{Circle, EnergyParts, Mesh, Point, centroid};
+use fem::{Circle, EnergyFunctional, EnergyParts, Mesh, Point, centroid};
 use serde::Serialize;
 
 use crate::solve::Solution;
@@ -49,6 +49,32 @@ pub const TETHER_REACH_FRACTION: f64 = 0.25;
 pub const BAND_CIRCLE: f64 = 1.5;
 /// Ring coverage is measured on the circle r = `RING_CIRCLE` · R around each particle.
 pub const RING_CIRCLE: f64 = 1.1;
+/// Half-angle of the arc of a particle facing its partner on which [`Contact`] is measured.
+pub const CONTACT_HALF_ANGLE_DEG: f64 = 45.0;
+
+/// The densified phase on the arc of a particle that faces its partner.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize)]
+pub struct Contact {
+    /// Fraction of the arc that is densified.
+    pub coverage: f64,
+    /// Separate densified runs on the arc (two samples, 1°, or longer).
+    pub strands: usize,
+}
+
+/// The deformed outline of a particle, from the deformed positions of its boundary vertices
+/// measured from its deformed centre z_i.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize)]
+pub struct ParticleShape {
+    /// Mean distance of the outline from the centre (the deformed radius).
+    pub mean_radius: f64,
+    /// Largest over smallest distance: 1 for a circle.
+    pub elongation: f64,
+    /// Distance at the boundary vertex facing the nearest other particle (in the reference
+    /// configuration) over the mean: above 1 where the outline is drawn out toward it
+    /// (pointed), 1 for a circle; 1 for a particle alone.
+    pub towards_partner: f64,
+}
+
 /// Samples on each circle.
 pub const PROFILE_SAMPLES: usize = 720;
 /// Width of the circular moving average of the band profile (degrees).
@@ -101,6 +127,15 @@ pub struct Analysis {
     /// Fraction of a circle of radius 1.1 R around each particle that is densified: near 1 for
     /// the ring around an expanding particle, small for the bands of a contracting one.
     pub ring_coverage: Vec<f64>,
+    /// How the densified phase meets particles 0 and 1 on the arcs facing each other
+    /// ([`CONTACT_HALF_ANGLE_DEG`] either side of the line of centres, on the circle
+    /// r = [`RING_CIRCLE`] R): a tether split into thin bands near the particle (Fig. 3a,b)
+    /// meets it in several strands, a full-contact tether (Fig. 3d,e) in one wide one. Empty
+    /// with fewer than two particles.
+    pub tether_contact: Vec<Contact>,
+    /// The deformed outline of each particle ([`ParticleShape`]): soft clusters joined by a
+    /// tether turn egg-shaped, pointed toward each other (Fig. 1e).
+    pub shapes: Vec<ParticleShape>,
     pub cells: usize,
     pub dofs: usize,
     /// Wells (λ1, λ2) the phase field refers to.
@@ -199,6 +234,84 @@ impl<'a> Locator<'a> {
         let t = TAU * k as f64 / PROFILE_SAMPLES as f64;
         let r = factor * hole.radius;
         self.find([hole.centre[0] + r * t.cos(), hole.centre[1] + r * t.sin()])
+    }
+}
+
+/// [`ParticleShape`] of particle `i` (hole `i`), its deformed centre `z`, from the full
+/// displacement `u` (node v is vertex v).
+fn shape(mesh: &Mesh, holes: &[Circle], i: usize, z: Point, u: &[f64]) -> ParticleShape {
+    let vertices = mesh.boundary_vertices(fem::BoundaryTag::Hole(i));
+    let c = holes[i].centre;
+    let partner = (0..holes.len())
+        .filter(|&j| j != i)
+        .min_by(|&a, &b| dist(holes[a].centre, c).total_cmp(&dist(holes[b].centre, c)));
+    let mut radii = Vec::with_capacity(vertices.len());
+    let mut facing = (f64::NEG_INFINITY, 0.0);
+    for &v in &vertices {
+        let x = mesh.vertices[v];
+        let y = [x[0] + u[2 * v], x[1] + u[2 * v + 1]];
+        let r = dist(y, z);
+        radii.push(r);
+        if let Some(j) = partner {
+            let (d, p) = ([x[0] - c[0], x[1] - c[1]], holes[j].centre);
+            let toward = [p[0] - c[0], p[1] - c[1]];
+            let cos = (d[0] * toward[0] + d[1] * toward[1])
+                / (d[0].hypot(d[1]) * toward[0].hypot(toward[1]));
+            if cos > facing.0 {
+                facing = (cos, r);
+            }
+        }
+    }
+    let mean = radii.iter().sum::<f64>() / radii.len().max(1) as f64;
+    let (lo, hi) = radii.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &r| {
+        (lo.min(r), hi.max(r))
+    });
+    ParticleShape {
+        mean_radius: mean,
+        elongation: hi / lo,
+        towards_partner: if partner.is_some() {
+            facing.1 / mean
+        } else {
+            1.0
+        },
+    }
+}
+
+/// [`Contact`] of the densified phase with `hole` on the arc facing `towards`.
+fn contact(
+    locator: &Locator,
+    hole: &Circle,
+    towards: Point,
+    det_f: &[f64],
+    threshold: f64,
+) -> Contact {
+    let axis = (towards[1] - hole.centre[1]).atan2(towards[0] - hole.centre[0]);
+    let samples_per_rad = PROFILE_SAMPLES as f64 / TAU;
+    let half = (CONTACT_HALF_ANGLE_DEG.to_radians() * samples_per_rad).round() as i64;
+    let centre = (axis * samples_per_rad).round() as i64;
+    let n = PROFILE_SAMPLES as i64;
+    let dense: Vec<bool> = (centre - half..=centre + half)
+        .map(|k| {
+            locator
+                .on_circle(hole, RING_CIRCLE, k.rem_euclid(n) as usize)
+                .is_some_and(|t| det_f[t] < threshold)
+        })
+        .collect();
+    let mut strands = 0;
+    let mut run = 0;
+    for &d in dense.iter().chain([false].iter()) {
+        if d {
+            run += 1;
+        } else {
+            if run >= 2 {
+                strands += 1;
+            }
+            run = 0;
+        }
+    }
+    Contact {
+        coverage: dense.iter().filter(|&&d| d).count() as f64 / dense.len() as f64,
+        strands,
     }
 }
 
@@ -592,15 +705,27 @@ fn runs_below(profile: &[Option<f64>], enter: f64, exit: f64) -> Vec<bool> {
     inside
 }
 
-/// Cell fields of the solution with phases against the material's wells.
-pub fn cell_fields(sol: &Solution) -> (CellFields, Vec<(f64, f64)>) {
-    let density = sol.functional.density();
-    let wells: Vec<(f64, f64)> = find_wells(density, &WellSearch::default())
+/// The wells (λ1, λ2) of `density` that phase fields refer to.
+pub fn wells_of(density: &energy::FibreDensity) -> Vec<(f64, f64)> {
+    find_wells(density, &WellSearch::default())
         .iter()
         .map(|w| (w.lambda1, w.lambda2))
-        .collect();
-    let f = sol.functional.cell_deformation_gradients(&sol.x);
-    (CellFields::from_gradients(&f, &wells), wells)
+        .collect()
+}
+
+/// Cell fields of the solution with phases against the material's wells.
+pub fn cell_fields(sol: &Solution) -> (CellFields, Vec<(f64, f64)>) {
+    let wells = wells_of(sol.functional.density());
+    (state_fields(&sol.functional, &sol.x, &wells), wells)
+}
+
+/// Cell fields of the state `x` of `f`, phases against `wells`.
+pub fn state_fields(
+    f: &EnergyFunctional<energy::FibreDensity>,
+    x: &[f64],
+    wells: &[(f64, f64)],
+) -> CellFields {
+    CellFields::from_gradients(&f.cell_deformation_gradients(x), wells)
 }
 
 pub fn analyse(sol: &Solution) -> Analysis {
@@ -610,9 +735,57 @@ pub fn analyse(sol: &Solution) -> Analysis {
 
 /// [`analyse`] with the cell fields (and the wells their phases refer to) already computed.
 pub fn analyse_fields(sol: &Solution, fields: &CellFields, wells: Vec<(f64, f64)>) -> Analysis {
-    let density = sol.functional.density();
+    analyse_state(
+        &sol.scenario.geometry.holes,
+        &sol.mesh,
+        &sol.functional,
+        &sol.x,
+        fields,
+        wells,
+    )
+}
+
+/// The measures of one load step, kept for every step (a cycle's path, Fig. 5g): what
+/// [`Analysis`] says of the state at the end of the step.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, serde::Deserialize)]
+pub struct StepMeasures {
+    /// Deformed centres z_i.
+    pub centres: Vec<[f64; 2]>,
+    pub min_j: f64,
+    pub densified_area_fraction: f64,
+    /// Whether particles 0 and 1 are joined by a tether.
+    pub tether: bool,
+    pub tether_width: Option<f64>,
+    pub radial_bands: Vec<usize>,
+    pub ring_coverage: Vec<f64>,
+}
+
+impl From<&Analysis> for StepMeasures {
+    fn from(a: &Analysis) -> Self {
+        Self {
+            centres: a.centres.clone(),
+            min_j: a.min_j,
+            densified_area_fraction: a.densified_area_fraction,
+            tether: a.tether,
+            tether_width: a.tether_width,
+            radial_bands: a.radial_bands.clone(),
+            ring_coverage: a.ring_coverage.clone(),
+        }
+    }
+}
+
+/// The analysis of the state `x` of `f` on `mesh`, its particles the circles `holes` (in
+/// reference coordinates), with its cell fields (phases against `wells`) computed.
+pub fn analyse_state(
+    holes: &[Circle],
+    mesh: &Mesh,
+    f: &EnergyFunctional<energy::FibreDensity>,
+    x: &[f64],
+    fields: &CellFields,
+    wells: Vec<(f64, f64)>,
+) -> Analysis {
+    let density = f.density();
     let threshold = densified_threshold(density);
-    let mesh = &sol.mesh;
     let det_f = &fields.det_f;
     let n = mesh.triangles.len();
     let area: f64 = (0..n).map(|t| mesh.area(t)).sum();
@@ -622,7 +795,6 @@ pub fn analyse_fields(sol: &Solution, fields: &CellFields, wells: Vec<(f64, f64)
         .map(|t| mesh.area(t))
         .sum::<f64>()
         + 0.0;
-    let holes = &sol.scenario.geometry.holes;
     let cells = DensifiedCells::new(mesh, det_f, threshold);
     let tethers = tethers_in(
         &cells,
@@ -649,17 +821,29 @@ pub fn analyse_fields(sol: &Solution, fields: &CellFields, wells: Vec<(f64, f64)
             densified as f64 / PROFILE_SAMPLES as f64
         })
         .collect();
+    let tether_contact = if holes.len() >= 2 {
+        vec![
+            contact(&locator, &holes[0], holes[1].centre, det_f, threshold),
+            contact(&locator, &holes[1], holes[0].centre, det_f, threshold),
+        ]
+    } else {
+        Vec::new()
+    };
+    let centres = f.centres(x);
+    let u = f.dofs().expand(x);
+    let shapes = (0..holes.len())
+        .map(|i| shape(mesh, holes, i, centres[i], &u))
+        .collect();
     let reference: Vec<[f64; 2]> = holes.iter().map(|h| h.centre).collect();
-    let centre_displacements: Vec<[f64; 2]> = sol
-        .centres
+    let centre_displacements: Vec<[f64; 2]> = centres
         .iter()
         .zip(&reference)
         .map(|(z, r)| [z[0] - r[0], z[1] - r[1]])
         .collect();
-    let centre_distance_change = (holes.len() >= 2)
-        .then(|| dist(sol.centres[0], sol.centres[1]) - dist(reference[0], reference[1]));
+    let centre_distance_change =
+        (holes.len() >= 2).then(|| dist(centres[0], centres[1]) - dist(reference[0], reference[1]));
     Analysis {
-        energy: sol.functional.energy_parts(&sol.x),
+        energy: f.energy_parts(x),
         min_j: det_f.iter().copied().fold(f64::INFINITY, f64::min),
         max_density_ratio: fields.density_ratio.iter().copied().fold(0.0, f64::max),
         densified_below_j: threshold,
@@ -667,13 +851,15 @@ pub fn analyse_fields(sol: &Solution, fields: &CellFields, wells: Vec<(f64, f64)
         tether_width: tether_width_in(&cells, holes),
         tethers,
         tether,
-        centres: sol.centres.clone(),
+        centres,
         centre_displacements,
         centre_distance_change,
         radial_bands,
         ring_coverage,
+        tether_contact,
+        shapes,
         cells: n,
-        dofs: sol.functional.dim(),
+        dofs: f.dim(),
         wells,
     }
 }

@@ -44,7 +44,7 @@ pub struct Checkpoint {
 }
 
 impl Checkpoint {
-    /// Checks that the checkpoint can continue `s` (`load_factors(s)` has `steps` entries):
+    /// Checks that the checkpoint can continue `s` (`load_path(s)` has `steps` entries):
     /// its format, a step in range with the steps before it finished, finite numbers. The
     /// length of x is checked against the functional when the solve starts.
     pub fn check(&self, steps: usize) -> Result<(), ScenarioError> {

@@ -24,10 +24,11 @@ mod scenario;
 mod solve;
 
 pub use analysis::{
-    Analysis, BACKGROUND_QUANTILE, BAND_CIRCLE, BAND_HYSTERESIS, BAND_MIN_DEPTH, PROFILE_SAMPLES,
-    PROFILE_WINDOW_DEG, RING_CIRCLE, TETHER_MIN_WIDTH_CELLS, TETHER_MIN_WIDTH_FRACTION,
-    TETHER_REACH_FRACTION, analyse, analyse_fields, cell_fields, densified_threshold, radial_bands,
-    tether_width, tethers,
+    Analysis, BACKGROUND_QUANTILE, BAND_CIRCLE, BAND_HYSTERESIS, BAND_MIN_DEPTH,
+    CONTACT_HALF_ANGLE_DEG, Contact, PROFILE_SAMPLES, PROFILE_WINDOW_DEG, ParticleShape,
+    RING_CIRCLE, StepMeasures, TETHER_MIN_WIDTH_CELLS, TETHER_MIN_WIDTH_FRACTION,
+    TETHER_REACH_FRACTION, analyse, analyse_fields, analyse_state, cell_fields,
+    densified_threshold, radial_bands, state_fields, tether_width, tethers, wells_of,
 };
 pub use checkpoint::{CHECKPOINT_FORMAT, Checkpoint, Checkpointing};
 pub use error::ScenarioError;
@@ -44,7 +45,7 @@ pub use scenario::{
     Scenario, Solver,
 };
 pub use solve::{
-    Event, HistoryRow, InitialGuess, LoadSteps, Solution, StartState, StepRecord, first_step,
-    functional, initial_guess, load_at, load_factors, load_steps, load_steps_from, mesh,
+    Event, HistoryRow, InitialGuess, LoadSteps, SavedStep, Solution, StartState, StepRecord,
+    first_step, functional, initial_guess, load_at, load_path, load_steps, load_steps_from, mesh,
     outer_dofs, particle_set, preconditioner, solve, solve_on_mesh, solve_with, space,
 };

@@ -22,7 +22,7 @@ use crate::scenario::{
 };
 
 /// (name, one-line description) of every preset.
-pub const PRESETS: [(&str, &str); 7] = [
+pub const PRESETS: [(&str, &str); 18] = [
     (
         "tether-pair",
         "Fig. 3a,b: two active particles (75.8 and 72.6 µm, 227.7 µm apart) contract to 52 and 49.6 µm; bistable, k = 10, free centres; P2 on curved cells, ε = 0.01 R",
@@ -51,6 +51,50 @@ pub const PRESETS: [(&str, &str); 7] = [
         "expanding-particle",
         "Fig. 4d-f: one active particle expands from 21.7 to 38.1 µm; bistable, k = 10: a circumferential densified ring",
     ),
+    (
+        "cycle-pair",
+        "Fig. 5a-g: two active particles (38.5 and 39.6 µm, 189.3 µm apart) contract to 19 µm in 8 steps, then re-expand to 36.9 and 38.8 µm in 8; bistable, k = 10, free centres: a residual tether; every step's fields and centres written",
+    ),
+    (
+        "cycle-pair-monostable",
+        "Fig. 5, control: the cycle of cycle-pair with the monostable density, whose densified phase is not stable at zero stress: nothing densified remains after re-expansion",
+    ),
+    (
+        "full-contact-pair",
+        "Fig. 3d,e: the smaller particles of Fig. 5 (38.5 and 39.6 µm, 189.3 µm apart) at 52 % contraction; bistable, k = 10, free centres: a tether in full contact with the particles, not split",
+    ),
+    (
+        "enveloping-pair",
+        "Fig. 3f: the particles of Fig. 3a at a hypothetical 80 % contraction; bistable, k = 10, free centres: a uniform tether and densification enveloping both particles",
+    ),
+    (
+        "epsilon-pair-0",
+        "Fig. 1d (I): two clusters (radius 2 at (±4, 0), u0 = 1), monostable, k = 100, fixed centres, P2, ε = 0: many fine radial bands",
+    ),
+    (
+        "epsilon-pair-0.01R",
+        "Fig. 1d (II): epsilon-pair-0 with ε = 0.01 R: fewer, thicker radial bands",
+    ),
+    (
+        "epsilon-pair-0.05R",
+        "Fig. 1d (III): epsilon-pair-0 with ε = 0.05 R: fewer, thicker bands still",
+    ),
+    (
+        "epsilon-pair-0.25R",
+        "Fig. 1d, above the critical ε: epsilon-pair-0 with ε = 0.25 R: no radial bands, the tether remains",
+    ),
+    (
+        "mesh-pair-coarse",
+        "Fig. 1f: epsilon-pair-0 with P1 on a mesh of h = 0.14 near the clusters: with ε = 0 the bands are as fine as the mesh",
+    ),
+    (
+        "mesh-pair-fine",
+        "Fig. 1f: mesh-pair-coarse on a mesh twice as fine (h = 0.07): more, thinner radial bands",
+    ),
+    (
+        "crack-pair",
+        "Fig. 7c,d: the reference pair (radius 2 at (±4, 0)) at 40 % contraction with a cut of length 3 R/2 across the line between them; bistable, k = 10, stiff, free centres (Table S1): the tether bypasses the cut around its ends",
+    ),
 ];
 
 /// Micrometres to model units: the mean initial particle radius becomes 2 (MODEL.md §6).
@@ -67,6 +111,17 @@ pub fn preset(name: &str) -> Result<Scenario, ScenarioError> {
         "smooth-pair" => Ok(smooth_pair()),
         "single-particle" => Ok(single_particle(PRESETS[5], 50.1, 25.3)),
         "expanding-particle" => Ok(single_particle(PRESETS[6], 21.7, 38.1)),
+        "cycle-pair" => Ok(cycle_pair(PRESETS[7], Preset::Bistable)),
+        "cycle-pair-monostable" => Ok(cycle_pair(PRESETS[8], Preset::Monostable)),
+        "full-contact-pair" => Ok(full_contact_pair()),
+        "enveloping-pair" => Ok(enveloping_pair()),
+        "epsilon-pair-0" => Ok(epsilon_pair(PRESETS[11], 0.0)),
+        "epsilon-pair-0.01R" => Ok(epsilon_pair(PRESETS[12], 0.01)),
+        "epsilon-pair-0.05R" => Ok(epsilon_pair(PRESETS[13], 0.05)),
+        "epsilon-pair-0.25R" => Ok(epsilon_pair(PRESETS[14], 0.25)),
+        "mesh-pair-coarse" => Ok(mesh_pair(PRESETS[15], 0.14)),
+        "mesh-pair-fine" => Ok(mesh_pair(PRESETS[16], 0.07)),
+        "crack-pair" => Ok(crack_pair()),
         other => Err(ScenarioError::UnknownPreset(other.to_string())),
     }
 }
@@ -99,7 +154,7 @@ fn active_particles(
         dg_alpha: 24.0,
         loading: Loading {
             steps,
-            reverse: false,
+            ..Loading::default()
         },
         solver: Solver::default(),
     }
@@ -232,6 +287,158 @@ fn single_particle(preset: (&str, &str), from_um: f64, to_um: f64) -> Scenario {
         vec![(from_um - to_um) * s],
         4,
     )
+}
+
+/// Table S2, Fig. 5: particles of 38.5 and 39.6 µm, 189.3 µm apart, contract to 19 µm each
+/// and re-expand to 36.9 and 38.8 µm (not to their original size, which the text says: the
+/// table is what was measured), scaled so that the mean radius is 2, quasi-statically in
+/// `STEPS` steps each way; the mesh of the tether pair, P1, ε = 0. Every step's fields are
+/// kept (`loading.save_steps`).
+fn cycle_pair(preset: (&str, &str), material: Preset) -> Scenario {
+    const STEPS: usize = 8;
+    let s = scale(&[38.5, 39.6]);
+    let (r1, r2, d) = (38.5 * s, 39.6 * s, 189.3 * s);
+    let mut c = active_particles(
+        preset,
+        Geometry::disk_with_pair(15.0, 0.5 * d, [r1, r2]),
+        MeshSizing {
+            h: 1.0,
+            local: vec![
+                LocalSize::NearHoles {
+                    h: 0.07,
+                    distance: 1.2,
+                },
+                LocalSize::BetweenHoles {
+                    a: 0,
+                    b: 1,
+                    h: 0.07,
+                    half_width: 1.6,
+                },
+            ],
+        },
+        material,
+        vec![(38.5 - 19.0) * s, (39.6 - 19.0) * s],
+        STEPS,
+    );
+    c.loading.reverse = true;
+    c.loading.reverse_to = Some(vec![(38.5 - 36.9) * s, (39.6 - 38.8) * s]);
+    c.loading.save_steps = true;
+    c
+}
+
+/// Fig. 3d,e. The paper gives no geometry for this pair ("two smaller particles"), only its
+/// contraction, 52 % in the text (50 % in the caption); the preset takes the smaller pair the
+/// paper did measure, Fig. 5's (Table S2), contracted by the text's 52 %, in 6 steps.
+fn full_contact_pair() -> Scenario {
+    let mut s = cycle_pair(PRESETS[9], Preset::Bistable);
+    s.loading = Loading {
+        steps: 6,
+        ..Loading::default()
+    };
+    s.set_contraction_percent(52.0);
+    s
+}
+
+/// Fig. 3f: [`tether_pair_p1`] at 80 % contraction, in 10 steps (the azimuthal stretch at the
+/// particle, 0.2, is then the densified well's λ1: compatible, so the phase envelops the
+/// particles instead of splitting).
+fn enveloping_pair() -> Scenario {
+    let mut s = tether_pair_p1();
+    s.name = PRESETS[10].0.into();
+    s.description = PRESETS[10].1.into();
+    s.loading.steps = 10;
+    s.set_contraction_percent(80.0);
+    s
+}
+
+/// Fig. 1d: the authors' example geometry (clusters of radius R = 2 at (±4, 0) in a fixed disk
+/// of radius 15, u0 = 1) with Table S1's parameters for the figure (monostable, soft clusters,
+/// k = 100, fixed centres; the paper gives no contraction for it, so the example's), P2 on
+/// curved cells, ε = `epsilon_over_r` R, the mesh refined near the clusters.
+fn epsilon_pair(preset: (&str, &str), epsilon_over_r: f64) -> Scenario {
+    let mut s = active_particles(
+        preset,
+        Geometry::disk_with_pair(15.0, 4.0, [2.0, 2.0]),
+        MeshSizing {
+            h: 1.0,
+            local: vec![
+                LocalSize::NearHoles {
+                    h: 0.1,
+                    distance: 2.0,
+                },
+                LocalSize::BetweenHoles {
+                    a: 0,
+                    b: 1,
+                    h: 0.1,
+                    half_width: 1.6,
+                },
+            ],
+        },
+        Preset::Monostable,
+        vec![1.0, 1.0],
+        4,
+    );
+    s.particles.model = ParticleModel::SoftCluster;
+    s.particles.k = 100.0;
+    s.particles.free_centres = false;
+    s.discretisation.degree = fem::Degree::P2;
+    s.epsilon = epsilon_over_r * 2.0;
+    s
+}
+
+/// Fig. 1f: [`epsilon_pair`] at ε = 0 with P1 (bands one cell wide, so the mesh sets their
+/// number), the mesh near the clusters `h`.
+fn mesh_pair(preset: (&str, &str), h: f64) -> Scenario {
+    let mut s = epsilon_pair(preset, 0.0);
+    s.discretisation.degree = fem::Degree::P1;
+    for l in &mut s.mesh.local {
+        match l {
+            LocalSize::NearHoles { h: size, .. } | LocalSize::BetweenHoles { h: size, .. } => {
+                *size = h
+            }
+            _ => {}
+        }
+    }
+    s
+}
+
+/// Fig. 7c,d: the authors' example pair contracted by 40 % with a cut across the line between
+/// the particles, from (0, −1.5) to (0, 1.5). Table S1 lists this run as bistable with stiff
+/// particles (k = 10, eq. 5.5), not the soft acini (k = 1) the caption's "acini" suggests; the
+/// preset follows the table. The paper gives neither the contraction nor the cut's length.
+fn crack_pair() -> Scenario {
+    let mut geometry = Geometry::disk_with_pair(15.0, 4.0, [2.0, 2.0]);
+    geometry.cuts.push(fem::Cut {
+        a: [0.0, -1.5],
+        b: [0.0, 1.5],
+    });
+    let mut s = active_particles(
+        PRESETS[17],
+        geometry,
+        MeshSizing {
+            h: 1.0,
+            local: vec![
+                LocalSize::NearHoles {
+                    h: 0.1,
+                    distance: 1.2,
+                },
+                LocalSize::Box {
+                    min: [-4.0, -3.5],
+                    max: [4.0, 3.5],
+                    h: 0.1,
+                },
+                LocalSize::NearCutTips {
+                    h: 0.05,
+                    distance: 0.4,
+                },
+            ],
+        },
+        Preset::Bistable,
+        vec![0.8, 0.8],
+        4,
+    );
+    s.particles.free_centres = true;
+    s
 }
 
 /// The discretisation error of a preset, as a refinement ladder measured it at exactly the

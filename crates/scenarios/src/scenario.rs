@@ -173,9 +173,19 @@ pub enum OuterBoundary {
 pub struct Loading {
     /// Quasi-static steps from zero to the full contraction.
     pub steps: usize,
-    /// After full contraction, as many steps back to zero (a contraction–expansion cycle).
+    /// After full contraction, as many steps back (a contraction–expansion cycle), to zero
+    /// contraction or to `reverse_to`.
     #[serde(default)]
     pub reverse: bool,
+    /// Where the reverse leg ends: the contraction of each particle (one per hole, each between
+    /// 0 and its `particles.contraction`), for a partial re-expansion (Fig. 5: 38.5 → 19 →
+    /// 36.9 µm); absent, the leg returns to zero contraction.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reverse_to: Option<Vec<f64>>,
+    /// Keep every load step's displacement, so that the fields of each step are written
+    /// (`steps/NNN/fields.xdmf`), not only the last.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub save_steps: bool,
 }
 
 impl Default for Loading {
@@ -183,6 +193,8 @@ impl Default for Loading {
         Self {
             steps: 1,
             reverse: false,
+            reverse_to: None,
+            save_steps: false,
         }
     }
 }
@@ -395,6 +407,28 @@ impl Scenario {
             (1.0..=1000.0).contains(&steps),
             "1 to 1000",
         )?;
+        if let Some(r) = &self.loading.reverse_to {
+            if !self.loading.reverse {
+                return Err(ScenarioError::Invalid(
+                    "loading.reverse_to needs loading.reverse = true: it is where the reverse leg ends".into(),
+                ));
+            }
+            if r.len() != n {
+                return Err(ScenarioError::Invalid(format!(
+                    "loading.reverse_to has {} values for {n} holes: give one per hole",
+                    r.len()
+                )));
+            }
+            for (i, (&v, &u0)) in r.iter().zip(&self.particles.contraction).enumerate() {
+                if !(v.is_finite() && v >= u0.min(0.0) && v <= u0.max(0.0)) {
+                    return Err(ScenarioError::Invalid(format!(
+                        "loading.reverse_to[{i}] = {} is out of range: allowed between 0 and particles.contraction[{i}] = {} (a partial return)",
+                        energy::number(v),
+                        energy::number(u0)
+                    )));
+                }
+            }
+        }
         let t = self.solver.gradient_tolerance;
         // Below 1e-14 a max-norm of a gradient sits in round-off: the line search fails.
         range("solver.gradient_tolerance", t, t >= 1e-14, ">= 1e-14")?;
@@ -493,10 +527,13 @@ impl Scenario {
 
     /// Mean contraction in percent of the radius.
     pub fn contraction_percent(&self) -> f64 {
+        self.percent_of(&self.particles.contraction)
+    }
+
+    /// The mean of the contractions `c` (one per hole) in percent of the radii.
+    pub fn percent_of(&self, c: &[f64]) -> f64 {
         let n = self.geometry.holes.len() as f64;
-        self.particles
-            .contraction
-            .iter()
+        c.iter()
             .zip(&self.geometry.holes)
             .map(|(u, h)| 100.0 * u / h.radius)
             .sum::<f64>()

@@ -18,6 +18,7 @@ use optim::{
 };
 use serde::{Deserialize, Serialize};
 
+use crate::analysis::{StepMeasures, analyse_state, state_fields, wells_of};
 use crate::checkpoint::{
     CHECKPOINT_FORMAT, Checkpoint, Checkpointing, RunRecord, StepObserver, StopCause,
 };
@@ -26,7 +27,7 @@ use crate::objective::FeObjective;
 use crate::scenario::{MethodName, OuterBoundary, PreconditionerName, Scenario};
 
 /// What a long run reports while it works.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 pub enum Event {
     Meshed {
         cells: usize,
@@ -60,7 +61,7 @@ pub enum Event {
     },
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct StepRecord {
     pub step: usize,
     pub contraction_percent: f64,
@@ -72,6 +73,8 @@ pub struct StepRecord {
     pub termination: &'static str,
     pub converged: bool,
     pub wall_time_s: f64,
+    /// The state at the end of the step, measured as [`crate::analyse`] measures the last.
+    pub measures: StepMeasures,
 }
 
 /// A [`StepRecord`] as a checkpoint stores it: the termination by name.
@@ -86,6 +89,9 @@ struct SavedStepRecord {
     termination: String,
     converged: bool,
     wall_time_s: f64,
+    /// Absent from checkpoints written before steps were measured.
+    #[serde(default)]
+    measures: StepMeasures,
 }
 
 impl<'de> Deserialize<'de> for StepRecord {
@@ -112,6 +118,7 @@ impl TryFrom<SavedStepRecord> for StepRecord {
             termination,
             converged: r.converged,
             wall_time_s: r.wall_time_s,
+            measures: r.measures,
         })
     }
 }
@@ -124,6 +131,15 @@ pub struct HistoryRow {
     pub evaluations: usize,
     pub energy: f64,
     pub grad_inf_norm: f64,
+}
+
+/// The state at the end of one load step (`loading.save_steps`).
+pub struct SavedStep {
+    pub step: usize,
+    /// Full displacement, two entries per node.
+    pub u: Vec<f64>,
+    /// Cell fields, phases against the material's wells.
+    pub fields: fem::io::CellFields,
 }
 
 /// The state after the last load step, with what produced it.
@@ -141,6 +157,9 @@ pub struct Solution {
     pub centres: Vec<[f64; 2]>,
     pub steps: Vec<StepRecord>,
     pub history: Vec<HistoryRow>,
+    /// With `loading.save_steps`: the state after each load step run in this process (a
+    /// resumed run lacks those before its checkpoint).
+    pub saved_steps: Vec<SavedStep>,
     pub initial_guess_evaluations: usize,
     pub wall_time_s: f64,
     /// The adaptive cycles after the load steps (`discretisation.adaptive_cycles`), each with
@@ -199,14 +218,23 @@ pub fn particle_set(s: &Scenario, model: ParticleModel) -> ParticleSet {
     ParticleSet::on_holes(&s.geometry.holes, model, s.particles.k, free_centres)
 }
 
-/// The load factor of each step: 1/n, 2/n, ..., 1, then back down to 0 when reversing.
-pub fn load_factors(s: &Scenario) -> Vec<f64> {
+/// The contraction of every particle at each load step: u0·k/n for k = 1..n, then, when
+/// reversing, n steps back to `loading.reverse_to` (zero when absent) along a straight line.
+pub fn load_path(s: &Scenario) -> Vec<Vec<f64>> {
     let n = s.loading.steps;
-    let mut f: Vec<f64> = (1..=n).map(|k| k as f64 / n as f64).collect();
+    let full = &s.particles.contraction;
+    let scaled = |t: f64, from: &[f64], to: &[f64]| -> Vec<f64> {
+        from.iter().zip(to).map(|(a, b)| b + t * (a - b)).collect()
+    };
+    let zero = vec![0.0; full.len()];
+    let mut path: Vec<Vec<f64>> = (1..=n)
+        .map(|k| scaled(k as f64 / n as f64, full, &zero))
+        .collect();
     if s.loading.reverse {
-        f.extend((0..n).rev().map(|k| k as f64 / n as f64));
+        let end = s.loading.reverse_to.as_deref().unwrap_or(&zero);
+        path.extend((0..n).rev().map(|k| scaled(k as f64 / n as f64, full, end)));
     }
-    f
+    path
 }
 
 /// The load at factor `t` of the full contraction, centres at rest.
@@ -295,7 +323,7 @@ pub fn initial_guess(
         ),
         _ => (
             particle_set(s, ParticleModel::Prescribed),
-            load_at(s, load_factors(s)[0]),
+            Load::contraction(load_path(s)[0].clone()),
         ),
     };
     let field = |t: f64| -> Vec<f64> {
@@ -401,6 +429,9 @@ pub struct LoadSteps {
     pub x: Vec<f64>,
     pub steps: Vec<StepRecord>,
     pub history: Vec<HistoryRow>,
+    /// With `loading.save_steps`, the unknowns after each step run in this call (a resumed
+    /// run lacks the steps before its checkpoint), with the step's number.
+    pub states: Vec<(usize, Vec<f64>)>,
 }
 
 /// The start of the load steps of a fresh run: step 1 from `x`.
@@ -419,10 +450,11 @@ pub fn first_step(s: &Scenario, x: Vec<f64>, initial_guess_evaluations: usize) -
     }
 }
 
-/// Stage 5: one minimisation per load factor, each from the previous state; the load changes
+/// Stage 5: one minimisation per load step, each from the previous state; the load changes
 /// in place (the free set, and so x, is the same at every step).
 pub fn load_steps(
     s: &Scenario,
+    mesh: &Mesh,
     f: &mut EnergyFunctional<FibreDensity>,
     x: Vec<f64>,
     preconditioner: Option<&dyn Preconditioner>,
@@ -431,6 +463,7 @@ pub fn load_steps(
 ) -> Result<LoadSteps, ScenarioError> {
     load_steps_from(
         s,
+        mesh,
         f,
         first_step(s, x, 0),
         preconditioner,
@@ -445,6 +478,7 @@ pub fn load_steps(
 /// raised (then the run ends with [`ScenarioError::Interrupted`]).
 pub fn load_steps_from(
     s: &Scenario,
+    mesh: &Mesh,
     f: &mut EnergyFunctional<FibreDensity>,
     start: Checkpoint,
     preconditioner: Option<&dyn Preconditioner>,
@@ -453,8 +487,8 @@ pub fn load_steps_from(
     mut checkpointing: Option<&mut Checkpointing<'_>>,
 ) -> Result<LoadSteps, ScenarioError> {
     let m = method(s.solver.method);
-    let factors = load_factors(s);
-    start.check(factors.len())?;
+    let path = load_path(s);
+    start.check(path.len())?;
     if start.x.len() != f.dim() {
         return Err(ScenarioError::CheckpointMismatch(format!(
             "it holds {} unknowns, the scenario's mesh has {}",
@@ -474,7 +508,9 @@ pub fn load_steps_from(
         mut history,
         ..
     } = start;
-    for (k, &t) in factors.iter().enumerate().skip(start.step - 1) {
+    let wells = wells_of(f.density());
+    let mut states = Vec::new();
+    for (k, contraction) in path.iter().enumerate().skip(start.step - 1) {
         let step = k + 1;
         let resumed = step == start.step;
         let (iterations_before, evaluations_before) = if resumed {
@@ -484,12 +520,13 @@ pub fn load_steps_from(
         };
         // Every step sets its load, so the stage can run again (a cycle, a restart) on a
         // functional left at any load.
-        f.set_load(&load_at(s, t))
+        f.set_load(&Load::contraction(contraction.clone()))
             .map_err(ScenarioError::Discretisation)?;
+        let contraction_percent = s.percent_of(contraction);
         progress(Event::StepStarted {
             step,
-            steps: factors.len(),
-            contraction_percent: t * s.contraction_percent(),
+            steps: path.len(),
+            contraction_percent,
         });
         let stopping = Stopping {
             gradient_tolerance: s.solver.gradient_tolerance,
@@ -559,22 +596,39 @@ pub fn load_steps_from(
                 grad_inf_norm: r.grad_inf_norm,
             });
         }
+        let wall_time_s = step_start.elapsed().as_secs_f64();
+        let fields = state_fields(f, &r.x, &wells);
+        let measures = StepMeasures::from(&analyse_state(
+            &s.geometry.holes,
+            mesh,
+            f,
+            &r.x,
+            &fields,
+            Vec::new(),
+        ));
         let record = StepRecord {
             step,
-            contraction_percent: t * s.contraction_percent(),
+            contraction_percent,
             energy: r.value,
             iterations,
             evaluations,
             grad_inf_norm: r.grad_inf_norm,
             termination: r.termination.name(),
             converged: r.termination.converged(),
-            wall_time_s: step_start.elapsed().as_secs_f64(),
+            wall_time_s,
+            measures,
         };
-        progress(Event::StepFinished { step, record });
+        progress(Event::StepFinished {
+            step,
+            record: record.clone(),
+        });
         steps.push(record);
         x = r.x;
+        if s.loading.save_steps {
+            states.push((step, x.clone()));
+        }
         if let Some(c) = checkpointing.as_deref_mut() {
-            if step < factors.len() {
+            if step < path.len() {
                 (c.save)(&run.checkpoint(&steps, step + 1, 0, 0, &x, &history))
                     .map_err(ScenarioError::Checkpoint)?;
                 if c.stop_requested() {
@@ -586,7 +640,12 @@ pub fn load_steps_from(
             }
         }
     }
-    Ok(LoadSteps { x, steps, history })
+    Ok(LoadSteps {
+        x,
+        steps,
+        history,
+        states,
+    })
 }
 
 /// Runs the scenario: every stage in order. Element loops run as `parallelism` says (on the
@@ -681,15 +740,15 @@ fn solve_from(
         }
     };
     let space = space(s, &mesh);
-    let factors = load_factors(s);
+    let path = load_path(s);
     if let Start::Resume(c) = &from {
-        c.check(factors.len())?;
+        c.check(path.len())?;
     }
     let first = match &from {
         Start::Resume(c) => c.step,
         _ => 1,
     };
-    let mut functional = functional(s, &mesh, &space, load_at(s, factors[first - 1]))?;
+    let mut functional = functional(s, &mesh, &space, Load::contraction(path[first - 1].clone()))?;
     progress(Event::Meshed {
         cells: mesh.triangles.len(),
         vertices: mesh.vertices.len(),
@@ -732,6 +791,7 @@ fn solve_from(
     interrupted(&checkpointing, first)?;
     let done = load_steps_from(
         s,
+        &mesh,
         &mut functional,
         from,
         m.as_ref().map(|p| p as &dyn Preconditioner),
@@ -741,6 +801,29 @@ fn solve_from(
     )?;
     let u = functional.dofs().expand(&done.x);
     let centres = functional.centres(&done.x);
+    // The prescribed values of the dof map are the last load's: each step is read under its
+    // own.
+    let mut saved_steps = Vec::with_capacity(done.states.len());
+    let wells = if done.states.is_empty() {
+        Vec::new()
+    } else {
+        wells_of(functional.density())
+    };
+    for (step, x) in &done.states {
+        functional
+            .set_load(&Load::contraction(path[step - 1].clone()))
+            .map_err(ScenarioError::Discretisation)?;
+        saved_steps.push(SavedStep {
+            step: *step,
+            u: functional.dofs().expand(x),
+            fields: state_fields(&functional, x, &wells),
+        });
+    }
+    if !done.states.is_empty() {
+        functional
+            .set_load(&Load::contraction(path[path.len() - 1].clone()))
+            .map_err(ScenarioError::Discretisation)?;
+    }
     Ok(Solution {
         scenario: s.clone(),
         mesh,
@@ -751,6 +834,7 @@ fn solve_from(
         centres,
         steps: done.steps,
         history: done.history,
+        saved_steps,
         initial_guess_evaluations,
         wall_time_s: wall_time_before + start.elapsed().as_secs_f64(),
         cycles: Vec::new(),

@@ -145,6 +145,24 @@ fn every_validation_error_names_its_field() {
                 s.loading.reverse = true
             }),
         ),
+        (
+            "loading.reverse_to needs loading.reverse = true",
+            Box::new(|s| s.loading.reverse_to = Some(vec![0.1, 0.1])),
+        ),
+        (
+            "loading.reverse_to has 1 values for 2 holes",
+            Box::new(|s| {
+                s.loading.reverse = true;
+                s.loading.reverse_to = Some(vec![0.1])
+            }),
+        ),
+        (
+            "loading.reverse_to[1] = -0.1 is out of range: allowed between 0 and particles.contraction[1]",
+            Box::new(|s| {
+                s.loading.reverse = true;
+                s.loading.reverse_to = Some(vec![0.1, -0.1])
+            }),
+        ),
     ];
     for (needle, change) in cases {
         let mut s = tether_pair();
@@ -189,23 +207,33 @@ fn p2_with_the_higher_gradient_term_runs_and_reports_its_energy() {
     assert!(a.min_j > 0.0);
 }
 
-/// A contraction–expansion cycle: the loading runs back to zero contraction, each step from the
-/// previous state. (Fully re-expanded stiff particles on this coarse mesh pull the matrix back
-/// to the undeformed state; the paper's Fig. 5 re-expands only part of the way.)
+/// The load path of a cycle: up in equal steps, then back in as many to `reverse_to`
+/// (per particle), or to zero without it.
 #[test]
-fn a_reversed_loading_returns_to_zero_contraction() {
+fn a_reversed_loading_runs_back_to_reverse_to_or_to_zero() {
     let mut s = coarse_pair();
-    s.loading = scenarios::Loading {
-        steps: 2,
-        reverse: true,
+    s.particles.contraction = vec![0.8, 0.4];
+    s.loading.steps = 2;
+    s.loading.reverse = true;
+    let close = |path: Vec<Vec<f64>>, expected: [[f64; 2]; 4]| {
+        assert_eq!(path.len(), 4);
+        for (p, e) in path.iter().zip(expected) {
+            assert!(
+                (p[0] - e[0]).abs() < 1e-15 && (p[1] - e[1]).abs() < 1e-15,
+                "{path:?} against {expected:?}"
+            );
+        }
     };
-    let sol = solve(&s, Parallelism::Rayon, &mut |_| {}).unwrap();
-    let c: Vec<f64> = sol.steps.iter().map(|r| r.contraction_percent).collect();
-    assert_eq!(c.len(), 4);
-    assert!(c[1] > c[0] && c[2] < c[1] && c[3] == 0.0, "{c:?}");
-    assert!(sol.steps.iter().all(|r| r.converged), "{:?}", sol.steps);
-    let a = analyse(&sol);
-    assert!(a.energy.total < 1e-6 && a.min_j > 0.99, "{:?}", a.energy);
+    close(
+        scenarios::load_path(&s),
+        [[0.4, 0.2], [0.8, 0.4], [0.4, 0.2], [0.0, 0.0]],
+    );
+    s.loading.reverse_to = Some(vec![0.2, 0.0]);
+    s.validate().unwrap();
+    close(
+        scenarios::load_path(&s),
+        [[0.4, 0.2], [0.8, 0.4], [0.5, 0.2], [0.2, 0.0]],
+    );
 }
 
 fn coarse(name: &str) -> Scenario {
@@ -238,4 +266,73 @@ fn an_expanding_particle_is_enveloped_by_a_densified_ring() {
     );
     assert!(a.ring_coverage[0] > 0.95, "{:?}", a.ring_coverage);
     assert_eq!(a.radial_bands[0], 1, "one closed ring, not separate bands");
+}
+
+fn distance(c: &[[f64; 2]]) -> f64 {
+    (c[0][0] - c[1][0]).hypot(c[0][1] - c[1][1])
+}
+
+/// Fig. 5 (Table S2's pair, contracted to 19 µm and re-expanded to 36.9 and 38.8 µm), on a
+/// coarse mesh in two steps each way. Reproduced: the tether forms during contraction, the
+/// centres approach and then move apart again without reaching their reference distance
+/// (Fig. 5g: 189.3 → 185.9 → 187.4 µm), most radial bands disappear. Not reproduced: the
+/// paper's residual tether and the densified ring at each particle; here almost all the
+/// densified phase goes with the load (README, gallery).
+#[test]
+fn a_contraction_cycle_forms_a_tether_and_re_expansion_undoes_most_of_it() {
+    let sol = solve(&coarse("cycle-pair"), Parallelism::Rayon, &mut |_| {}).unwrap();
+    assert!(sol.converged(), "{:?}", sol.steps);
+    assert_eq!(sol.steps.len(), 4);
+    assert_eq!(sol.saved_steps.len(), 4, "every step's fields are kept");
+    let (peak, last) = (&sol.steps[1].measures, &sol.steps[3].measures);
+    let reference = distance(
+        &sol.scenario
+            .geometry
+            .holes
+            .iter()
+            .map(|h| h.centre)
+            .collect::<Vec<_>>(),
+    );
+    assert!(peak.tether, "{peak:?}");
+    let (d_peak, d_last) = (distance(&peak.centres), distance(&last.centres));
+    assert!(
+        d_peak < d_last && d_last < reference,
+        "centre distance: reference {reference}, contracted {d_peak}, re-expanded {d_last}"
+    );
+    assert!(
+        last.radial_bands
+            .iter()
+            .zip(&peak.radial_bands)
+            .all(|(l, p)| 3 * l < *p),
+        "radial bands at the peak {:?}, after {:?}",
+        peak.radial_bands,
+        last.radial_bands
+    );
+    assert!(
+        !last.tether && last.densified_area_fraction < 0.1 * peak.densified_area_fraction,
+        "{last:?}"
+    );
+    let a = analyse(&sol);
+    assert!(
+        a.ring_coverage.iter().all(|&c| c < 0.5),
+        "no densified ring forms: {:?}",
+        a.ring_coverage
+    );
+}
+
+/// Fig. 5, the monostable control: the tether of the contraction leaves nothing densified
+/// once the particles re-expand (the densified phase is not stable at zero stress).
+#[test]
+fn with_the_monostable_density_nothing_densified_outlasts_the_cycle() {
+    let sol = solve(
+        &coarse("cycle-pair-monostable"),
+        Parallelism::Rayon,
+        &mut |_| {},
+    )
+    .unwrap();
+    assert!(sol.converged(), "{:?}", sol.steps);
+    let (peak, last) = (&sol.steps[1].measures, &sol.steps[3].measures);
+    assert!(peak.densified_area_fraction > 0.01, "{peak:?}");
+    assert_eq!(last.densified_area_fraction, 0.0, "{last:?}");
+    assert!(!last.tether);
 }
