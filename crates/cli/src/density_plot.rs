@@ -115,6 +115,35 @@ pub fn write_density_png(
             }))
             .map_err(err)?;
     }
+    if sol.scenario.particles.free_centres {
+        // Fig. 7b: the reference outlines and centres under the deformed ones, to show how far
+        // the particles moved.
+        let grey = RGBColor(200, 200, 200);
+        for h in &sol.scenario.geometry.holes {
+            let outline: Vec<(f64, f64)> = (0..=96)
+                .map(|k| {
+                    let t = std::f64::consts::TAU * k as f64 / 96.0;
+                    (
+                        h.centre[0] + h.radius * t.cos(),
+                        h.centre[1] + h.radius * t.sin(),
+                    )
+                })
+                .collect();
+            chart
+                .draw_series(std::iter::once(PathElement::new(
+                    outline,
+                    grey.stroke_width(2),
+                )))
+                .map_err(err)?;
+            chart
+                .draw_series(std::iter::once(Circle::new(
+                    (h.centre[0], h.centre[1]),
+                    3,
+                    grey.filled(),
+                )))
+                .map_err(err)?;
+        }
+    }
     for (i, _) in sol.scenario.geometry.holes.iter().enumerate() {
         chart
             .draw_series(sol.mesh.boundary_with(BoundaryTag::Hole(i)).map(|e| {

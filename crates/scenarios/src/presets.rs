@@ -22,7 +22,7 @@ use crate::scenario::{
 };
 
 /// (name, one-line description) of every preset.
-pub const PRESETS: [(&str, &str); 18] = [
+pub const PRESETS: [(&str, &str); 21] = [
     (
         "tether-pair",
         "Fig. 3a,b: two active particles (75.8 and 72.6 µm, 227.7 µm apart) contract to 52 and 49.6 µm; bistable, k = 10, free centres; P2 on curved cells, ε = 0.01 R",
@@ -61,7 +61,7 @@ pub const PRESETS: [(&str, &str); 18] = [
     ),
     (
         "full-contact-pair",
-        "Fig. 3d,e: the smaller particles of Fig. 5 (38.5 and 39.6 µm, 189.3 µm apart) at 52 % contraction; bistable, k = 10, free centres: a tether in full contact with the particles, not split",
+        "Fig. 3d,e: the smaller particles of Fig. 5 (38.5 and 39.6 µm, 189.3 µm apart) at 52 % contraction; bistable, k = 10, free centres; P2 on curved cells, ε = 0.01 R: a tether in full contact with the particles, not split",
     ),
     (
         "enveloping-pair",
@@ -80,8 +80,8 @@ pub const PRESETS: [(&str, &str); 18] = [
         "Fig. 1d (III): epsilon-pair-0 with ε = 0.05 R: fewer, thicker bands still",
     ),
     (
-        "epsilon-pair-0.25R",
-        "Fig. 1d, above the critical ε: epsilon-pair-0 with ε = 0.25 R: no radial bands, the tether remains",
+        "epsilon-pair-0.1R",
+        "Fig. 1d, above the critical ε: epsilon-pair-0 with ε = 0.1 R: no radial bands, the tether remains",
     ),
     (
         "mesh-pair-coarse",
@@ -93,7 +93,19 @@ pub const PRESETS: [(&str, &str); 18] = [
     ),
     (
         "crack-pair",
-        "Fig. 7c,d: the reference pair (radius 2 at (±4, 0)) at 40 % contraction with a cut of length 3 R/2 across the line between them; bistable, k = 10, stiff, free centres (Table S1): the tether bypasses the cut around its ends",
+        "Fig. 7c,d: the reference pair (radius 2 at (±4, 0)) at 40 % contraction with a cut of length 3 R/2 across the line between them; bistable, k = 10, stiff, free centres (Table S1); P2, ε = 0.01 R: the tether bypasses the cut around its ends",
+    ),
+    (
+        "cluster-pair-k1-fixed",
+        "Fig. 1e (II): epsilon-pair-0 (Fig. 1e (I): k = 100, fixed centres) with soft clusters, k = 1: the clusters turn egg-shaped, pointed toward the tether",
+    ),
+    (
+        "cluster-pair-k1-free",
+        "Fig. 1e (III): cluster-pair-k1-fixed with free centres: the clusters move toward each other",
+    ),
+    (
+        "acini",
+        "Fig. 7a,b: ten acini (radius 1, a fixed layout) in a disk of radius 15, monostable, soft, k = 1, free centres, u0 = 0.7: a network of tethers; the acini move and distort",
     ),
 ];
 
@@ -118,10 +130,13 @@ pub fn preset(name: &str) -> Result<Scenario, ScenarioError> {
         "epsilon-pair-0" => Ok(epsilon_pair(PRESETS[11], 0.0)),
         "epsilon-pair-0.01R" => Ok(epsilon_pair(PRESETS[12], 0.01)),
         "epsilon-pair-0.05R" => Ok(epsilon_pair(PRESETS[13], 0.05)),
-        "epsilon-pair-0.25R" => Ok(epsilon_pair(PRESETS[14], 0.25)),
+        "epsilon-pair-0.1R" => Ok(epsilon_pair(PRESETS[14], 0.1)),
         "mesh-pair-coarse" => Ok(mesh_pair(PRESETS[15], 0.14)),
         "mesh-pair-fine" => Ok(mesh_pair(PRESETS[16], 0.07)),
         "crack-pair" => Ok(crack_pair()),
+        "cluster-pair-k1-fixed" => Ok(cluster_pair(PRESETS[18], false)),
+        "cluster-pair-k1-free" => Ok(cluster_pair(PRESETS[19], true)),
+        "acini" => Ok(acini()),
         other => Err(ScenarioError::UnknownPreset(other.to_string())),
     }
 }
@@ -172,10 +187,7 @@ pub fn tether_pair() -> Scenario {
     let mut s = tether_pair_p1();
     s.name = PRESETS[0].0.into();
     s.description = PRESETS[0].1.into();
-    s.discretisation.degree = fem::Degree::P2;
-    s.epsilon = 0.02;
-    s.solver.gradient_tolerance = 1e-6;
-    s
+    regularised(s)
 }
 
 /// [`tether_pair`] on its mesh at twice the sizes (5 651 cells), refined adaptively in 13
@@ -328,7 +340,10 @@ fn cycle_pair(preset: (&str, &str), material: Preset) -> Scenario {
 
 /// Fig. 3d,e. The paper gives no geometry for this pair ("two smaller particles"), only its
 /// contraction, 52 % in the text (50 % in the caption); the preset takes the smaller pair the
-/// paper did measure, Fig. 5's (Table S2), contracted by the text's 52 %, in 6 steps.
+/// paper did measure, Fig. 5's (Table S2), contracted by the text's 52 %, in 6 steps, with
+/// the tether pair's discretisation (P2 on curved cells, ε = 0.01 R, tolerance 10⁻⁶). With
+/// P1 and ε = 0 the bands are one cell wide and the tether meets each particle in 8 or 9
+/// strands at twice the mesh sizes: the morphology needs the regularised run.
 fn full_contact_pair() -> Scenario {
     let mut s = cycle_pair(PRESETS[9], Preset::Bistable);
     s.loading = Loading {
@@ -336,6 +351,14 @@ fn full_contact_pair() -> Scenario {
         ..Loading::default()
     };
     s.set_contraction_percent(52.0);
+    regularised(s)
+}
+
+/// The tether pair's discretisation: P2 on curved cells, ε = 0.01 R (R = 2), tolerance 10⁻⁶.
+fn regularised(mut s: Scenario) -> Scenario {
+    s.discretisation.degree = fem::Degree::P2;
+    s.epsilon = 0.02;
+    s.solver.gradient_tolerance = 1e-6;
     s
 }
 
@@ -406,6 +429,8 @@ fn mesh_pair(preset: (&str, &str), h: f64) -> Scenario {
 /// the particles, from (0, −1.5) to (0, 1.5). Table S1 lists this run as bistable with stiff
 /// particles (k = 10, eq. 5.5), not the soft acini (k = 1) the caption's "acini" suggests; the
 /// preset follows the table. The paper gives neither the contraction nor the cut's length.
+/// The tether pair's discretisation ([`regularised`]): with P1 and ε = 0 the bypassing
+/// strands are one cell wide.
 fn crack_pair() -> Scenario {
     let mut geometry = Geometry::disk_with_pair(15.0, 4.0, [2.0, 2.0]);
     geometry.cuts.push(fem::Cut {
@@ -438,6 +463,66 @@ fn crack_pair() -> Scenario {
         4,
     );
     s.particles.free_centres = true;
+    regularised(s)
+}
+
+/// Fig. 1e (II, III): [`epsilon_pair`] at ε = 0 with soft clusters of stiffness k = 1 (Table
+/// S1), centres fixed or free.
+fn cluster_pair(preset: (&str, &str), free_centres: bool) -> Scenario {
+    let mut s = epsilon_pair(preset, 0.0);
+    s.particles.k = 1.0;
+    s.particles.free_centres = free_centres;
+    s
+}
+
+/// Fig. 7a,b: the paper's layout is "hypothetical" and not given; this one is fixed (chosen
+/// by hand so that each acinus has neighbours 3.1 to 4.4 radii away, centre to centre): ten
+/// acini of radius 1 in a fixed disk of radius 15, Table S1's parameters (monostable, soft,
+/// k = 1, free centres), u0 = 0.7 R (at 0.5 R three pairs were joined at twice the mesh
+/// sizes, at 0.7 R seven), P1, ε = 0.
+fn acini() -> Scenario {
+    const CENTRES: [[f64; 2]; 10] = [
+        [-5.0, -1.0],
+        [-2.2, 2.6],
+        [-1.5, -3.6],
+        [0.6, 0.2],
+        [1.9, 4.4],
+        [2.8, -2.8],
+        [4.4, 1.4],
+        [-4.6, 4.6],
+        [6.4, -1.9],
+        [-0.9, 6.6],
+    ];
+    let holes = CENTRES
+        .iter()
+        .map(|&centre| Circle {
+            centre,
+            radius: 1.0,
+        })
+        .collect();
+    let mut s = active_particles(
+        PRESETS[20],
+        Geometry::disk_with_holes(15.0, holes),
+        MeshSizing {
+            h: 1.0,
+            local: vec![
+                LocalSize::NearHoles {
+                    h: 0.06,
+                    distance: 1.0,
+                },
+                LocalSize::Box {
+                    min: [-6.5, -4.8],
+                    max: [7.6, 7.8],
+                    h: 0.08,
+                },
+            ],
+        },
+        Preset::Monostable,
+        vec![0.7; 10],
+        4,
+    );
+    s.particles.model = ParticleModel::SoftCluster;
+    s.particles.k = 1.0;
     s
 }
 
