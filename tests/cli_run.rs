@@ -36,6 +36,9 @@ fn coarse_tether_pair_writes_every_output_and_they_hold_what_they_claim() {
         "history.csv",
         "summary.json",
         "scenario.toml",
+        "steps.csv",
+        "centres.csv",
+        "centres.png",
     ] {
         assert!(Path::new(d).join(f).exists(), "{f} missing");
     }
@@ -44,6 +47,10 @@ fn coarse_tether_pair_writes_every_output_and_they_hold_what_they_claim() {
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
         .collect();
     assert!(names.iter().all(|n| !n.starts_with(".tmp")), "{names:?}");
+    assert!(
+        !dir.join("steps").exists(),
+        "only loading.save_steps writes each step's fields"
+    );
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
     for key in [
@@ -361,4 +368,63 @@ fn a_scenario_with_adaptive_cycles_reports_each_cycle_and_ends_on_the_refined_me
     assert_eq!(summary["converged"], true);
     let written = std::fs::read_to_string(dir.join("scenario.toml")).unwrap();
     assert!(written.contains("adaptive_cycles = 2"));
+}
+
+/// A loading cycle writes every step: the measures in steps.csv, the centres' path in
+/// centres.csv and centres.png (Fig. 5g), and with `loading.save_steps` each step's fields in
+/// steps/NNN/, the last of which are the final fields.
+#[test]
+fn a_cycle_writes_every_load_step_and_the_centres_path() {
+    let dir = scratch("cycle");
+    let d = dir.to_str().unwrap();
+    let out = cli(&[
+        "run",
+        "cycle-pair",
+        "--mesh-scale",
+        "3",
+        "--steps",
+        "2",
+        "--out",
+        d,
+        "--quiet",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let steps = std::fs::read_to_string(dir.join("steps.csv")).unwrap();
+    let rows: Vec<&str> = steps.lines().collect();
+    assert!(rows[0].starts_with("step,contraction_percent,energy"));
+    assert_eq!(rows.len(), 5, "{steps}");
+    let contraction: Vec<f64> = rows[1..]
+        .iter()
+        .map(|r| r.split(',').nth(1).unwrap().parse().unwrap())
+        .collect();
+    assert!(
+        contraction[1] > contraction[0]
+            && contraction[2] < contraction[1]
+            && contraction[3] < contraction[2]
+            && contraction[3] > 0.0,
+        "a partial re-expansion: {contraction:?}"
+    );
+    let centres = std::fs::read_to_string(dir.join("centres.csv")).unwrap();
+    assert_eq!(centres.lines().count(), 1 + 2 + 4 * 2, "{centres}");
+    assert!(
+        std::fs::read(dir.join("centres.png"))
+            .unwrap()
+            .starts_with(b"\x89PNG")
+    );
+    for k in 1..=4 {
+        assert!(
+            dir.join(format!("steps/{k:03}/fields.xdmf")).exists(),
+            "step {k}"
+        );
+    }
+    let last = fem::io::read_fields(&dir.join("steps/004/fields.h5")).unwrap();
+    let fin = fem::io::read_fields(&dir.join("fields.h5")).unwrap();
+    assert_eq!(last.det_f, fin.det_f);
+    assert_eq!(last.displacement, fin.displacement);
+    let first = fem::io::read_fields(&dir.join("steps/001/fields.h5")).unwrap();
+    assert_ne!(first.displacement, fin.displacement);
 }
