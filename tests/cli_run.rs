@@ -428,3 +428,45 @@ fn a_cycle_writes_every_load_step_and_the_centres_path() {
     let first = fem::io::read_fields(&dir.join("steps/001/fields.h5")).unwrap();
     assert_ne!(first.displacement, fin.displacement);
 }
+
+/// `sheet` puts pictures on one PNG in rows of `--columns`, and refuses what it cannot do.
+#[test]
+fn a_sheet_places_pictures_in_rows() {
+    let dir = scratch("sheet");
+    let plots = dir.join("plots");
+    let out = cli(&["energy", "--plot", plots.to_str().unwrap()]);
+    assert!(out.status.success());
+    let a = plots.join("level_sets.png");
+    let b = plots.join("ellipticity.png");
+    let sheet = dir.join("sheet.png");
+    let args = |columns: &str| {
+        vec![
+            "sheet".to_string(),
+            "--out".into(),
+            sheet.to_str().unwrap().into(),
+            "--columns".into(),
+            columns.into(),
+            a.to_str().unwrap().into(),
+            b.to_str().unwrap().into(),
+        ]
+    };
+    let run = |v: Vec<String>| cli(&v.iter().map(String::as_str).collect::<Vec<_>>());
+    assert!(run(args("1")).status.success());
+    let (pa, pb) = (
+        image::open(&a).unwrap().to_rgb8(),
+        image::open(&b).unwrap().to_rgb8(),
+    );
+    let s = image::open(&sheet).unwrap().to_rgb8();
+    assert_eq!(s.width(), pa.width().max(pb.width()) + 20);
+    assert_eq!(s.height(), 2 * pa.height().max(pb.height()) + 30);
+    let bad = run(args("0"));
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("--columns = 0 is out of range"));
+    let missing = cli(&[
+        "sheet",
+        "--out",
+        sheet.to_str().unwrap(),
+        dir.join("none.png").to_str().unwrap(),
+    ]);
+    assert_eq!(missing.status.code(), Some(2));
+}

@@ -14,6 +14,7 @@ mod output;
 mod plot;
 mod run_cmd;
 mod run_dir;
+mod sheet;
 mod steps_out;
 
 use std::process::ExitCode;
@@ -52,6 +53,9 @@ enum Command {
     Convergence(convergence_cmd::ConvergenceArgs),
     /// List the preset scenarios.
     Scenarios,
+    /// Place PNG pictures side by side on one sheet (for example the density.png of each run
+    /// of a parameter study, Fig. 1d).
+    Sheet(sheet::SheetArgs),
     /// Print a preset as TOML, to copy and edit.
     Scenario {
         #[command(subcommand)]
@@ -90,10 +94,11 @@ fn main() -> ExitCode {
         Command::Convergence(args) => convergence_cmd::run(&args),
         Command::Scenarios => {
             for (name, description) in scenarios::PRESETS {
-                println!("{name:16} {description}");
+                println!("{name:22} {description}");
             }
             Ok(())
         }
+        Command::Sheet(args) => sheet::run(&args),
         Command::Scenario {
             action: ScenarioAction::Show { name },
         } => scenarios::preset(&name)
