@@ -306,6 +306,16 @@ fn single_particle(preset: (&str, &str), from_um: f64, to_um: f64) -> Scenario {
 /// table is what was measured), scaled so that the mean radius is 2, quasi-statically in
 /// `STEPS` steps each way; the mesh of the tether pair, P1, ε = 0. Every step's fields are
 /// kept (`loading.save_steps`).
+///
+/// The paper's residual tether and densified ring after re-expansion are **not reproduced**.
+/// The tether forms at 32 % contraction and is gone after the first re-expansion step; the
+/// densified area falls back almost linearly with the contraction, to 0.19 % at the end
+/// (3.3 % at the peak), the ring coverage to at most 0.04. Tried at twice the mesh sizes (the
+/// final densified area in brackets): 2 steps each way instead of 8 (0.10 %); no
+/// preconditioner (0.35 %); the authors' solver, no preconditioner, no plateau check,
+/// tolerance 10⁻⁵ (0.33 %); P2 with ε = 0.01 R, where the tether outlasts re-expansion down
+/// to 21 % contraction (hysteresis) but nothing is left below 9 % (0 %); re-expansion to the
+/// original size, as the text says (0 %: the undeformed state). None left a tether or a ring.
 fn cycle_pair(preset: (&str, &str), material: Preset) -> Scenario {
     const STEPS: usize = 8;
     let s = scale(&[38.5, 39.6]);

@@ -476,6 +476,9 @@ pub fn load_steps(
 /// [`load_steps`] from a checkpoint (a fresh run's is [`first_step`]), saving checkpoints as
 /// `checkpointing` says: at every step boundary, periodically, and when its stop flag is
 /// raised (then the run ends with [`ScenarioError::Interrupted`]).
+// Each stage is a plain function of what it reads (MODEL.md's stages); a struct of these
+// arguments would be built by both callers only to be taken apart here.
+#[allow(clippy::too_many_arguments)]
 pub fn load_steps_from(
     s: &Scenario,
     mesh: &Mesh,
