@@ -277,11 +277,14 @@ fn a_rerun_killed_midway_leaves_the_previous_run_whole_and_the_next_run_cleans_u
         names,
         [
             ".ecm-remodel-run",
+            "centres.csv",
+            "centres.png",
             "density.png",
             "fields.h5",
             "fields.xdmf",
             "history.csv",
             "scenario.toml",
+            "steps.csv",
             "summary.json"
         ]
     );

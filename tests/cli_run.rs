@@ -427,6 +427,25 @@ fn a_cycle_writes_every_load_step_and_the_centres_path() {
     assert_eq!(last.displacement, fin.displacement);
     let first = fem::io::read_fields(&dir.join("steps/001/fields.h5")).unwrap();
     assert_ne!(first.displacement, fin.displacement);
+    // A run's steps/ belongs to it: a rerun into the same directory replaces it as a whole.
+    let again = cli(&[
+        "run",
+        "cycle-pair",
+        "--mesh-scale",
+        "3",
+        "--steps",
+        "1",
+        "--out",
+        d,
+        "--quiet",
+    ]);
+    assert!(
+        again.status.success(),
+        "{}",
+        String::from_utf8_lossy(&again.stderr)
+    );
+    assert!(dir.join("steps/002/fields.h5").exists());
+    assert!(!dir.join("steps/003").exists());
 }
 
 /// `sheet` puts pictures on one PNG in rows of `--columns`, and refuses what it cannot do.

@@ -143,7 +143,7 @@ pub const RUN_MARKER: &str = ".ecm-remodel-run";
 
 /// The files a run writes; a directory holding anything else is not a run's and is never
 /// replaced.
-pub const RUN_FILES: [&str; 7] = [
+pub const RUN_FILES: [&str; 10] = [
     RUN_MARKER,
     "fields.h5",
     "fields.xdmf",
@@ -151,7 +151,33 @@ pub const RUN_FILES: [&str; 7] = [
     "history.csv",
     "scenario.toml",
     "summary.json",
+    "steps.csv",
+    "centres.csv",
+    "centres.png",
 ];
+
+/// The directory of every step's fields (`loading.save_steps`): `steps/NNN/fields.{h5,xdmf}`.
+pub const RUN_STEPS_DIR: &str = "steps";
+
+/// Whether `dir` holds only what a run writes under [`RUN_STEPS_DIR`].
+fn is_run_steps_dir(dir: &Path) -> bool {
+    let Ok(steps) = std::fs::read_dir(dir) else {
+        return false;
+    };
+    steps.flatten().all(|step| {
+        let name = step.file_name().to_string_lossy().into_owned();
+        let numbered = name.len() >= 3 && name.chars().all(|c| c.is_ascii_digit());
+        numbered
+            && step.file_type().is_ok_and(|t| t.is_dir())
+            && std::fs::read_dir(step.path()).is_ok_and(|files| {
+                files.flatten().all(|f| {
+                    let n = f.file_name().to_string_lossy().into_owned();
+                    f.file_type().is_ok_and(|t| t.is_file())
+                        && (n == "fields.h5" || n == "fields.xdmf" || n.starts_with(".tmp-"))
+                })
+            })
+    })
+}
 
 /// The first entry of `dir` that is neither a run's file nor a run's temporary file.
 fn foreign_entry(dir: &Path) -> Option<String> {
@@ -162,7 +188,11 @@ fn foreign_entry(dir: &Path) -> Option<String> {
     for e in entries.flatten() {
         let name = e.file_name().to_string_lossy().into_owned();
         let is_file = e.file_type().is_ok_and(|t| t.is_file());
-        if !(is_file && (RUN_FILES.contains(&name.as_str()) || name.starts_with(".tmp-"))) {
+        let run_file = is_file && (RUN_FILES.contains(&name.as_str()) || name.starts_with(".tmp-"));
+        let run_steps = name == RUN_STEPS_DIR
+            && e.file_type().is_ok_and(|t| t.is_dir())
+            && is_run_steps_dir(&e.path());
+        if !(run_file || run_steps) {
             return Some(format!("`{name}`"));
         }
     }
