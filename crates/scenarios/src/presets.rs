@@ -216,25 +216,31 @@ pub fn tether_pair_p1() -> Scenario {
     active_particles(
         PRESETS[2],
         Geometry::disk_with_pair(15.0, 0.5 * d, [r1, r2]),
-        MeshSizing {
-            h: 1.0,
-            local: vec![
-                LocalSize::NearHoles {
-                    h: 0.07,
-                    distance: 1.2,
-                },
-                LocalSize::BetweenHoles {
-                    a: 0,
-                    b: 1,
-                    h: 0.07,
-                    half_width: 1.6,
-                },
-            ],
-        },
+        pair_sizes(),
         Preset::Bistable,
         vec![(75.8 - 52.0) * s, (72.6 - 49.6) * s],
         4,
     )
+}
+
+/// The mesh of the particle pairs of Table S2: 0.07 within 1.2 of each particle and in a
+/// band 1.6 either side of the line of centres, 1 elsewhere.
+fn pair_sizes() -> MeshSizing {
+    MeshSizing {
+        h: 1.0,
+        local: vec![
+            LocalSize::NearHoles {
+                h: 0.07,
+                distance: 1.2,
+            },
+            LocalSize::BetweenHoles {
+                a: 0,
+                b: 1,
+                h: 0.07,
+                half_width: 1.6,
+            },
+        ],
+    }
 }
 
 /// The authors' `example.py` (outer radius 15 fixed, particles of radius 2 at (±4, 0), u0 = 1).
@@ -323,21 +329,7 @@ fn cycle_pair(preset: (&str, &str), material: Preset) -> Scenario {
     let mut c = active_particles(
         preset,
         Geometry::disk_with_pair(15.0, 0.5 * d, [r1, r2]),
-        MeshSizing {
-            h: 1.0,
-            local: vec![
-                LocalSize::NearHoles {
-                    h: 0.07,
-                    distance: 1.2,
-                },
-                LocalSize::BetweenHoles {
-                    a: 0,
-                    b: 1,
-                    h: 0.07,
-                    half_width: 1.6,
-                },
-            ],
-        },
+        pair_sizes(),
         material,
         vec![(38.5 - 19.0) * s, (39.6 - 19.0) * s],
         STEPS,
