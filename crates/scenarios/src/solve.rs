@@ -429,9 +429,9 @@ pub struct LoadSteps {
     pub x: Vec<f64>,
     pub steps: Vec<StepRecord>,
     pub history: Vec<HistoryRow>,
-    /// With `loading.save_steps`, the unknowns after each step run in this call (a resumed
-    /// run lacks the steps before its checkpoint), with the step's number.
-    pub states: Vec<(usize, Vec<f64>)>,
+    /// With `loading.save_steps`, the state after each step run in this call (a resumed run
+    /// lacks the steps before its checkpoint), read under the step's own load.
+    pub saved: Vec<SavedStep>,
 }
 
 /// The start of the load steps of a fresh run: step 1 from `x`.
@@ -512,7 +512,7 @@ pub fn load_steps_from(
         ..
     } = start;
     let wells = wells_of(f.density());
-    let mut states = Vec::new();
+    let mut saved = Vec::new();
     for (k, contraction) in path.iter().enumerate().skip(start.step - 1) {
         let step = k + 1;
         let resumed = step == start.step;
@@ -626,10 +626,15 @@ pub fn load_steps_from(
             record: record.clone(),
         });
         steps.push(record);
-        x = r.x;
         if s.loading.save_steps {
-            states.push((step, x.clone()));
+            // The fields measured above, and the displacement under this step's load.
+            saved.push(SavedStep {
+                step,
+                u: f.dofs().expand(&r.x),
+                fields,
+            });
         }
+        x = r.x;
         if let Some(c) = checkpointing.as_deref_mut() {
             if step < path.len() {
                 (c.save)(&run.checkpoint(&steps, step + 1, 0, 0, &x, &history))
@@ -647,7 +652,7 @@ pub fn load_steps_from(
         x,
         steps,
         history,
-        states,
+        saved,
     })
 }
 
@@ -804,29 +809,6 @@ fn solve_from(
     )?;
     let u = functional.dofs().expand(&done.x);
     let centres = functional.centres(&done.x);
-    // The prescribed values of the dof map are the last load's: each step is read under its
-    // own.
-    let mut saved_steps = Vec::with_capacity(done.states.len());
-    let wells = if done.states.is_empty() {
-        Vec::new()
-    } else {
-        wells_of(functional.density())
-    };
-    for (step, x) in &done.states {
-        functional
-            .set_load(&Load::contraction(path[step - 1].clone()))
-            .map_err(ScenarioError::Discretisation)?;
-        saved_steps.push(SavedStep {
-            step: *step,
-            u: functional.dofs().expand(x),
-            fields: state_fields(&functional, x, &wells),
-        });
-    }
-    if !done.states.is_empty() {
-        functional
-            .set_load(&Load::contraction(path[path.len() - 1].clone()))
-            .map_err(ScenarioError::Discretisation)?;
-    }
     Ok(Solution {
         scenario: s.clone(),
         mesh,
@@ -837,7 +819,7 @@ fn solve_from(
         centres,
         steps: done.steps,
         history: done.history,
-        saved_steps,
+        saved_steps: done.saved,
         initial_guess_evaluations,
         wall_time_s: wall_time_before + start.elapsed().as_secs_f64(),
         cycles: Vec::new(),
