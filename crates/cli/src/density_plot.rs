@@ -16,8 +16,22 @@ fn err<E: std::fmt::Display>(e: E) -> anyhow::Error {
     anyhow!("plotting failed: {e}")
 }
 
-/// The view: the particles' deformed bounding box with a margin of 1.6 radii, as a square.
+/// The view: the particles' deformed bounding box with a margin of 1.6 radii, as a square;
+/// where the outer boundary may move (free, or free on some side), the whole domain, so that
+/// its motion shows.
 fn view(sol: &Solution) -> ((f64, f64), (f64, f64)) {
+    if sol.scenario.outer_boundary != scenarios::OuterBoundary::Fixed {
+        let (lo, hi) = match sol.scenario.geometry.outer {
+            fem::Outer::Disk { centre, radius } => (
+                [centre[0] - radius, centre[1] - radius],
+                [centre[0] + radius, centre[1] + radius],
+            ),
+            fem::Outer::Rectangle { min, max } => (min, max),
+        };
+        let c = [0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1])];
+        let half = 0.52 * (hi[0] - lo[0]).max(hi[1] - lo[1]);
+        return ((c[0] - half, c[0] + half), (c[1] - half, c[1] + half));
+    }
     let holes = &sol.scenario.geometry.holes;
     let r = holes.iter().map(|h| h.radius).fold(0.0, f64::max);
     let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);

@@ -42,6 +42,24 @@ impl DofMap {
         self.renumber();
     }
 
+    /// Fixes displacement component `component` (0 = x, 1 = y) of every node in `nodes` to
+    /// `value(node position)`, leaving the other component as it was (a roller).
+    pub fn fix_component(
+        &mut self,
+        space: &Space,
+        nodes: &[usize],
+        component: usize,
+        value: impl Fn(Point) -> f64,
+    ) {
+        assert!(component < 2, "a displacement has components 0 and 1");
+        for &n in nodes {
+            let d = 2 * n + component;
+            self.free_index[d] = None;
+            self.fixed_values[d] = value(space.nodes[n]);
+        }
+        self.renumber();
+    }
+
     fn renumber(&mut self) {
         let mut k = 0;
         for slot in self.free_index.iter_mut() {

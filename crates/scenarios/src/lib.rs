@@ -42,7 +42,7 @@ pub use presets::{
 };
 pub use scenario::{
     Discretisation, Loading, Material, MethodName, OuterBoundary, Particles, PreconditionerName,
-    Scenario, Solver,
+    RectangleSides, Scenario, SideCondition, Solver,
 };
 pub use solve::{
     Event, HistoryRow, InitialGuess, LoadSteps, SavedStep, Solution, StartState, StepRecord,

@@ -18,11 +18,12 @@ use fem::{Circle, Geometry, LocalSize, MeshSizing, ParticleModel};
 
 use crate::error::ScenarioError;
 use crate::scenario::{
-    Discretisation, Loading, Material, OuterBoundary, Particles, Scenario, Solver,
+    Discretisation, Loading, Material, OuterBoundary, Particles, RectangleSides, Scenario,
+    SideCondition, Solver,
 };
 
 /// (name, one-line description) of every preset.
-pub const PRESETS: [(&str, &str); 21] = [
+pub const PRESETS: [(&str, &str); 22] = [
     (
         "tether-pair",
         "Fig. 3a,b: two active particles (75.8 and 72.6 µm, 227.7 µm apart) contract to 52 and 49.6 µm; bistable, k = 10, free centres; P2 on curved cells, ε = 0.01 R",
@@ -107,6 +108,10 @@ pub const PRESETS: [(&str, &str); 21] = [
         "acini",
         "Fig. 7a,b: ten acini (radius 1, a fixed layout) in a disk of radius 15, monostable, soft, k = 1, free centres, u0 = 0.7: a network of tethers; the acini move and distort",
     ),
+    (
+        "epsilon-rectangle",
+        "the authors' example_epsilon.py: radius-2 particles at (±4, 0) in the rectangle [-12, 12] x [-10, 10], left and right sides fixed, top and bottom free; u0 = 1 prescribed, monostable, P2, ε = 0.05",
+    ),
 ];
 
 /// Micrometres to model units: the mean initial particle radius becomes 2 (MODEL.md §6).
@@ -137,6 +142,7 @@ pub fn preset(name: &str) -> Result<Scenario, ScenarioError> {
         "cluster-pair-k1-fixed" => Ok(cluster_pair(PRESETS[18], false)),
         "cluster-pair-k1-free" => Ok(cluster_pair(PRESETS[19], true)),
         "acini" => Ok(acini()),
+        "epsilon-rectangle" => Ok(epsilon_rectangle()),
         other => Err(ScenarioError::UnknownPreset(other.to_string())),
     }
 }
@@ -577,4 +583,41 @@ pub fn error_estimate(s: &Scenario) -> Option<ErrorEstimate> {
         }),
         _ => None,
     }
+}
+
+/// The authors' `example_epsilon.py`: particles of radius 2 at (±4, 0) in the rectangle
+/// [−12, 12] × [−10, 10] whose left and right sides are fixed and whose top and bottom are
+/// traction free; the radial displacement u0 = 1 prescribed on both circles (the script sets
+/// no spring, so its centres are fixed), the monostable density, P2 and ε = 0.1/R = 0.05 as the
+/// script writes it. The script meshes at mshr resolution 120; the uniform h = 0.22 here gives
+/// cells of the same size as mshr's (its resolution 80 on the disk of radius 15 matched h =
+/// 0.3175, and a mshr cell scales with the domain's diameter over the resolution). The script
+/// loads in one step; four steps here, as the other ε presets.
+fn epsilon_rectangle() -> Scenario {
+    let mut geometry = Geometry::rectangle([-12.0, -10.0], [12.0, 10.0]);
+    geometry.holes = [-4.0, 4.0]
+        .map(|x| Circle {
+            centre: [x, 0.0],
+            radius: 2.0,
+        })
+        .to_vec();
+    let mut s = active_particles(
+        PRESETS[21],
+        geometry,
+        MeshSizing::uniform(0.22),
+        Preset::Monostable,
+        vec![1.0, 1.0],
+        4,
+    );
+    s.particles.model = ParticleModel::Prescribed;
+    s.particles.free_centres = false;
+    s.outer_boundary = OuterBoundary::Sides(RectangleSides {
+        left: SideCondition::Fixed,
+        right: SideCondition::Fixed,
+        bottom: SideCondition::Free,
+        top: SideCondition::Free,
+    });
+    s.discretisation.degree = fem::Degree::P2;
+    s.epsilon = 0.05;
+    s
 }

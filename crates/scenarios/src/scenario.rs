@@ -160,12 +160,94 @@ fn default_k() -> f64 {
     10.0
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
-#[serde(rename_all = "kebab-case")]
+/// The condition on the outer boundary: `"fixed"` (y = x) or `"free"` (traction free) as a
+/// whole, or, for a rectangle, one condition per side, written as a table
+/// `{ left = "fixed", right = "fixed", bottom = "free", top = "free" }` (the authors' ε
+/// example). A corner takes the constraints of both its sides.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum OuterBoundary {
     #[default]
     Fixed,
     Free,
+    Sides(RectangleSides),
+}
+
+/// One condition per side of a rectangular outer boundary.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RectangleSides {
+    pub left: SideCondition,
+    pub right: SideCondition,
+    pub bottom: SideCondition,
+    pub top: SideCondition,
+}
+
+/// What a side of a rectangle holds: both displacement components, one of them (the side
+/// slides along the other axis), or neither.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SideCondition {
+    /// u = 0.
+    Fixed,
+    /// Traction free.
+    Free,
+    /// u_x = 0, u_y free (a roller on a vertical side).
+    FixedX,
+    /// u_y = 0, u_x free.
+    FixedY,
+}
+
+impl SideCondition {
+    /// Whether the condition prescribes displacement component `c` (0 = x, 1 = y).
+    pub fn fixes(self, c: usize) -> bool {
+        match self {
+            SideCondition::Fixed => true,
+            SideCondition::Free => false,
+            SideCondition::FixedX => c == 0,
+            SideCondition::FixedY => c == 1,
+        }
+    }
+}
+
+impl Serialize for OuterBoundary {
+    fn serialize<S: serde::Serializer>(&self, ser: S) -> Result<S::Ok, S::Error> {
+        match self {
+            OuterBoundary::Fixed => ser.serialize_str("fixed"),
+            OuterBoundary::Free => ser.serialize_str("free"),
+            OuterBoundary::Sides(sides) => sides.serialize(ser),
+        }
+    }
+}
+
+// By hand rather than `untagged`, so that a wrong name or a wrong side says what is allowed
+// instead of "did not match any variant".
+impl<'de> Deserialize<'de> for OuterBoundary {
+    fn deserialize<D: serde::Deserializer<'de>>(de: D) -> Result<Self, D::Error> {
+        struct Visitor;
+        impl<'de> serde::de::Visitor<'de> for Visitor {
+            type Value = OuterBoundary;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str(
+                    "\"fixed\", \"free\" or, for a rectangle, a table { left, right, bottom, top } of \"fixed\", \"free\", \"fixed-x\" or \"fixed-y\"",
+                )
+            }
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<OuterBoundary, E> {
+                match v {
+                    "fixed" => Ok(OuterBoundary::Fixed),
+                    "free" => Ok(OuterBoundary::Free),
+                    other => Err(E::invalid_value(serde::de::Unexpected::Str(other), &self)),
+                }
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(
+                self,
+                map: A,
+            ) -> Result<OuterBoundary, A::Error> {
+                RectangleSides::deserialize(serde::de::value::MapAccessDeserializer::new(map))
+                    .map(OuterBoundary::Sides)
+            }
+        }
+        de.deserialize_any(Visitor)
+    }
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -392,6 +474,13 @@ impl Scenario {
             return Err(ScenarioError::Invalid(
                 "particles.free_centres: a prescribed displacement fixes the centres; set it to false".into(),
             ));
+        }
+        if let OuterBoundary::Sides(_) = self.outer_boundary {
+            if !matches!(self.geometry.outer, fem::Outer::Rectangle { .. }) {
+                return Err(ScenarioError::Invalid(
+                    "outer_boundary: a condition per side needs geometry.outer of kind \"rectangle\"; a disk takes \"fixed\" or \"free\"".into(),
+                ));
+            }
         }
         range("epsilon", self.epsilon, self.epsilon >= 0.0, ">= 0")?;
         range("dg_alpha", self.dg_alpha, self.dg_alpha > 0.0, "> 0")?;

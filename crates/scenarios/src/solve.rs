@@ -242,13 +242,40 @@ pub fn load_at(s: &Scenario, t: f64) -> Load {
     Load::contraction(s.particles.contraction.iter().map(|u| t * u).collect())
 }
 
-/// The dofs the outer boundary prescribes: fixed at 0 when asked, else all free.
+/// The dofs the outer boundary prescribes (at 0): all of them when fixed, none when free,
+/// and per side of a rectangle the components its condition holds.
 pub fn outer_dofs(s: &Scenario, mesh: &Mesh, space: &Space) -> DofMap {
     let mut dofs = DofMap::all_free(space);
-    if s.outer_boundary == OuterBoundary::Fixed {
-        dofs.fix_nodes(space, &space.nodes_on(mesh, BoundaryTag::Outer), |_| {
-            [0.0, 0.0]
-        });
+    let outer = space.nodes_on(mesh, BoundaryTag::Outer);
+    match s.outer_boundary {
+        OuterBoundary::Fixed => dofs.fix_nodes(space, &outer, |_| [0.0, 0.0]),
+        OuterBoundary::Free => {}
+        OuterBoundary::Sides(sides) => {
+            let fem::Outer::Rectangle { min, max } = s.geometry.outer else {
+                unreachable!("validate admits sides only on a rectangle")
+            };
+            // Boundary nodes lie on the sides to round-off of the mesher's interpolation.
+            let tol = 1e-9 * (max[0] - min[0]).max(max[1] - min[1]);
+            let on = |axis: usize, at: f64| -> Vec<usize> {
+                outer
+                    .iter()
+                    .copied()
+                    .filter(|&n| (space.nodes[n][axis] - at).abs() <= tol)
+                    .collect()
+            };
+            for (nodes, condition) in [
+                (on(0, min[0]), sides.left),
+                (on(0, max[0]), sides.right),
+                (on(1, min[1]), sides.bottom),
+                (on(1, max[1]), sides.top),
+            ] {
+                for c in 0..2 {
+                    if condition.fixes(c) {
+                        dofs.fix_component(space, &nodes, c, |_| 0.0);
+                    }
+                }
+            }
+        }
     }
     dofs
 }

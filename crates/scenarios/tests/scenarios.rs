@@ -146,6 +146,17 @@ fn every_validation_error_names_its_field() {
             }),
         ),
         (
+            "outer_boundary: a condition per side needs geometry.outer of kind \"rectangle\"",
+            Box::new(|s| {
+                s.outer_boundary = scenarios::OuterBoundary::Sides(scenarios::RectangleSides {
+                    left: scenarios::SideCondition::Fixed,
+                    right: scenarios::SideCondition::Fixed,
+                    bottom: scenarios::SideCondition::Free,
+                    top: scenarios::SideCondition::FixedY,
+                })
+            }),
+        ),
+        (
             "loading.reverse_to needs loading.reverse = true",
             Box::new(|s| s.loading.reverse_to = Some(vec![0.1, 0.1])),
         ),
@@ -335,4 +346,113 @@ fn with_the_monostable_density_nothing_densified_outlasts_the_cycle() {
     assert!(peak.densified_area_fraction > 0.01, "{peak:?}");
     assert_eq!(last.densified_area_fraction, 0.0, "{last:?}");
     assert!(!last.tether);
+}
+
+/// The authors' ε example on a coarse P1 mesh in one step, with the conditions of its sides
+/// `left` and `top` (right fixed, bottom free).
+fn rectangle_with(left: scenarios::SideCondition, top: scenarios::SideCondition) -> Scenario {
+    let mut s = preset("epsilon-rectangle").unwrap();
+    s.mesh.scale(3.0);
+    s.discretisation.degree = fem::Degree::P1;
+    s.epsilon = 0.0;
+    s.loading.steps = 1;
+    s.set_contraction_percent(25.0);
+    s.outer_boundary = scenarios::OuterBoundary::Sides(scenarios::RectangleSides {
+        left,
+        right: scenarios::SideCondition::Fixed,
+        bottom: scenarios::SideCondition::Free,
+        top,
+    });
+    s.validate().unwrap();
+    s
+}
+
+/// Each side of a rectangle holds the components its condition names and no others: the
+/// fixed sides do not move, a free side is pulled in by the contracting particles, a roller
+/// (fixed-x) slides along itself only.
+#[test]
+fn each_side_of_a_rectangle_holds_what_its_condition_says() {
+    use scenarios::SideCondition::{Fixed, FixedX, Free};
+    let node_u = |sol: &scenarios::Solution, n: usize| [sol.u[2 * n], sol.u[2 * n + 1]];
+    let on = |sol: &scenarios::Solution, pick: &dyn Fn([f64; 2]) -> bool| -> Vec<usize> {
+        sol.space
+            .nodes_on(&sol.mesh, fem::BoundaryTag::Outer)
+            .into_iter()
+            .filter(|&n| pick(sol.space.nodes[n]))
+            .collect()
+    };
+    let (left, right) = (|p: [f64; 2]| p[0] == -12.0, |p: [f64; 2]| p[0] == 12.0);
+    // Away from the corners, which belong to two sides.
+    let top_inner = |p: [f64; 2]| p[1] == 10.0 && p[0].abs() < 11.0;
+    let left_inner = |p: [f64; 2]| p[0] == -12.0 && p[1].abs() < 9.0;
+
+    let sol = solve(
+        &rectangle_with(Fixed, Free),
+        Parallelism::Rayon,
+        &mut |_| {},
+    )
+    .unwrap();
+    assert!(sol.converged(), "{:?}", sol.steps);
+    for n in on(&sol, &left).into_iter().chain(on(&sol, &right)) {
+        assert_eq!(
+            node_u(&sol, n),
+            [0.0, 0.0],
+            "node {n} of a fixed side moved"
+        );
+    }
+    let top = on(&sol, &top_inner);
+    assert!(top.len() > 10);
+    // The free top side sags towards the particles: the most above the gap between them.
+    let middle = *top
+        .iter()
+        .min_by(|&&a, &&b| {
+            sol.space.nodes[a][0]
+                .abs()
+                .total_cmp(&sol.space.nodes[b][0].abs())
+        })
+        .unwrap();
+    let sag = -node_u(&sol, middle)[1];
+    assert!(sag > 1e-3, "top side above the gap moved by {sag}");
+    let corner_sag = top
+        .iter()
+        .filter(|&&n| sol.space.nodes[n][0].abs() > 10.0)
+        .map(|&n| -node_u(&sol, n)[1])
+        .fold(f64::INFINITY, f64::min);
+    assert!(
+        corner_sag < 0.5 * sag,
+        "{corner_sag} near the fixed sides, {sag} mid-span"
+    );
+
+    // A roller on the left: u_x held, u_y free (the side slides towards the particles' line).
+    let roller = solve(
+        &rectangle_with(FixedX, Free),
+        Parallelism::Rayon,
+        &mut |_| {},
+    )
+    .unwrap();
+    assert!(roller.converged(), "{:?}", roller.steps);
+    let left_nodes = on(&roller, &left_inner);
+    assert!(left_nodes.iter().all(|&n| node_u(&roller, n)[0] == 0.0));
+    let slide = left_nodes
+        .iter()
+        .map(|&n| node_u(&roller, n)[1].abs())
+        .fold(0.0, f64::max);
+    assert!(
+        slide > 1e-4,
+        "the roller side did not slide: max |u_y| {slide}"
+    );
+
+    // Fixing the top as well takes its freedom away.
+    let held = solve(
+        &rectangle_with(Fixed, Fixed),
+        Parallelism::Rayon,
+        &mut |_| {},
+    )
+    .unwrap();
+    assert!(
+        on(&held, &top_inner)
+            .iter()
+            .all(|&n| node_u(&held, n) == [0.0, 0.0])
+    );
+    assert!(held.steps[0].energy > sol.steps[0].energy);
 }
