@@ -39,6 +39,10 @@ fn coarse_tether_pair_writes_every_output_and_they_hold_what_they_claim() {
         "steps.csv",
         "centres.csv",
         "centres.png",
+        "profile_0.csv",
+        "profile_0.png",
+        "points.csv",
+        "orientation.png",
     ] {
         assert!(Path::new(d).join(f).exists(), "{f} missing");
     }
@@ -109,6 +113,95 @@ fn coarse_tether_pair_writes_every_output_and_they_hold_what_they_claim() {
     );
     let png = std::fs::read(dir.join("density.png")).unwrap();
     assert!(png.starts_with(b"\x89PNG"));
+    the_probes_show_fig_6_and_cli_probe_samples_the_same(&dir);
+}
+
+/// Fig. 6a,b on the preset's profile across the tether: λ1 falls into the densified phase
+/// and back at each strand (steeply: the edges are ε wide), λ2 varies little and smoothly.
+/// `cli probe` along the same line, from the written fields.h5, gives the same rows.
+fn the_probes_show_fig_6_and_cli_probe_samples_the_same(dir: &Path) {
+    let profile = std::fs::read_to_string(dir.join("profile_0.csv")).unwrap();
+    let mut lines = profile.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let (l1, l2, inside) = (col("lambda1"), col("lambda2"), col("inside"));
+    let rows: Vec<Vec<String>> = lines
+        .map(|l| l.split(',').map(String::from).collect())
+        .collect();
+    assert_eq!(rows.len(), 241);
+    assert!(
+        rows.iter().all(|r| r[inside] == "1"),
+        "the line lies in the matrix"
+    );
+    let value = |r: &Vec<String>, c: usize| r[c].parse::<f64>().unwrap();
+    let lambda1: Vec<f64> = rows.iter().map(|r| value(r, l1)).collect();
+    let lambda2: Vec<f64> = rows.iter().map(|r| value(r, l2)).collect();
+    let range = |v: &[f64]| {
+        v.iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
+                (a.min(x), b.max(x))
+            })
+    };
+    let max_step = |v: &[f64]| {
+        v.windows(2)
+            .map(|w| (w[1] - w[0]).abs())
+            .fold(0.0, f64::max)
+    };
+    let (lo1, hi1) = range(&lambda1);
+    assert!(
+        lo1 < 0.35 && hi1 > 0.8,
+        "λ1 from {lo1} to {hi1}: both phases on the line"
+    );
+    assert!(
+        max_step(&lambda1) > 5.0 * max_step(&lambda2),
+        "λ1 steps by up to {}, λ2 by {}",
+        max_step(&lambda1),
+        max_step(&lambda2)
+    );
+    let scenario = std::fs::read_to_string(dir.join("scenario.toml")).unwrap();
+    let s = scenarios::Scenario::from_toml(&scenario).unwrap();
+    let line = &s.probes.lines[0];
+    let spec = format!(
+        "{:e},{:e},{:e},{:e}",
+        line.from[0], line.from[1], line.to[0], line.to[1]
+    );
+    let out = cli(&[
+        "probe",
+        dir.to_str().unwrap(),
+        "--line",
+        &spec,
+        "--samples",
+        &line.samples.to_string(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_eq!(String::from_utf8(out.stdout).unwrap(), profile);
+    // A point inside a particle is reported as outside the matrix, not extrapolated.
+    let centre = s.geometry.holes[0].centre;
+    let out = cli(&[
+        "probe",
+        dir.to_str().unwrap(),
+        "--at",
+        &format!("{},{}", centre[0], centre[1]),
+        "--at",
+        &format!("{:e},{:e}", line.from[0], 0.0),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8(out.stdout).unwrap();
+    let rows: Vec<&str> = text.lines().collect();
+    assert_eq!(rows.len(), 3, "{text}");
+    assert!(
+        rows[1].starts_with("0,") && rows[1].split(',').nth(3) == Some("0"),
+        "{text}"
+    );
+    assert_eq!(rows[2].split(',').nth(3), Some("1"), "{text}");
 }
 
 #[test]

@@ -12,6 +12,7 @@ mod energy_cmd;
 mod input;
 mod output;
 mod plot;
+mod probe_cmd;
 mod run_cmd;
 mod run_dir;
 mod sheet;
@@ -51,6 +52,10 @@ enum Command {
     /// Refinement ladder: the scenario on nested uniform refinements, with errors against the
     /// finest level, observed orders, Richardson estimates, a CSV and error plots.
     Convergence(convergence_cmd::ConvergenceArgs),
+    /// Sample a finished run at points or along a line: displacement, J, ρ/ρ0, principal
+    /// stretches and their direction as CSV, and a plot (the profile, or the fibre
+    /// orientation density g(φ) at each point; Fig. 6).
+    Probe(probe_cmd::ProbeArgs),
     /// List the preset scenarios.
     Scenarios,
     /// Place PNG pictures side by side on one sheet (for example the density.png of each run
@@ -99,6 +104,7 @@ fn main() -> ExitCode {
             Ok(())
         }
         Command::Sheet(args) => sheet::run(&args),
+        Command::Probe(args) => probe_cmd::run(&args),
         Command::Scenario {
             action: ScenarioAction::Show { name },
         } => scenarios::preset(&name)

@@ -700,6 +700,7 @@ fn write_outputs(dir: &RunDir, s: &Scenario, a: &RunArgs, sol: &Solution) -> any
         std::fs::write(p, text).map_err(Into::into)
     })?;
     crate::steps_out::write_step_outputs(dir, sol)?;
+    let probes_outside = crate::probe_cmd::write_scenario_probes(dir, sol)?;
     write_atomically(&dir.file("summary.json"), |p| {
         std::fs::write(p, serde_json::to_string_pretty(&summary)? + "\n").map_err(Into::into)
     })?;
@@ -708,6 +709,11 @@ fn write_outputs(dir: &RunDir, s: &Scenario, a: &RunArgs, sol: &Solution) -> any
         eprintln!(
             "warning: load step {} stopped by '{}' at max|grad| {:.2e} (tolerance {:.1e}); summary.json has converged = false",
             r.step, r.termination, r.grad_inf_norm, s.solver.gradient_tolerance
+        );
+    }
+    if probes_outside > 0 {
+        eprintln!(
+            "warning: {probes_outside} of the scenario's probe points or lines lie wholly outside the matrix (in a particle, a cut or beyond the boundary); their rows in points.csv have inside = 0"
         );
     }
     let asked = s.discretisation.adaptive_cycles;

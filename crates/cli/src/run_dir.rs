@@ -188,7 +188,10 @@ fn foreign_entry(dir: &Path) -> Option<String> {
     for e in entries.flatten() {
         let name = e.file_name().to_string_lossy().into_owned();
         let is_file = e.file_type().is_ok_and(|t| t.is_file());
-        let run_file = is_file && (RUN_FILES.contains(&name.as_str()) || name.starts_with(".tmp-"));
+        let run_file = is_file
+            && (RUN_FILES.contains(&name.as_str())
+                || crate::probe_cmd::is_probe_file(&name)
+                || name.starts_with(".tmp-"));
         let run_steps = name == RUN_STEPS_DIR
             && e.file_type().is_ok_and(|t| t.is_dir())
             && is_run_steps_dir(&e.path());

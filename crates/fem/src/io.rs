@@ -68,6 +68,48 @@ pub struct StoredFields {
     pub det_f: Vec<f64>,
 }
 
+impl StoredFields {
+    /// The space the file's displacement lives on, with the nodes as stored (curved ones
+    /// included), and the displacement as two entries per node: what a [`crate::Sampler`]
+    /// needs to evaluate a result anywhere.
+    pub fn space(&self) -> Result<(Space, Vec<f64>), FemError> {
+        let mesh = Mesh {
+            vertices: self.vertices.clone(),
+            triangles: self.triangles.clone(),
+            boundary: Vec::new(),
+        };
+        if let Some(bad) = self
+            .triangles
+            .iter()
+            .flatten()
+            .find(|&&v| v >= self.vertices.len())
+        {
+            return Err(FemError::Io(format!(
+                "mesh/triangles names vertex {bad} of {}",
+                self.vertices.len()
+            )));
+        }
+        let mut space = Space::new(&mesh, self.degree);
+        let n = self.degree.nodes_per_cell();
+        let matches = space.n_nodes() == self.nodes.len()
+            && self.displacement.len() == self.nodes.len()
+            && space.cell_nodes.len() == self.cells.len()
+            && space
+                .cell_nodes
+                .iter()
+                .zip(&self.cells)
+                .all(|(a, b)| a[..n] == b[..]);
+        if !matches {
+            return Err(FemError::Io(
+                "mesh/nodes, mesh/cells and fields/displacement do not number the nodes as this version does".into(),
+            ));
+        }
+        space.nodes = self.nodes.clone();
+        let u = self.displacement.iter().flatten().copied().collect();
+        Ok((space, u))
+    }
+}
+
 fn h5err(e: hdf5::Error) -> FemError {
     FemError::Io(e.to_string())
 }

@@ -4,8 +4,8 @@
 //! ([`Mesh`]), P1/P2 spaces ([`Space`]), the dof layer ([`DofMap`]), particles and their load
 //! ([`ParticleSet`], [`Load`]), quadrature, the energy functional with one module per term
 //! ([`EnergyFunctional`]), transfer between refinement levels ([`transfer`]), error indicators and
-//! markings for adaptive refinement ([`estimate`]) and XDMF/HDF5
-//! output ([`io`]). Pointwise densities come from the
+//! markings for adaptive refinement ([`estimate`]), sampling a displacement at any point
+//! ([`Sampler`]) and XDMF/HDF5 output ([`io`]). Pointwise densities come from the
 //! `energy` crate; nothing here knows a scenario.
 
 // Kernels index several small arrays in lockstep; `!(x > 0.0)` deliberately catches NaN.
@@ -22,6 +22,7 @@ mod mesh;
 mod meshing;
 mod particles;
 mod preflight;
+mod probe;
 pub mod quadrature;
 mod space;
 pub mod transfer;
@@ -36,4 +37,5 @@ pub use mesh::{BoundaryEdge, BoundaryTag, Edges, Mesh, QualityReport};
 pub use meshing::{LocalSize, MeshSizing, mesh_geometry};
 pub use particles::{Load, Particle, ParticleModel, ParticleSet, starting_displacement};
 pub use preflight::{MeshEstimate, preflight};
+pub use probe::{Frame, Sample, Sampler};
 pub use space::{Degree, Space};

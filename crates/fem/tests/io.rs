@@ -1,4 +1,4 @@
-//! HDF5/XDMF output read back.
+//! HDF5/XDMF output read back, and the space it was written from rebuilt.
 
 use fem::io::{CellFields, read_fields, write_fields};
 use fem::{Circle, Degree, EnergyFunctional, Geometry, MeshSizing, Space, mesh_geometry};
@@ -16,7 +16,7 @@ fn fields_round_trip_through_hdf5_and_the_xdmf_names_them() {
     let dir = std::env::temp_dir().join(format!("fem-io-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     for degree in [Degree::P1, Degree::P2] {
-        let space = Space::new(&mesh, degree);
+        let space = Space::curved(&mesh, degree, &g);
         let u: Vec<f64> = (0..space.n_dofs())
             .map(|i| 0.01 * (i as f64).sin())
             .collect();
@@ -41,6 +41,14 @@ fn fields_round_trip_through_hdf5_and_the_xdmf_names_them() {
         let flat: Vec<f64> = back.displacement.iter().flat_map(|p| *p).collect();
         assert_eq!(flat, u);
         assert_eq!(back.det_f, fields.det_f);
+        // The space rebuilt from the file, curved nodes and all, for sampling a result.
+        let (stored, stored_u) = back.space().unwrap();
+        assert_eq!(stored.nodes, space.nodes);
+        assert_eq!(stored.cell_nodes, space.cell_nodes);
+        assert_eq!(stored_u, u);
+        let mut wrong = back.clone();
+        wrong.cells[3].swap(0, 1);
+        assert!(wrong.space().is_err());
         let text = std::fs::read_to_string(&xdmf).unwrap();
         let topology = if degree == Degree::P1 {
             "\"Triangle\""

@@ -6,7 +6,7 @@
 //! [`functional`] (only the energy terms
 //! the scene needs: no centre unknowns when centres are fixed, no G_ε when ε = 0),
 //! [`initial_guess`], [`preconditioner`], [`load_steps`] (the load changed in place between
-//! steps) — and returns a [`Solution`]; [`analyse`] turns that into the numbers of MODEL.md §7.
+//! steps) — and returns a [`Solution`]; [`analyse`] turns that into the numbers of MODEL.md §7, [`probe`] samples it at points.
 //! [`solve_with`] also saves [`Checkpoint`]s and continues from one. [`convergence`] runs a
 //! scenario on a ladder of nested refinements and measures its discretisation error,
 //! [`adaptive`] refines where an indicator says the error is;
@@ -20,6 +20,7 @@ mod error;
 mod objective;
 mod preflight;
 mod presets;
+mod probe;
 mod scenario;
 mod solve;
 
@@ -40,9 +41,10 @@ pub use preflight::{RunEstimate, estimate};
 pub use presets::{
     ErrorEstimate, PRESETS, error_estimate, preset, reference_pair, tether_pair, tether_pair_p1,
 };
+pub use probe::{PointState, line_points, probe};
 pub use scenario::{
-    Discretisation, Loading, Material, MethodName, OuterBoundary, Particles, PreconditionerName,
-    RectangleSides, Scenario, SideCondition, Solver,
+    Discretisation, Loading, MAX_LINE_SAMPLES, Material, MethodName, OuterBoundary, Particles,
+    PreconditionerName, ProbeLine, Probes, RectangleSides, Scenario, SideCondition, Solver,
 };
 pub use solve::{
     Event, HistoryRow, InitialGuess, LoadSteps, SavedStep, Solution, StartState, StepRecord,

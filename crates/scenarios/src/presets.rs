@@ -18,8 +18,8 @@ use fem::{Circle, Geometry, LocalSize, MeshSizing, ParticleModel};
 
 use crate::error::ScenarioError;
 use crate::scenario::{
-    Discretisation, Loading, Material, OuterBoundary, Particles, RectangleSides, Scenario,
-    SideCondition, Solver,
+    Discretisation, Loading, Material, OuterBoundary, Particles, ProbeLine, Probes, RectangleSides,
+    Scenario, SideCondition, Solver,
 };
 
 /// (name, one-line description) of every preset.
@@ -127,7 +127,7 @@ pub fn preset(name: &str) -> Result<Scenario, ScenarioError> {
         "reference-pair" => Ok(reference_pair()),
         "smooth-pair" => Ok(smooth_pair()),
         "single-particle" => Ok(single_particle(PRESETS[5], 50.1, 25.3)),
-        "expanding-particle" => Ok(single_particle(PRESETS[6], 21.7, 38.1)),
+        "expanding-particle" => Ok(expanding_particle()),
         "cycle-pair" => Ok(cycle_pair(PRESETS[7], Preset::Bistable)),
         "cycle-pair-monostable" => Ok(cycle_pair(PRESETS[8], Preset::Monostable)),
         "full-contact-pair" => Ok(full_contact_pair()),
@@ -178,6 +178,7 @@ fn active_particles(
             ..Loading::default()
         },
         solver: Solver::default(),
+        probes: Probes::default(),
     }
 }
 
@@ -219,14 +220,27 @@ pub fn tether_pair_adaptive() -> Scenario {
 pub fn tether_pair_p1() -> Scenario {
     let s = scale(&[75.8, 72.6]);
     let (r1, r2, d) = (75.8 * s, 72.6 * s, 227.7 * s);
-    active_particles(
+    let mut pair = active_particles(
         PRESETS[2],
         Geometry::disk_with_pair(15.0, 0.5 * d, [r1, r2]),
         pair_sizes(),
         Preset::Bistable,
         vec![(75.8 - 52.0) * s, (72.6 - 49.6) * s],
         4,
-    )
+    );
+    // Fig. 6a,b: a profile across the tether, midway between the particles' facing sides,
+    // and the fibre distribution on the line of centres there.
+    let mid = 0.5 * (r1 - r2);
+    pair.probes = Probes {
+        frame: fem::Frame::Reference,
+        lines: vec![ProbeLine {
+            from: [mid, -1.2],
+            to: [mid, 1.2],
+            samples: 241,
+        }],
+        points: vec![[mid, 0.0]],
+    };
+    pair
 }
 
 /// The mesh of the particle pairs of Table S2: 0.07 within 1.2 of each particle and in a
@@ -311,6 +325,22 @@ fn single_particle(preset: (&str, &str), from_um: f64, to_um: f64) -> Scenario {
         vec![(from_um - to_um) * s],
         4,
     )
+}
+
+/// Fig. 4d–f, with Fig. 6g's probes: the fibre distribution just outside the expanding
+/// particle (peaked tangent to it) and farther out, and a radial profile.
+fn expanding_particle() -> Scenario {
+    let mut s = single_particle(PRESETS[6], 21.7, 38.1);
+    s.probes = Probes {
+        frame: fem::Frame::Reference,
+        lines: vec![ProbeLine {
+            from: [2.0, 0.0],
+            to: [6.0, 0.0],
+            samples: 201,
+        }],
+        points: vec![[2.1, 0.0], [4.0, 0.0]],
+    };
+    s
 }
 
 /// Table S2, Fig. 5: particles of 38.5 and 39.6 µm, 189.3 µm apart, contract to 19 µm each

@@ -31,7 +31,52 @@ pub struct Scenario {
     pub loading: Loading,
     #[serde(default)]
     pub solver: Solver,
+    /// Profiles along lines and states at points, written after the run (Fig. 6).
+    #[serde(default, skip_serializing_if = "Probes::is_empty")]
+    pub probes: Probes,
 }
+
+/// Where a run samples its final state besides the whole-field outputs: each line as a
+/// profile (`profile_N.csv` and `.png`: stretches, J and ρ/ρ0 against the distance along
+/// it, Fig. 6a,b), the points as a table with the fibre orientation density g(φ) of each
+/// (`points.csv`, `orientation.png`, Fig. 6e,g).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Probes {
+    /// The configuration the coordinates are given in: `"reference"` (material points, the
+    /// default) or `"deformed"` (where the pictures show them).
+    #[serde(default)]
+    pub frame: fem::Frame,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub lines: Vec<ProbeLine>,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub points: Vec<[f64; 2]>,
+}
+
+impl Probes {
+    pub fn is_empty(&self) -> bool {
+        self.lines.is_empty() && self.points.is_empty()
+    }
+}
+
+/// A straight line sampled at `samples` evenly spaced points, ends included.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ProbeLine {
+    pub from: [f64; 2],
+    pub to: [f64; 2],
+    #[serde(default = "default_samples")]
+    pub samples: usize,
+}
+
+fn default_samples() -> usize {
+    201
+}
+
+/// Most lines and points a scenario may probe, and samples per line.
+pub const MAX_PROBE_LINES: usize = 20;
+pub const MAX_PROBE_POINTS: usize = 100;
+pub const MAX_LINE_SAMPLES: usize = 100_000;
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -518,6 +563,7 @@ impl Scenario {
                 }
             }
         }
+        self.validate_probes()?;
         let t = self.solver.gradient_tolerance;
         // Below 1e-14 a max-norm of a gradient sits in round-off: the line search fails.
         range("solver.gradient_tolerance", t, t >= 1e-14, ">= 1e-14")?;
@@ -530,6 +576,48 @@ impl Scenario {
             c <= 100_000.0,
             "0 to 100000",
         )?;
+        Ok(())
+    }
+
+    fn validate_probes(&self) -> Result<(), ScenarioError> {
+        let p = &self.probes;
+        if p.lines.len() > MAX_PROBE_LINES || p.points.len() > MAX_PROBE_POINTS {
+            return Err(ScenarioError::Invalid(format!(
+                "probes: {} lines and {} points; allowed at most {MAX_PROBE_LINES} lines and {MAX_PROBE_POINTS} points",
+                p.lines.len(),
+                p.points.len()
+            )));
+        }
+        let finite = |field: String, x: [f64; 2]| {
+            if x[0].is_finite() && x[1].is_finite() {
+                Ok(())
+            } else {
+                Err(ScenarioError::Invalid(format!(
+                    "{field} = [{}, {}] is out of range: allowed finite coordinates",
+                    energy::number(x[0]),
+                    energy::number(x[1])
+                )))
+            }
+        };
+        for (i, l) in p.lines.iter().enumerate() {
+            finite(format!("probes.lines[{i}].from"), l.from)?;
+            finite(format!("probes.lines[{i}].to"), l.to)?;
+            if l.from == l.to {
+                return Err(ScenarioError::Invalid(format!(
+                    "probes.lines[{i}]: from and to are the same point; a line needs two"
+                )));
+            }
+            let n = l.samples as f64;
+            range(
+                &format!("probes.lines[{i}].samples"),
+                n,
+                (2.0..=MAX_LINE_SAMPLES as f64).contains(&n),
+                "2 to 100000",
+            )?;
+        }
+        for (i, &x) in p.points.iter().enumerate() {
+            finite(format!("probes.points[{i}]"), x)?;
+        }
         Ok(())
     }
 

@@ -157,6 +157,18 @@ fn every_validation_error_names_its_field() {
             }),
         ),
         (
+            "probes.lines[0].samples = 1 is out of range: allowed 2 to 100000",
+            Box::new(|s| s.probes.lines[0].samples = 1),
+        ),
+        (
+            "probes.lines[0]: from and to are the same point",
+            Box::new(|s| s.probes.lines[0].to = s.probes.lines[0].from),
+        ),
+        (
+            "probes.points[0] = [NaN, 0] is out of range: allowed finite coordinates",
+            Box::new(|s| s.probes.points[0] = [f64::NAN, 0.0]),
+        ),
+        (
             "loading.reverse_to needs loading.reverse = true",
             Box::new(|s| s.loading.reverse_to = Some(vec![0.1, 0.1])),
         ),
@@ -267,16 +279,53 @@ fn a_contracting_particle_grows_radial_bands() {
 /// symmetry kept.
 #[test]
 fn an_expanding_particle_is_enveloped_by_a_densified_ring() {
-    let a = analyse(
-        &solve(
-            &coarse("expanding-particle"),
-            Parallelism::Rayon,
-            &mut |_| {},
-        )
-        .unwrap(),
-    );
+    let sol = solve(
+        &coarse("expanding-particle"),
+        Parallelism::Rayon,
+        &mut |_| {},
+    )
+    .unwrap();
+    let a = analyse(&sol);
     assert!(a.ring_coverage[0] > 0.95, "{:?}", a.ring_coverage);
     assert_eq!(a.radial_bands[0], 1, "one closed ring, not separate bands");
+
+    // Fig. 6a,b along the preset's radial profile: across the ring's outer edge λ1 jumps
+    // (densified to undensified), λ2 does not. P1 strains are constant per cell, so both
+    // step from cell to cell: where λ1 steps the most, λ2 steps little.
+    let p = &sol.scenario.probes;
+    let line = scenarios::line_points(&p.lines[0]);
+    let xs: Vec<[f64; 2]> = line.iter().map(|l| l.1).collect();
+    let states = scenarios::probe(&sol.space, &sol.u, p.frame, &xs).unwrap();
+    let states: Vec<_> = states
+        .into_iter()
+        .map(|s| s.expect("on the matrix"))
+        .collect();
+    let steps = |f: &dyn Fn(&scenarios::PointState) -> f64| -> Vec<f64> {
+        states
+            .windows(2)
+            .map(|w| (f(&w[1]) - f(&w[0])).abs())
+            .collect()
+    };
+    let (steps1, steps2) = (steps(&|s| s.lambda1), steps(&|s| s.lambda2));
+    let edge = (0..steps1.len())
+        .max_by(|&a, &b| steps1[a].total_cmp(&steps1[b]))
+        .unwrap();
+    let (jump1, jump2) = (steps1[edge], steps2[edge]);
+    assert!(
+        jump1 > 0.3 && jump2 < 0.1 * jump1,
+        "at sample {edge} of the profile: λ1 steps by {jump1}, λ2 by {jump2}"
+    );
+    assert!(states[0].density_ratio > 3.0 && states.last().unwrap().density_ratio < 1.1);
+
+    // Fig. 6g: just outside the particle the fibres align tangent to it (the particle is at
+    // the origin, the point on the x axis): g peaks along y.
+    let at = scenarios::probe(&sol.space, &sol.u, p.frame, &p.points).unwrap()[0].unwrap();
+    assert!(at.lambda2_direction[0].abs() < 0.2, "{at:?}");
+    let half_pi = std::f64::consts::FRAC_PI_2;
+    assert!(
+        at.orientation_density(half_pi) > 5.0 * at.orientation_density(0.0),
+        "{at:?}"
+    );
 }
 
 fn distance(c: &[[f64; 2]]) -> f64 {
