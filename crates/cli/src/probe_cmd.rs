@@ -18,6 +18,12 @@ use crate::run_dir::RunDir;
 
 const FONT: &str = "sans-serif";
 
+/// One sample of a profile: distance along the line, the query point, the state there.
+type Row = (f64, Point, Option<PointState>);
+
+/// Draws a probe's picture into the given path.
+type Draw = Box<dyn Fn(&Path) -> anyhow::Result<()>>;
+
 /// Polar plots drawn at most (every point is in the CSV).
 const MAX_POLAR_PANELS: usize = 12;
 
@@ -125,7 +131,7 @@ pub fn run(a: &ProbeArgs) -> anyhow::Result<()> {
         .space()
         .map_err(|e| InputError(format!("{}: {e}", h5.display())))?;
     let frame = Frame::from(a.frame);
-    let (csv, draw): (String, Box<dyn Fn(&Path) -> anyhow::Result<()>>) = match a.line {
+    let (csv, draw): (String, Draw) = match a.line {
         Some([from, to]) => {
             let line = ProbeLine {
                 from,
@@ -135,7 +141,7 @@ pub fn run(a: &ProbeArgs) -> anyhow::Result<()> {
             let points = line_points(&line);
             let xs: Vec<Point> = points.iter().map(|p| p.1).collect();
             let states = probe(&space, &u, frame, &xs)?;
-            let rows: Vec<(f64, Point, Option<PointState>)> = points
+            let rows: Vec<Row> = points
                 .iter()
                 .zip(&states)
                 .map(|(&(s, x), st)| (s, x, *st))
@@ -176,7 +182,7 @@ pub fn write_scenario_probes(dir: &RunDir, sol: &Solution) -> anyhow::Result<usi
         let points = line_points(line);
         let xs: Vec<Point> = points.iter().map(|p| p.1).collect();
         let states = probe(&sol.space, &sol.u, probes.frame, &xs)?;
-        let rows: Vec<(f64, Point, Option<PointState>)> = points
+        let rows: Vec<Row> = points
             .iter()
             .zip(&states)
             .map(|(&(s, x), st)| (s, x, *st))
@@ -268,7 +274,7 @@ fn state_fields(s: &Option<PointState>) -> String {
     }
 }
 
-fn profile_csv(rows: &[(f64, Point, Option<PointState>)]) -> String {
+fn profile_csv(rows: &[Row]) -> String {
     let mut t = format!("distance,x,y,{STATE_COLUMNS}\n");
     for (s, x, st) in rows {
         let _ = writeln!(
@@ -296,10 +302,7 @@ fn plot_err<E: std::fmt::Display>(e: E) -> anyhow::Error {
 
 /// Runs of consecutive samples inside the matrix, so that a profile crossing a particle
 /// shows a gap instead of a line through it.
-fn runs<T: Copy>(
-    rows: &[(f64, Point, Option<PointState>)],
-    value: impl Fn(&PointState) -> T,
-) -> Vec<Vec<(f64, T)>> {
+fn runs<T: Copy>(rows: &[Row], value: impl Fn(&PointState) -> T) -> Vec<Vec<(f64, T)>> {
     let mut out: Vec<Vec<(f64, T)>> = vec![Vec::new()];
     for (s, _, st) in rows {
         match st {
@@ -316,11 +319,7 @@ fn runs<T: Copy>(
 }
 
 /// Fig. 6a,b: the principal stretches (top) and the density ratio (bottom) along a line.
-fn profile_png(
-    path: &Path,
-    title: &str,
-    rows: &[(f64, Point, Option<PointState>)],
-) -> anyhow::Result<()> {
+fn profile_png(path: &Path, title: &str, rows: &[Row]) -> anyhow::Result<()> {
     let root = BitMapBackend::new(path, (900, 800)).into_drawing_area();
     root.fill(&WHITE).map_err(plot_err)?;
     let root = root

@@ -243,7 +243,7 @@ mod tests {
                 ];
                 let r = x[0].hypot(x[1]);
                 let s = sampler.sample(x);
-                if r < 0.98 || r > 3.0 {
+                if !(0.98..=3.0).contains(&r) {
                     assert!(s.is_none(), "{x:?} (r = {r}) is not in the matrix: {s:?}");
                     continue;
                 }

@@ -228,8 +228,9 @@ pub fn tether_pair_p1() -> Scenario {
         vec![(75.8 - 52.0) * s, (72.6 - 49.6) * s],
         4,
     );
-    // Fig. 6a,b: a profile across the tether, midway between the particles' facing sides,
-    // and the fibre distribution on the line of centres there.
+    // Fig. 6a,b: a profile across the tether, midway between the particles' facing sides;
+    // Fig. 6e: the fibre distribution there in a strand (centred at y = ±0.58 on the default
+    // mesh of tether-pair) and between the strands.
     let mid = 0.5 * (r1 - r2);
     pair.probes = Probes {
         frame: fem::Frame::Reference,
@@ -238,7 +239,7 @@ pub fn tether_pair_p1() -> Scenario {
             to: [mid, 1.2],
             samples: 241,
         }],
-        points: vec![[mid, 0.0]],
+        points: vec![[mid, 0.58], [mid, 0.0]],
     };
     pair
 }
