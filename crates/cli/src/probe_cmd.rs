@@ -10,7 +10,7 @@ use std::path::{Path, PathBuf};
 use anyhow::Context;
 use fem::{Frame, Point};
 use plotters::prelude::*;
-use scenarios::{PointState, ProbeLine, Solution, line_points, probe};
+use scenarios::{PointState, ProbeLine, Solution, line_points, probe, probe_with};
 
 use crate::input::InputError;
 use crate::output::write_atomically;
@@ -173,22 +173,33 @@ pub fn run(a: &ProbeArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// The scenario's probes of the final state, written into the run's directory; the number
-/// of requested points that fall outside the matrix, for a warning.
-pub fn write_scenario_probes(dir: &RunDir, sol: &Solution) -> anyhow::Result<usize> {
+/// What of the scenario's probes lies outside the matrix: lines wholly, and points.
+#[derive(Debug, Default)]
+pub struct ProbesOutside {
+    pub lines: usize,
+    pub points: usize,
+}
+
+/// The scenario's probes of the final state, written into the run's directory; what of them
+/// fell outside the matrix, for a warning.
+pub fn write_scenario_probes(dir: &RunDir, sol: &Solution) -> anyhow::Result<ProbesOutside> {
     let probes = &sol.scenario.probes;
-    let mut outside = 0;
+    let mut outside = ProbesOutside::default();
+    if probes.is_empty() {
+        return Ok(outside);
+    }
+    let sampler = fem::Sampler::new(&sol.space, &sol.u, probes.frame)?;
     for (i, line) in probes.lines.iter().enumerate() {
         let points = line_points(line);
         let xs: Vec<Point> = points.iter().map(|p| p.1).collect();
-        let states = probe(&sol.space, &sol.u, probes.frame, &xs)?;
+        let states = probe_with(&sampler, &xs);
         let rows: Vec<Row> = points
             .iter()
             .zip(&states)
             .map(|(&(s, x), st)| (s, x, *st))
             .collect();
         if rows.iter().all(|r| r.2.is_none()) {
-            outside += 1;
+            outside.lines += 1;
         }
         write_atomically(&dir.file(&format!("profile_{i}.csv")), |p| {
             std::fs::write(p, profile_csv(&rows)).map_err(Into::into)
@@ -199,8 +210,8 @@ pub fn write_scenario_probes(dir: &RunDir, sol: &Solution) -> anyhow::Result<usi
         })?;
     }
     if !probes.points.is_empty() {
-        let states = probe(&sol.space, &sol.u, probes.frame, &probes.points)?;
-        outside += states.iter().filter(|s| s.is_none()).count();
+        let states = probe_with(&sampler, &probes.points);
+        outside.points = states.iter().filter(|s| s.is_none()).count();
         write_atomically(&dir.file("points.csv"), |p| {
             std::fs::write(p, points_csv(&probes.points, &states)).map_err(Into::into)
         })?;

@@ -711,9 +711,16 @@ fn write_outputs(dir: &RunDir, s: &Scenario, a: &RunArgs, sol: &Solution) -> any
             r.step, r.termination, r.grad_inf_norm, s.solver.gradient_tolerance
         );
     }
-    if probes_outside > 0 {
+    if probes_outside.lines > 0 {
         eprintln!(
-            "warning: {probes_outside} of the scenario's probe points or lines lie wholly outside the matrix (in a particle, a cut or beyond the boundary); their rows in points.csv have inside = 0"
+            "warning: {} of the scenario's probe lines lie wholly outside the matrix (in a particle or beyond the boundary): their profile_N.csv rows all have inside = 0",
+            probes_outside.lines
+        );
+    }
+    if probes_outside.points > 0 {
+        eprintln!(
+            "warning: {} of the scenario's probe points lie outside the matrix (in a particle or beyond the boundary): their points.csv rows have inside = 0",
+            probes_outside.points
         );
     }
     let asked = s.discretisation.adaptive_cycles;

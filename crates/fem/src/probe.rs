@@ -1,7 +1,7 @@
 //! Sampling a displacement at arbitrary points: the cell that holds a point, in the reference
 //! or the deformed configuration, and the displacement and its gradient there, through the
 //! cell's map (curved where the space curves it), so that P2 fields are evaluated as the
-//! solver sees them rather than as the per-cell averages of the output files.
+//! solver sees them rather than as the centroid values the output files hold per cell.
 
 use nalgebra::Matrix2;
 use serde::{Deserialize, Serialize};
@@ -61,10 +61,11 @@ impl<'a> Sampler<'a> {
     /// A sampler of `u` (two entries per node of `space`) for points given in `frame`.
     pub fn new(space: &'a Space, u: &'a [f64], frame: Frame) -> Result<Self, FemError> {
         if u.len() != space.n_dofs() {
-            return Err(FemError::DofCount {
-                dof_map: u.len(),
-                space: space.n_dofs(),
-            });
+            return Err(FemError::Meshing(format!(
+                "the displacement has {} entries, its space {} dofs",
+                u.len(),
+                space.n_dofs()
+            )));
         }
         let mut located = space.clone();
         if frame == Frame::Deformed {
@@ -82,7 +83,7 @@ impl<'a> Sampler<'a> {
     }
 
     /// The state at `x` (in the sampler's frame), or `None` where no cell holds it (inside a
-    /// particle, outside the domain, in an opened cut).
+    /// particle or outside the domain; in the deformed frame also in an opened cut).
     pub fn sample(&self, x: Point) -> Option<Sample> {
         let (t, local) = self.locate(x)?;
         let (v, g) = value_and_gradient(self.space, self.u, t, local);
@@ -101,18 +102,28 @@ impl<'a> Sampler<'a> {
         if !(x[0].is_finite() && x[1].is_finite()) {
             return None;
         }
+        let scale = 1.0 + x[0].abs().max(x[1].abs());
         for &t in self.grid.candidates(x) {
             let t = t as usize;
-            let p = self.located.reference_point(t, x, [1.0 / 3.0; 2]);
-            let inside = p[0] >= -INSIDE_TOLERANCE
-                && p[1] >= -INSIDE_TOLERANCE
-                && p[0] + p[1] <= 1.0 + INSIDE_TOLERANCE;
-            // Newton's iterate is the preimage only if it maps back onto x (it need not
-            // converge for a point far outside a curved cell).
-            if inside {
+            // Newton from the centroid, then from near each corner: on a strongly distorted
+            // (deformed) P2 cell the centroid's iteration may not reach the preimage.
+            for guess in [[1.0 / 3.0; 2], [0.1, 0.1], [0.8, 0.1], [0.1, 0.8]] {
+                let p = self.located.reference_point(t, x, guess);
+                let inside = p[0] >= -INSIDE_TOLERANCE
+                    && p[1] >= -INSIDE_TOLERANCE
+                    && p[0] + p[1] <= 1.0 + INSIDE_TOLERANCE;
+                if !inside {
+                    continue;
+                }
+                // The iterate is the preimage only if it maps back onto x, and only a cell
+                // whose map keeps its orientation there can hold x (where a deformed cell
+                // folds, J ≤ 0, the fold's other side is some other cell's).
                 let y = self.located.position_at(t, p);
-                let scale = 1.0 + x[0].abs().max(x[1].abs());
-                if (y[0] - x[0]).abs().max((y[1] - x[1]).abs()) <= 1e-10 * scale {
+                let j = self.located.jacobian_at(t, p);
+                let orientation = j[0][0] * j[1][1] - j[0][1] * j[1][0];
+                if (y[0] - x[0]).abs().max((y[1] - x[1]).abs()) <= 1e-10 * scale
+                    && orientation > 0.0
+                {
                     return Some((t, p));
                 }
             }
@@ -296,7 +307,9 @@ mod tests {
                     "{s:?} {back:?}"
                 );
             }
-            assert!((back.gradient - s.gradient).norm() < 1e-8 || back.cell != s.cell);
+            // Generic points, never on an edge: the same cell, the same state.
+            assert_eq!(back.cell, s.cell, "{s:?} {back:?}");
+            assert!((back.gradient - s.gradient).norm() < 1e-8, "{s:?} {back:?}");
         }
         // The hole's deformed image holds no matrix.
         assert!(deformed.sample([0.0, 0.0]).is_none());

@@ -41,7 +41,7 @@ pub use preflight::{RunEstimate, estimate};
 pub use presets::{
     ErrorEstimate, PRESETS, error_estimate, preset, reference_pair, tether_pair, tether_pair_p1,
 };
-pub use probe::{PointState, line_points, probe};
+pub use probe::{PointState, line_points, probe, probe_with};
 pub use scenario::{
     Discretisation, Loading, MAX_LINE_SAMPLES, Material, MethodName, OuterBoundary, Particles,
     PreconditionerName, ProbeLine, Probes, RectangleSides, Scenario, SideCondition, Solver,

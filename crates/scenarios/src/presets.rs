@@ -334,9 +334,10 @@ fn expanding_particle() -> Scenario {
     let mut s = single_particle(PRESETS[6], 21.7, 38.1);
     s.probes = Probes {
         frame: fem::Frame::Reference,
+        // From just off the particle's circle (P1 cells are chords inside it).
         lines: vec![ProbeLine {
-            from: [2.0, 0.0],
-            to: [6.0, 0.0],
+            from: [2.01, 0.0],
+            to: [6.01, 0.0],
             samples: 201,
         }],
         points: vec![[2.1, 0.0], [4.0, 0.0]],

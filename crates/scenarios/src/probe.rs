@@ -43,7 +43,12 @@ pub fn probe(
     points: &[Point],
 ) -> Result<Vec<Option<PointState>>, ScenarioError> {
     let sampler = Sampler::new(space, u, frame).map_err(ScenarioError::Discretisation)?;
-    Ok(points
+    Ok(probe_with(&sampler, points))
+}
+
+/// [`probe`] with a sampler already built (its point-location grid serves every call).
+pub fn probe_with(sampler: &Sampler, points: &[Point]) -> Vec<Option<PointState>> {
+    points
         .iter()
         .map(|&x| {
             sampler.sample(x).map(|s| {
@@ -61,7 +66,7 @@ pub fn probe(
                 }
             })
         })
-        .collect())
+        .collect()
 }
 
 /// The sample points of `line` with their distance from its start.

@@ -32,7 +32,7 @@ pub struct Scenario {
     #[serde(default)]
     pub solver: Solver,
     /// Profiles along lines and states at points, written after the run (Fig. 6).
-    #[serde(default, skip_serializing_if = "Probes::is_empty")]
+    #[serde(default, skip_serializing_if = "Probes::is_default")]
     pub probes: Probes,
 }
 
@@ -54,8 +54,14 @@ pub struct Probes {
 }
 
 impl Probes {
+    /// Nothing to sample.
     pub fn is_empty(&self) -> bool {
         self.lines.is_empty() && self.points.is_empty()
+    }
+
+    /// As a scenario without a `[probes]` table reads (the table is then not written).
+    pub fn is_default(&self) -> bool {
+        *self == Probes::default()
     }
 }
 

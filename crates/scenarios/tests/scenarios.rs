@@ -421,7 +421,7 @@ fn rectangle_with(left: scenarios::SideCondition, top: scenarios::SideCondition)
 /// (fixed-x) slides along itself only.
 #[test]
 fn each_side_of_a_rectangle_holds_what_its_condition_says() {
-    use scenarios::SideCondition::{Fixed, FixedX, Free};
+    use scenarios::SideCondition::{Fixed, FixedX, FixedY, Free};
     let node_u = |sol: &scenarios::Solution, n: usize| [sol.u[2 * n], sol.u[2 * n + 1]];
     let on = |sol: &scenarios::Solution, pick: &dyn Fn([f64; 2]) -> bool| -> Vec<usize> {
         sol.space
@@ -490,6 +490,29 @@ fn each_side_of_a_rectangle_holds_what_its_condition_says() {
         slide > 1e-4,
         "the roller side did not slide: max |u_y| {slide}"
     );
+
+    // A roller on the top: u_y held, u_x free (it slides towards the gap, mirror images on
+    // either side); its corner with the fixed right side holds both.
+    let top_roller = solve(
+        &rectangle_with(Fixed, FixedY),
+        Parallelism::Rayon,
+        &mut |_| {},
+    )
+    .unwrap();
+    assert!(top_roller.converged(), "{:?}", top_roller.steps);
+    let top_nodes = on(&top_roller, &top_inner);
+    assert!(top_nodes.iter().all(|&n| node_u(&top_roller, n)[1] == 0.0));
+    let slide = top_nodes
+        .iter()
+        .map(|&n| node_u(&top_roller, n)[0].abs())
+        .fold(0.0, f64::max);
+    assert!(
+        slide > 1e-4,
+        "the top roller did not slide: max |u_x| {slide}"
+    );
+    let corner = on(&top_roller, &|p| p == [12.0, 10.0]);
+    assert_eq!(corner.len(), 1);
+    assert_eq!(node_u(&top_roller, corner[0]), [0.0, 0.0]);
 
     // Fixing the top as well takes its freedom away.
     let held = solve(
