@@ -138,14 +138,8 @@ pub fn run(a: &ProbeArgs) -> anyhow::Result<()> {
                 to,
                 samples: a.samples,
             };
-            let points = line_points(&line);
-            let xs: Vec<Point> = points.iter().map(|p| p.1).collect();
-            let states = probe(&space, &u, frame, &xs)?;
-            let rows: Vec<Row> = points
-                .iter()
-                .zip(&states)
-                .map(|(&(s, x), st)| (s, x, *st))
-                .collect();
+            let sampler = fem::Sampler::new(&space, &u, frame)?;
+            let rows = profile_rows(&sampler, &line);
             let title = line_title(&line, frame);
             (
                 profile_csv(&rows),
@@ -190,14 +184,7 @@ pub fn write_scenario_probes(dir: &RunDir, sol: &Solution) -> anyhow::Result<Pro
     }
     let sampler = fem::Sampler::new(&sol.space, &sol.u, probes.frame)?;
     for (i, line) in probes.lines.iter().enumerate() {
-        let points = line_points(line);
-        let xs: Vec<Point> = points.iter().map(|p| p.1).collect();
-        let states = probe_with(&sampler, &xs);
-        let rows: Vec<Row> = points
-            .iter()
-            .zip(&states)
-            .map(|(&(s, x), st)| (s, x, *st))
-            .collect();
+        let rows = profile_rows(&sampler, line);
         if rows.iter().all(|r| r.2.is_none()) {
             outside.lines += 1;
         }
@@ -220,6 +207,17 @@ pub fn write_scenario_probes(dir: &RunDir, sol: &Solution) -> anyhow::Result<Pro
         })?;
     }
     Ok(outside)
+}
+
+/// The samples of `line`: distance along it, the point, the state there.
+fn profile_rows(sampler: &fem::Sampler, line: &ProbeLine) -> Vec<Row> {
+    let points = line_points(line);
+    let xs: Vec<Point> = points.iter().map(|p| p.1).collect();
+    points
+        .iter()
+        .zip(probe_with(sampler, &xs))
+        .map(|(&(s, x), st)| (s, x, st))
+        .collect()
 }
 
 /// Whether `name` is one of the files [`write_scenario_probes`] writes.

@@ -39,9 +39,9 @@ pub struct Sample {
 pub struct Sampler<'a> {
     space: &'a Space,
     u: &'a [f64],
-    /// The space whose node positions are those of `frame` (the deformed nodes for
-    /// [`Frame::Deformed`]): its cell maps are the ones inverted.
-    located: Space,
+    /// For [`Frame::Deformed`], the space with the deformed node positions, whose cell maps
+    /// are then the ones inverted; `None` in the reference frame (`space` itself).
+    deformed: Option<Space>,
     grid: Grid,
 }
 
@@ -67,19 +67,25 @@ impl<'a> Sampler<'a> {
                 space.n_dofs()
             )));
         }
-        let mut located = space.clone();
-        if frame == Frame::Deformed {
-            for (n, p) in located.nodes.iter_mut().enumerate() {
+        let deformed = (frame == Frame::Deformed).then(|| {
+            let mut d = space.clone();
+            for (n, p) in d.nodes.iter_mut().enumerate() {
                 *p = [p[0] + u[2 * n], p[1] + u[2 * n + 1]];
             }
-        }
-        let grid = Grid::new(&located);
+            d
+        });
+        let grid = Grid::new(deformed.as_ref().unwrap_or(space));
         Ok(Self {
             space,
             u,
-            located,
+            deformed,
             grid,
         })
+    }
+
+    /// The space whose cell maps take reference-triangle points to the sampler's frame.
+    fn located(&self) -> &Space {
+        self.deformed.as_ref().unwrap_or(self.space)
     }
 
     /// The state at `x` (in the sampler's frame), or `None` where no cell holds it (inside a
@@ -103,12 +109,13 @@ impl<'a> Sampler<'a> {
             return None;
         }
         let scale = 1.0 + x[0].abs().max(x[1].abs());
+        let located = self.located();
         for &t in self.grid.candidates(x) {
             let t = t as usize;
             // Newton from the centroid, then from near each corner: on a strongly distorted
             // (deformed) P2 cell the centroid's iteration may not reach the preimage.
             for guess in [[1.0 / 3.0; 2], [0.1, 0.1], [0.8, 0.1], [0.1, 0.8]] {
-                let p = self.located.reference_point(t, x, guess);
+                let p = located.reference_point(t, x, guess);
                 let inside = p[0] >= -INSIDE_TOLERANCE
                     && p[1] >= -INSIDE_TOLERANCE
                     && p[0] + p[1] <= 1.0 + INSIDE_TOLERANCE;
@@ -118,8 +125,8 @@ impl<'a> Sampler<'a> {
                 // The iterate is the preimage only if it maps back onto x, and only a cell
                 // whose map keeps its orientation there can hold x (where a deformed cell
                 // folds, J ≤ 0, the fold's other side is some other cell's).
-                let y = self.located.position_at(t, p);
-                let j = self.located.jacobian_at(t, p);
+                let y = located.position_at(t, p);
+                let j = located.jacobian_at(t, p);
                 let orientation = j[0][0] * j[1][1] - j[0][1] * j[1][0];
                 if (y[0] - x[0]).abs().max((y[1] - x[1]).abs()) <= 1e-10 * scale
                     && orientation > 0.0
