@@ -17,6 +17,10 @@ mod run_cmd;
 mod run_dir;
 mod sheet;
 mod steps_out;
+mod sweep_cmd;
+#[cfg(feature = "mpi")]
+mod sweep_mpi;
+mod sweep_plot;
 
 use std::process::ExitCode;
 
@@ -56,6 +60,11 @@ enum Command {
     /// stretches and their direction as CSV, and a plot (the profile, or the fibre
     /// orientation density g(φ) at each point; Fig. 6).
     Probe(probe_cmd::ProbeArgs),
+    /// A parameter study: a base scenario and axes over its fields (a grid or a list), each
+    /// point a full run whose row goes to sweep.csv; parallel, resumable, refined by bisection
+    /// where the tether flag changes, with the map and separatrix (Fig. 3g). Built with the
+    /// `mpi` feature and started under `mpirun`, the points are spread over the ranks.
+    Sweep(sweep_cmd::SweepArgs),
     /// List the preset scenarios.
     Scenarios,
     /// Place PNG pictures side by side on one sheet (for example the density.png of each run
@@ -105,6 +114,7 @@ fn main() -> ExitCode {
         }
         Command::Sheet(args) => sheet::run(&args),
         Command::Probe(args) => probe_cmd::run(&args),
+        Command::Sweep(args) => sweep_cmd::run(&args),
         Command::Scenario {
             action: ScenarioAction::Show { name },
         } => scenarios::preset(&name)

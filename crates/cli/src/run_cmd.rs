@@ -55,7 +55,7 @@ impl MethodArg {
 }
 
 /// Overrides of the common knobs of a scenario.
-#[derive(Debug, Args, Clone)]
+#[derive(Debug, Args, Clone, Default)]
 pub struct RunArgs {
     /// Output directory (default: out/<scenario name>).
     #[arg(long)]
@@ -618,7 +618,12 @@ fn solve_and_write(
 }
 
 /// Writes every output of a finished solve into the staging directory.
-fn write_outputs(dir: &RunDir, s: &Scenario, a: &RunArgs, sol: &Solution) -> anyhow::Result<()> {
+pub(crate) fn write_outputs(
+    dir: &RunDir,
+    s: &Scenario,
+    a: &RunArgs,
+    sol: &Solution,
+) -> anyhow::Result<()> {
     let (fields, wells) = cell_fields(sol);
     let analysis = analyse_fields(sol, &fields, wells);
     if analysis.min_j.is_nan() || analysis.min_j <= 0.0 || !analysis.energy.total.is_finite() {

@@ -10,7 +10,8 @@
 //! [`solve_with`] also saves [`Checkpoint`]s and continues from one. [`convergence`] runs a
 //! scenario on a ladder of nested refinements and measures its discretisation error,
 //! [`adaptive`] refines where an indicator says the error is;
-//! [`error_estimate`] gives what such a ladder measured for a preset as it is.
+//! [`error_estimate`] gives what such a ladder measured for a preset as it is; [`sweep`] turns a
+//! base scenario and axes over its fields into the points of a parameter study (Fig. 3g).
 
 pub mod adaptive;
 mod analysis;
@@ -23,6 +24,7 @@ mod presets;
 mod probe;
 mod scenario;
 mod solve;
+pub mod sweep;
 
 pub use analysis::{
     Analysis, BACKGROUND_QUANTILE, BAND_CIRCLE, BAND_HYSTERESIS, BAND_MIN_DEPTH,

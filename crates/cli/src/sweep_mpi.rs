@@ -1,0 +1,217 @@
+//! `cli sweep` under `mpirun` (the `mpi` feature): rank 0 reads the spec, holds the queue of
+//! points and `sweep.csv`, and solves points on its own `--jobs` threads; every other rank
+//! asks rank 0 for a point, solves it (single-threaded), and sends back its row with the next
+//! request. Points go to whichever rank asks first (dynamic load balancing), so a slow point
+//! holds up one rank only. Waiting is by polling with short sleeps, not by MPI's busy-waiting
+//! receive, so that an idle rank leaves its core to the others.
+
+use std::collections::VecDeque;
+use std::sync::Mutex;
+use std::time::Duration;
+
+use fem::Parallelism;
+use mpi::collective::SystemOperation;
+use mpi::point_to_point::MatchedReceiveVec;
+use mpi::topology::SimpleCommunicator;
+use mpi::traits::*;
+use scenarios::sweep::Point;
+use serde::{Deserialize, Serialize};
+
+use crate::sweep_cmd::{Context, Row, Runner, Store, SweepArgs, drive, local_workers, spec_text};
+
+const TAG_REQUEST: i32 = 11;
+const TAG_ASSIGN: i32 = 12;
+const POLL: Duration = Duration::from_millis(5);
+
+/// A worker's request for a point, carrying the row of the one it finished.
+#[derive(Serialize, Deserialize)]
+struct Request {
+    row: Option<Row>,
+}
+
+#[derive(Serialize, Deserialize)]
+enum Assign {
+    Point(Vec<toml::Value>),
+    Done,
+}
+
+/// Whether this process was started by an MPI launcher (Open MPI's or a PMI one's variables).
+fn launched() -> bool {
+    ["OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "PMIX_RANK"]
+        .iter()
+        .any(|v| std::env::var_os(v).is_some())
+}
+
+/// Runs the sweep over the MPI ranks when started under `mpirun` with more than one; `None`
+/// otherwise (the sweep then runs in this process alone).
+pub fn run_if_launched(a: &SweepArgs) -> Option<anyhow::Result<()>> {
+    if !launched() {
+        return None;
+    }
+    let universe = mpi::initialize()?;
+    let world = universe.world();
+    if world.size() < 2 {
+        return None;
+    }
+    Some(run_ranks(a, &world))
+}
+
+fn run_ranks(a: &SweepArgs, world: &SimpleCommunicator) -> anyhow::Result<()> {
+    let rank = world.rank();
+    // Every rank reads the spec (on a cluster the file system is shared); rank 0 alone opens
+    // the output. All go on only if all succeeded, so a bad spec stops every rank.
+    let ctx = Context::load(a);
+    let store = match (&ctx, rank) {
+        (Ok(c), 0) => Some(spec_text(a).and_then(|t| Store::open(c, &t, a.quiet))),
+        _ => None,
+    };
+    let ok_here = i32::from(ctx.is_ok() && store.as_ref().is_none_or(|s| s.is_ok()));
+    let mut ok_all = 0i32;
+    world.all_reduce_into(&ok_here, &mut ok_all, SystemOperation::min());
+    let ctx = ctx?;
+    if let Some(store) = store {
+        let store = store?;
+        if ok_all == 0 {
+            anyhow::bail!("another MPI rank could not read the sweep spec or its base scenario");
+        }
+        if !a.quiet {
+            eprintln!(
+                "MPI: {} ranks, rank 0 solving on {} thread(s) beside the dispatch",
+                world.size(),
+                a.jobs.unwrap_or(1)
+            );
+        }
+        let mut runner = Dispatcher {
+            world,
+            jobs: a.jobs.unwrap_or(1),
+            idle: VecDeque::new(),
+        };
+        return drive(a, &ctx, store, &mut runner);
+    }
+    if ok_all == 0 {
+        // Rank 0 says why; the others only stop.
+        std::process::exit(2);
+    }
+    work(world, &ctx)
+}
+
+/// Rank 0: serves points to the other ranks from the queue its own threads also take from.
+struct Dispatcher<'a> {
+    world: &'a SimpleCommunicator,
+    jobs: usize,
+    /// Ranks that asked for a point when there was none (waiting for the next batch).
+    idle: VecDeque<i32>,
+}
+
+fn send(world: &SimpleCommunicator, to: i32, a: &Assign) {
+    let bytes = serde_json::to_vec(a).expect("an assignment serialises");
+    world
+        .process_at_rank(to)
+        .send_with_tag(&bytes[..], TAG_ASSIGN);
+}
+
+impl Dispatcher<'_> {
+    /// Answers the requests waiting: each row returned is collected, each asker gets the next
+    /// point or waits in `idle`. Returns the rows and the change in points out on other ranks.
+    fn serve(&mut self, queue: &Mutex<VecDeque<Point>>) -> anyhow::Result<(Vec<Row>, isize)> {
+        let mut rows = Vec::new();
+        let mut out = 0isize;
+        while let Some(probed) = self
+            .world
+            .any_process()
+            .immediate_matched_probe_with_tag(TAG_REQUEST)
+        {
+            let (bytes, status) = probed.matched_receive_vec::<u8>();
+            let req: Request = serde_json::from_slice(&bytes)
+                .map_err(|e| anyhow::anyhow!("a malformed request from an MPI rank: {e}"))?;
+            if let Some(r) = req.row {
+                rows.push(r);
+                out -= 1;
+            }
+            self.idle.push_back(status.source_rank());
+        }
+        while !self.idle.is_empty() {
+            let Some(p) = queue.lock().expect("queue").pop_front() else {
+                break;
+            };
+            let to = self.idle.pop_front().expect("not empty");
+            send(self.world, to, &Assign::Point(p.0));
+            out += 1;
+        }
+        Ok((rows, out))
+    }
+}
+
+impl Runner for Dispatcher<'_> {
+    fn run(
+        &mut self,
+        ctx: &Context,
+        points: Vec<Point>,
+        done: &mut dyn FnMut(Row) -> anyhow::Result<()>,
+    ) -> anyhow::Result<()> {
+        let queue = Mutex::new(points.into_iter().collect::<VecDeque<_>>());
+        let mut remote = 0isize;
+        let jobs = self.jobs;
+        // Hand out the first points before the local threads take theirs.
+        let (rows, out) = self.serve(&queue)?;
+        debug_assert!(rows.is_empty());
+        remote += out;
+        let mut poll = || -> Option<anyhow::Result<Vec<Row>>> {
+            match self.serve(&queue) {
+                Ok((rows, out)) => {
+                    remote += out;
+                    if rows.is_empty() && remote == 0 && queue.lock().expect("queue").is_empty() {
+                        None
+                    } else {
+                        Some(Ok(rows))
+                    }
+                }
+                Err(e) => Some(Err(e)),
+            }
+        };
+        local_workers(ctx, &queue, jobs, Parallelism::Serial, &mut poll, done)
+    }
+
+    fn workers(&self) -> usize {
+        self.jobs + self.world.size() as usize - 1
+    }
+
+    fn close(&mut self) -> anyhow::Result<()> {
+        let mut told = 0;
+        let others = self.world.size() as usize - 1;
+        let empty = Mutex::new(VecDeque::new());
+        while told < others {
+            let (rows, _) = self.serve(&empty)?;
+            if !rows.is_empty() {
+                anyhow::bail!("an MPI rank returned a row after the last batch");
+            }
+            while let Some(to) = self.idle.pop_front() {
+                send(self.world, to, &Assign::Done);
+                told += 1;
+            }
+            std::thread::sleep(POLL);
+        }
+        Ok(())
+    }
+}
+
+/// A rank other than 0: asks for points and solves them until told there are no more.
+fn work(world: &SimpleCommunicator, ctx: &Context) -> anyhow::Result<()> {
+    let root = world.process_at_rank(0);
+    let mut last: Option<Row> = None;
+    loop {
+        let req = serde_json::to_vec(&Request { row: last.take() })?;
+        root.send_with_tag(&req[..], TAG_REQUEST);
+        let msg = loop {
+            if let Some(probed) = root.immediate_matched_probe_with_tag(TAG_ASSIGN) {
+                break probed;
+            }
+            std::thread::sleep(POLL);
+        };
+        let (bytes, _) = msg.matched_receive_vec::<u8>();
+        match serde_json::from_slice(&bytes)? {
+            Assign::Point(v) => last = Some(ctx.run_point(&Point(v), Parallelism::Serial)),
+            Assign::Done => return Ok(()),
+        }
+    }
+}
