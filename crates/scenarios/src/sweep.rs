@@ -752,7 +752,11 @@ mod tests {
             ),
             ("particles.k", "values = [\"soft\"]", "particles.k = soft"),
             ("epsilon", "values = [-1.0]", "epsilon"),
-            ("centre_distance", "values = [40.0]", "centre_distance = 40"),
+            (
+                "centre_distance",
+                "values = [40.0]",
+                "point centre_distance=40: geometry: hole 0",
+            ),
         ];
         for (field, values, want) in cases {
             let s = spec(&format!(
