@@ -3,10 +3,19 @@
 #   pkg-config, libhdf5-dev   the hdf5-metno crate links Debian's libhdf5 (1.10) for fields.h5;
 #   libfontconfig1-dev, libfreetype-dev, fonts-dejavu-core
 #                             plotters' TrueType backend and a font for the PNG plots.
+# With --mpi also, for `cargo build -p cli --features mpi` (sweeps over MPI ranks):
+#   libopenmpi-dev, openmpi-bin   Open MPI, which the mpi crate links and whose mpirun starts ranks;
+#   libclang-dev                  bindgen's libclang, for the mpi crate's bindings.
 # Runs apt-get as root, or through sudo when that is available; does nothing when all are present.
 set -euo pipefail
+packages=(pkg-config libhdf5-dev libfontconfig1-dev libfreetype-dev fonts-dejavu-core)
+case "${1:-}" in
+  "") ;;
+  --mpi) packages+=(libopenmpi-dev openmpi-bin libclang-dev) ;;
+  *) echo "usage: $0 [--mpi]" >&2; exit 2 ;;
+esac
 need=()
-for pkg in pkg-config libhdf5-dev libfontconfig1-dev libfreetype-dev fonts-dejavu-core; do
+for pkg in "${packages[@]}"; do
   dpkg -s "$pkg" >/dev/null 2>&1 || need+=("$pkg")
 done
 [ ${#need[@]} -eq 0 ] && exit 0

@@ -236,7 +236,7 @@ impl SweepSpec {
                 points
             }
         };
-        for (f, _) in &raw.set {
+        for f in raw.set.keys() {
             check_field_name(f).map_err(|e| invalid(format!("set.{f}: {e}")))?;
             if fields.contains(f) {
                 return Err(invalid(format!(
@@ -374,8 +374,11 @@ pub const MEASURED_PLOT_FIELDS: [&str; 5] = [
 ];
 
 /// The points of `done` grouped by all fields but `k`, each group sorted along `k`.
-fn lines<'a>(done: &'a [(Point, bool)], k: usize) -> Vec<Vec<&'a (Point, bool)>> {
-    let mut groups: Vec<(Vec<String>, Vec<&(Point, bool)>)> = Vec::new();
+/// A point with its tether flag.
+type Flagged = (Point, bool);
+
+fn lines(done: &[Flagged], k: usize) -> Vec<Vec<&Flagged>> {
+    let mut groups: Vec<(Vec<String>, Vec<&Flagged>)> = Vec::new();
     for d in done {
         let mut key = d.0.key();
         key.remove(k);
