@@ -129,6 +129,37 @@ fn a_two_by_two_sweep_has_the_same_rows_on_one_and_on_two_workers() {
 }
 
 #[test]
+fn keep_fields_writes_each_points_run_directory() {
+    let dir = scratch("sweep", "keep");
+    let spec = write_spec(
+        &dir,
+        "keep.toml",
+        &SMALL.replace("name = \"small\"", "name = \"keep\"\nkeep_fields = true"),
+    );
+    let out = dir.join("out");
+    run_ok(&["sweep", s(&spec), "--out", s(&out), "--quiet"]);
+    for (d, c) in [("6", "20"), ("6", "40"), ("8", "20"), ("8", "40")] {
+        let run = out
+            .join("points")
+            .join(format!("centre_distance={d}_contraction={c}"));
+        for f in [
+            "fields.h5",
+            "fields.xdmf",
+            "summary.json",
+            "scenario.toml",
+            "density.png",
+        ] {
+            assert!(run.join(f).is_file(), "{}", run.join(f).display());
+        }
+        // The point's own scenario: its centres 2 d apart, its contraction.
+        let sc: toml::Value =
+            toml::from_str(&std::fs::read_to_string(run.join("scenario.toml")).unwrap()).unwrap();
+        let x0 = sc["geometry"]["holes"][0]["centre"][0].as_float().unwrap();
+        assert_eq!(-2.0 * x0, d.parse::<f64>().unwrap());
+    }
+}
+
+#[test]
 fn a_killed_sweep_resumes_with_only_its_unfinished_points() {
     let dir = scratch("sweep", "resume");
     // The reference pair on its own mesh (24 k cells): about a second per point.
