@@ -365,14 +365,59 @@ fn malformed_specs_are_refused_naming_the_field_and_write_nothing() {
         &["sweep", s(&dir.join("missing.toml"))],
         "cannot read sweep spec",
     );
-    // A directory that holds another spec's sweep is not mixed with this one.
+    // A directory that holds another study's sweep is not mixed with this one.
     let taken = dir.join("taken");
     run_ok(&["sweep", s(&spec), "--out", s(&taken), "--quiet"]);
-    let other = write_spec(&dir, "other.toml", &SMALL.replace("[20, 40]", "[20, 30]"));
+    let other = write_spec(
+        &dir,
+        "other.toml",
+        &SMALL.replace("mesh_scale = 3.0", "mesh_scale = 2.5"),
+    );
     expect_input_error(
         &["sweep", s(&other), "--out", s(&taken)],
-        "it holds a sweep of a different spec",
+        "it holds a sweep of a different study",
     );
+    // Nor one whose base scenario changed since its rows were solved.
+    let base = taken.join("base.toml");
+    let edited = std::fs::read_to_string(&base)
+        .unwrap()
+        .replace("k = 10.0", "k = 11.0");
+    std::fs::write(&base, edited).unwrap();
+    expect_input_error(
+        &["sweep", s(&spec), "--out", s(&taken)],
+        "the base scenario differs",
+    );
+}
+
+#[test]
+fn a_sweep_extended_by_new_axis_values_runs_only_the_new_points() {
+    let dir = scratch("sweep", "extend");
+    let spec = write_spec(&dir, "small.toml", SMALL);
+    let out = dir.join("out");
+    run_ok(&["sweep", s(&spec), "--out", s(&out), "--quiet"]);
+    let first = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
+    let wider = write_spec(
+        &dir,
+        "wider.toml",
+        &SMALL.replace("[20, 40]", "[20, 30, 40]"),
+    );
+    let stderr = run_ok(&["sweep", s(&wider), "--out", s(&out)]);
+    assert!(
+        stderr.contains("the rows of the points both have are kept"),
+        "{stderr}"
+    );
+    assert!(
+        stderr.contains("4 of 6 points already in sweep.csv"),
+        "{stderr}"
+    );
+    assert_eq!(stderr.matches("] point").count(), 2, "{stderr}");
+    let after = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
+    for line in first.lines().skip(1) {
+        assert!(after.lines().any(|l| l == line), "{line} lost: {after}");
+    }
+    let t = table(&out.join("sweep.csv"));
+    let keys: Vec<&str> = t[1..].iter().map(|r| r[1].as_str()).collect();
+    assert_eq!(keys, ["20", "30", "40", "20", "30", "40"]);
 }
 
 /// Built with `--features mpi`: two ranks under `mpirun` write the rows of one process.

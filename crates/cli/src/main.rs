@@ -2,8 +2,9 @@
 //!
 //! Parses arguments, turns bad input into a message and exit code 2, runtime failures into exit
 //! code 1 and SIGINT/SIGTERM into a checkpoint and exit code 130, prints reports and writes
-//! files (each atomically, and a run's directory as a whole: see `run_dir`). It holds no
-//! physics: every number comes from the library crates.
+//! files (each atomically, and a run's directory as a whole: see `run_dir`), and runs the
+//! points of a sweep on threads or, with the `mpi` feature, on MPI ranks (`sweep_cmd`,
+//! `sweep_mpi`). It holds no physics: every number comes from the library crates.
 
 mod convergence_cmd;
 mod convergence_plot;

@@ -340,6 +340,8 @@ pub struct Store {
 }
 
 pub const SPEC_COPY: &str = "sweep.toml";
+/// The base scenario as resolved when the rows were solved: a sweep goes on only on the same.
+pub const BASE_COPY: &str = "base.toml";
 
 impl Store {
     /// Opens `ctx.out`: a new directory, or one holding the same spec's sweep, whose finished
@@ -349,6 +351,7 @@ impl Store {
         let copy = out.join(SPEC_COPY);
         let csv = out.join("sweep.csv");
         let header = header(&ctx.spec);
+        let base_text = ctx.base.to_toml();
         let mut rows = HashMap::new();
         if out.exists() {
             if !out.is_dir() {
@@ -368,12 +371,34 @@ impl Store {
                         out.display()
                     ))
                 })?;
-                if started != spec_text {
+                let base_then = std::fs::read_to_string(out.join(BASE_COPY)).ok();
+                if base_then.as_deref() != Some(base_text.as_str()) {
                     return Err(input_error(format!(
-                        "--out {}: it holds a sweep of a different spec ({}); its rows would mix two studies: choose another --out, or restore that spec to resume it",
+                        "--out {}: the base scenario differs from {}, the one its rows were solved with (an edited base file, or a build whose preset changed); its rows would mix two studies: choose another --out",
                         out.display(),
-                        copy.display()
+                        out.join(BASE_COPY).display()
                     )));
+                }
+                if started != spec_text {
+                    let same_study = SweepSpec::from_toml(&started).is_ok_and(|then| {
+                        then.base == ctx.spec.base
+                            && then.set == ctx.spec.set
+                            && then.fields == ctx.spec.fields
+                            && then.keep_fields == ctx.spec.keep_fields
+                    });
+                    if !same_study {
+                        return Err(input_error(format!(
+                            "--out {}: it holds a sweep of a different study ({}: its base, set, keep_fields or swept fields differ); its rows would mix two studies: choose another --out, or restore that spec to resume it",
+                            out.display(),
+                            copy.display()
+                        )));
+                    }
+                    if !quiet {
+                        eprintln!(
+                            "note: the spec differs from {} in its axis values, points or refinement only: the rows of the points both have are kept",
+                            copy.display()
+                        );
+                    }
                 }
                 if let Ok(text) = std::fs::read_to_string(&csv) {
                     let mut lines = text.lines();
@@ -401,6 +426,9 @@ impl Store {
             })?;
         }
         write_atomically(&copy, |p| std::fs::write(p, spec_text).map_err(Into::into))?;
+        write_atomically(&out.join(BASE_COPY), |p| {
+            std::fs::write(p, &base_text).map_err(Into::into)
+        })?;
         // Rewritten with the whole rows only, so that appending continues a clean file.
         let mut text = header + "\n";
         let mut kept: Vec<&Row> = rows.values().collect();
@@ -438,15 +466,24 @@ impl Store {
     }
 
     /// Rewrites `sweep.csv` in the order the points were made (grid, then each refinement
-    /// round), so that sweeps run in any order or split write the same file.
+    /// round), so that sweeps run in any order or split write the same file. Rows of points
+    /// the spec no longer makes (it was edited between runs) stay, after the others.
     pub fn finish(&self, spec: &SweepSpec) -> anyhow::Result<Vec<&Row>> {
         let rows: Vec<&Row> = self
             .order
             .iter()
             .filter_map(|p| self.rows.get(&p.key()))
             .collect();
+        let made: std::collections::HashSet<Vec<String>> =
+            self.order.iter().map(Point::key).collect();
+        let mut others: Vec<&Row> = self
+            .rows
+            .values()
+            .filter(|r| !made.contains(&r.key))
+            .collect();
+        others.sort_by(|a, b| a.key.cmp(&b.key));
         let mut text = header(spec) + "\n";
-        for r in &rows {
+        for r in rows.iter().chain(&others) {
             text.push_str(&r.line());
             text.push('\n');
         }
