@@ -348,6 +348,20 @@ fn malformed_specs_are_refused_naming_the_field_and_write_nothing() {
             grid("field = \"contraction\"\nfrom = 1.0\nto = 2.0\ncount = 0"),
             "count = 0 is out of range",
         ),
+        (
+            "repeated_point.toml",
+            "base = \"reference-pair\"\npoints = [{ contraction = 10 }, { contraction = 10.0 }]\n"
+                .into(),
+            "points[1] repeats an earlier point",
+        ),
+        (
+            "refine_integer.toml",
+            format!(
+                "{}[refine]\naxis = \"loading.steps\"\nrounds = 1\n",
+                grid("field = \"loading.steps\"\nvalues = [1, 4]")
+            ),
+            "refine.axis = \"loading.steps\": its midpoints must be valid values too",
+        ),
     ];
     for (name, text, needle) in &cases {
         let spec = write_spec(&dir, name, text);
@@ -377,6 +391,14 @@ fn malformed_specs_are_refused_naming_the_field_and_write_nothing() {
         &["sweep", s(&other), "--out", s(&taken)],
         "it holds a sweep of a different study",
     );
+    // Nor one another live sweep is writing (this test's own process holds the lock here).
+    let lock = taken.join("sweep.lock");
+    std::fs::write(&lock, format!("{}\n", std::process::id())).unwrap();
+    expect_input_error(
+        &["sweep", s(&spec), "--out", s(&taken)],
+        "another sweep (process",
+    );
+    std::fs::remove_file(&lock).unwrap();
     // Nor one whose base scenario changed since its rows were solved.
     let base = taken.join("base.toml");
     let edited = std::fs::read_to_string(&base)

@@ -216,9 +216,7 @@ impl Context {
                 spec.base
             ))
         })?;
-        if let Some(j) = a.jobs
-            && !(1..=256).contains(&j)
-        {
+        if let Some(j) = a.jobs.filter(|j| !(1..=256).contains(j)) {
             return Err(input_error(format!(
                 "--jobs = {j} is out of range: allowed 1 to 256"
             )));
@@ -236,6 +234,28 @@ impl Context {
         for p in &ctx.spec.points {
             ctx.check(p)?;
         }
+        // A refinement axis must take the values between its grid's (not `loading.steps`):
+        // tried on the first midpoint, so that it fails here and not as a row per round.
+        if let Some(k) = ctx.spec.refine_index() {
+            let values: Vec<f64> = ctx
+                .spec
+                .points
+                .iter()
+                .filter_map(|p| p.0[k].as_float().or(p.0[k].as_integer().map(|i| i as f64)))
+                .collect();
+            let lo = values.iter().cloned().fold(f64::INFINITY, f64::min);
+            let hi = values.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+            if hi > lo {
+                let mut mid = ctx.spec.points[0].clone();
+                mid.0[k] = toml::Value::Float(0.5 * (lo + hi));
+                ctx.check(&mid).map_err(|e| {
+                    input_error(format!(
+                        "refine.axis = \"{}\": its midpoints must be valid values too: {e:#}",
+                        ctx.spec.fields[k]
+                    ))
+                })?;
+            }
+        }
         Ok(ctx)
     }
 
@@ -244,14 +264,14 @@ impl Context {
         let s = self
             .spec
             .scenario_at(&self.base, p)
-            .map_err(|e| input_error(format!("sweep {}: {}", self.spec.name, e.chain())))?;
+            .map_err(|e| input_error(format!("sweep '{}': {}", self.spec.name, e.chain())))?;
         let args = RunArgs {
             max_cells: self.max_cells,
             ..RunArgs::default()
         };
         run_cmd::check_budget(&s, &args).map_err(|e| {
             input_error(format!(
-                "sweep {}: point {}: {e:#}",
+                "sweep '{}': point {}: {e:#}",
                 self.spec.name,
                 p.label(&self.spec.fields)
             ))
@@ -263,7 +283,7 @@ impl Context {
     /// with its error, not the end of the sweep.
     pub fn run_point(&self, p: &Point, parallelism: Parallelism) -> Row {
         let start = Instant::now();
-        let outcome = (|| -> anyhow::Result<PointMeasures> {
+        let solve = || -> anyhow::Result<PointMeasures> {
             let s = self.check(p)?;
             let sol = scenarios::solve(&s, parallelism, &mut |_| {}).map_err(scenario_error)?;
             let (fields, wells) = cell_fields(&sol);
@@ -296,7 +316,19 @@ impl Context {
                 dir.commit()?;
             }
             Ok(PointMeasures::of(&sol, &analysis))
-        })();
+        };
+        // A panic is a bug, but it ends one point, not the sweep: the row says what happened.
+        let outcome =
+            std::panic::catch_unwind(std::panic::AssertUnwindSafe(solve)).unwrap_or_else(|panic| {
+                let what = panic
+                    .downcast_ref::<String>()
+                    .cloned()
+                    .or_else(|| panic.downcast_ref::<&str>().map(|s| s.to_string()))
+                    .unwrap_or_default();
+                Err(anyhow::anyhow!(
+                    "the run panicked (a bug to report): {what}"
+                ))
+            });
         let wall_time_s = start.elapsed().as_secs_f64();
         match outcome {
             Ok(m) => Row {
@@ -337,6 +369,38 @@ pub struct Store {
     /// The points in the order the sweep made them (grid, then each refinement round): the
     /// order of the rows at the end.
     pub order: Vec<Point>,
+    _lock: Lock,
+}
+
+/// `sweep.lock` with this process's id while the sweep writes its directory: a second sweep
+/// on the same directory is refused rather than mixing its rows in; a dead one's lock is taken
+/// over.
+struct Lock(PathBuf);
+
+impl Lock {
+    fn take(out: &Path) -> anyhow::Result<Self> {
+        let path = out.join("sweep.lock");
+        if let Ok(text) = std::fs::read_to_string(&path) {
+            let pid: u32 = text.trim().parse().unwrap_or(0);
+            if pid != 0 && pid != std::process::id() && Path::new(&format!("/proc/{pid}")).exists()
+            {
+                return Err(input_error(format!(
+                    "--out {}: another sweep (process {pid}) is writing there; wait for it or choose another --out",
+                    out.display()
+                )));
+            }
+        }
+        std::fs::write(&path, format!("{}\n", std::process::id())).map_err(|e| {
+            input_error(format!("--out {}: cannot write there: {e}", out.display()))
+        })?;
+        Ok(Lock(path))
+    }
+}
+
+impl Drop for Lock {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_file(&self.0);
+    }
 }
 
 pub const SPEC_COPY: &str = "sweep.toml";
@@ -371,8 +435,13 @@ impl Store {
                         out.display()
                     ))
                 })?;
-                let base_then = std::fs::read_to_string(out.join(BASE_COPY)).ok();
-                if base_then.as_deref() != Some(base_text.as_str()) {
+                let base_then = std::fs::read_to_string(out.join(BASE_COPY)).map_err(|_| {
+                    input_error(format!(
+                        "--out {}: it holds no {BASE_COPY} (the base scenario its rows were solved with), so it cannot be checked against this one: choose another --out",
+                        out.display()
+                    ))
+                })?;
+                if base_then != base_text {
                     return Err(input_error(format!(
                         "--out {}: the base scenario differs from {}, the one its rows were solved with (an edited base file, or a build whose preset changed); its rows would mix two studies: choose another --out",
                         out.display(),
@@ -425,6 +494,7 @@ impl Store {
                 input_error(format!("--out {}: cannot create it: {e}", out.display()))
             })?;
         }
+        let lock = Lock::take(out)?;
         write_atomically(&copy, |p| std::fs::write(p, spec_text).map_err(Into::into))?;
         write_atomically(&out.join(BASE_COPY), |p| {
             std::fs::write(p, &base_text).map_err(Into::into)
@@ -454,6 +524,7 @@ impl Store {
             file,
             rows,
             order: Vec::new(),
+            _lock: lock,
         })
     }
 
@@ -543,7 +614,7 @@ impl Progress {
         let eta =
             self.busy_s / self.done as f64 * left as f64 / self.workers.min(left.max(1)) as f64;
         eprintln!(
-            "[{:7.1}s] {} {:>4}/{}: {} -> {result} in {:.1} s; about {} left",
+            "[{:7.1}s] {} {:>4}/{}: {} -> {result} in {:.1} s; about {} left in this batch",
             self.start.elapsed().as_secs_f64(),
             self.what,
             self.done,
@@ -638,30 +709,39 @@ pub fn local_workers(
             });
         }
         drop(tx);
-        loop {
-            match rx.recv_timeout(std::time::Duration::from_millis(10)) {
-                Ok(row) => done(row)?,
-                Err(std::sync::mpsc::RecvTimeoutError::Timeout) => {}
-                Err(std::sync::mpsc::RecvTimeoutError::Disconnected) => {
-                    // Local work is over; remote work may still be in flight.
-                    match poll() {
-                        None => return Ok(()),
-                        Some(rows) => {
-                            for r in rows? {
-                                done(r)?;
+        // On an error (sweep.csv cannot be written, say) no new point starts: the workers
+        // finish the ones they hold and the error is returned.
+        let stop = |e: anyhow::Error| {
+            queue.lock().expect("queue").clear();
+            Err(e)
+        };
+        let result = (|| -> anyhow::Result<()> {
+            loop {
+                match rx.recv_timeout(std::time::Duration::from_millis(10)) {
+                    Ok(row) => done(row)?,
+                    Err(std::sync::mpsc::RecvTimeoutError::Timeout) => {}
+                    Err(std::sync::mpsc::RecvTimeoutError::Disconnected) => {
+                        // Local work is over; remote work may still be in flight.
+                        match poll() {
+                            None => return Ok(()),
+                            Some(rows) => {
+                                for r in rows? {
+                                    done(r)?;
+                                }
+                                std::thread::sleep(std::time::Duration::from_millis(10));
                             }
-                            std::thread::sleep(std::time::Duration::from_millis(10));
                         }
+                        continue;
                     }
-                    continue;
+                }
+                if let Some(rows) = poll() {
+                    for r in rows? {
+                        done(r)?;
+                    }
                 }
             }
-            if let Some(rows) = poll() {
-                for r in rows? {
-                    done(r)?;
-                }
-            }
-        }
+        })();
+        result.or_else(stop)
     })
 }
 
@@ -670,11 +750,28 @@ pub fn run(a: &SweepArgs) -> anyhow::Result<()> {
     if let Some(result) = crate::sweep_mpi::run_if_launched(a) {
         return result;
     }
+    #[cfg(not(feature = "mpi"))]
+    if launched_ranks() > 1 {
+        // Each rank would run the whole sweep into the same directory.
+        return Err(input_error(format!(
+            "started under mpirun with {} ranks, but this cli was built without MPI: build it with `cargo build --release -p cli --features mpi` (after `bash scripts/install-deps.sh --mpi`), or run without mpirun",
+            launched_ranks()
+        )));
+    }
     let ctx = Context::load(a)?;
     let store = Store::open(&ctx, &spec_text(a)?, a.quiet)?;
     let jobs = a.jobs.unwrap_or_else(default_jobs);
     let mut runner = LocalRunner { jobs };
     drive(a, &ctx, store, &mut runner)
+}
+
+/// The number of ranks an MPI launcher says it started (1 without one).
+#[cfg(not(feature = "mpi"))]
+fn launched_ranks() -> usize {
+    ["OMPI_COMM_WORLD_SIZE", "PMI_SIZE"]
+        .iter()
+        .find_map(|v| std::env::var(v).ok()?.parse().ok())
+        .unwrap_or(1)
 }
 
 /// The spec as read (the copy in the sweep's directory must match it to resume).
@@ -706,7 +803,11 @@ pub fn drive(
                     flag.map(|t| (p.clone(), t))
                 })
                 .collect();
+            // A midpoint made before that failed stays failed: not made again.
+            let made: std::collections::HashSet<Vec<String>> =
+                store.order.iter().map(Point::key).collect();
             batch = ctx.spec.bisect(&solved);
+            batch.retain(|p| !made.contains(&p.key()));
             if batch.is_empty() {
                 break;
             }

@@ -17,6 +17,7 @@ use mpi::traits::*;
 use scenarios::sweep::Point;
 use serde::{Deserialize, Serialize};
 
+use crate::input::input_error;
 use crate::sweep_cmd::{Context, Row, Runner, Store, SweepArgs, drive, local_workers, spec_text};
 
 const TAG_REQUEST: i32 = 11;
@@ -48,7 +49,8 @@ pub fn run_if_launched(a: &SweepArgs) -> Option<anyhow::Result<()>> {
     if !launched() {
         return None;
     }
-    let universe = mpi::initialize()?;
+    // Rank 0's solver threads call no MPI: only its main thread does.
+    let (universe, _) = mpi::initialize_with_threading(mpi::Threading::Funneled)?;
     let world = universe.world();
     if world.size() < 2 {
         return None;
@@ -56,43 +58,62 @@ pub fn run_if_launched(a: &SweepArgs) -> Option<anyhow::Result<()>> {
     Some(run_ranks(a, &world))
 }
 
+/// Whether every rank says yes.
+fn all(world: &SimpleCommunicator, ok: bool) -> bool {
+    let mut all_ok = 0i32;
+    world.all_reduce_into(&i32::from(ok), &mut all_ok, SystemOperation::min());
+    all_ok == 1
+}
+
 fn run_ranks(a: &SweepArgs, world: &SimpleCommunicator) -> anyhow::Result<()> {
     let rank = world.rank();
-    // Every rank reads the spec (on a cluster the file system is shared); rank 0 alone opens
-    // the output. All go on only if all succeeded, so a bad spec stops every rank.
+    // Every rank reads the spec (on a cluster the file system is shared); all go on only if
+    // all could, so a bad spec stops every rank before rank 0 writes anything.
     let ctx = Context::load(a);
-    let store = match (&ctx, rank) {
-        (Ok(c), 0) => Some(spec_text(a).and_then(|t| Store::open(c, &t, a.quiet))),
-        _ => None,
-    };
-    let ok_here = i32::from(ctx.is_ok() && store.as_ref().is_none_or(|s| s.is_ok()));
-    let mut ok_all = 0i32;
-    world.all_reduce_into(&ok_here, &mut ok_all, SystemOperation::min());
-    let ctx = ctx?;
-    if let Some(store) = store {
-        let store = store?;
-        if ok_all == 0 {
-            anyhow::bail!("another MPI rank could not read the sweep spec or its base scenario");
-        }
-        if !a.quiet {
-            eprintln!(
-                "MPI: {} ranks, rank 0 solving on {} thread(s) beside the dispatch",
-                world.size(),
-                a.jobs.unwrap_or(1)
-            );
-        }
-        let mut runner = Dispatcher {
-            world,
-            jobs: a.jobs.unwrap_or(1),
-            idle: VecDeque::new(),
+    if !all(world, ctx.is_ok()) {
+        return match ctx {
+            Err(e) => Err(e),
+            Ok(_) if rank == 0 => Err(input_error(
+                "another MPI rank could not read the sweep spec or its base scenario",
+            )),
+            Ok(_) => std::process::exit(2),
         };
-        return drive(a, &ctx, store, &mut runner);
     }
-    if ok_all == 0 {
-        // Rank 0 says why; the others only stop.
-        std::process::exit(2);
+    let ctx = ctx?;
+    // Then rank 0 opens the output; if it cannot, the others stop too.
+    let store = (rank == 0).then(|| spec_text(a).and_then(|t| Store::open(&ctx, &t, a.quiet)));
+    let opened = all(world, store.as_ref().is_none_or(|s| s.is_ok()));
+    match store {
+        Some(store) => {
+            let store = store?;
+            debug_assert!(opened);
+            if !a.quiet {
+                eprintln!(
+                    "MPI: {} ranks, rank 0 solving on {} thread(s) beside the dispatch",
+                    world.size(),
+                    a.jobs.unwrap_or(1)
+                );
+            }
+            let mut runner = Dispatcher {
+                world,
+                jobs: a.jobs.unwrap_or(1),
+                idle: VecDeque::new(),
+            };
+            if let Err(e) = drive(a, &ctx, store, &mut runner) {
+                // The other ranks wait for points that will not come: end them with this one.
+                eprintln!("error: {e:#}");
+                let code = if e.downcast_ref::<crate::input::InputError>().is_some() {
+                    2
+                } else {
+                    1
+                };
+                world.abort(code);
+            }
+            Ok(())
+        }
+        None if !opened => std::process::exit(2),
+        None => work(world, &ctx),
     }
-    work(world, &ctx)
 }
 
 /// Rank 0: serves points to the other ranks from the queue its own threads also take from.
@@ -112,10 +133,11 @@ fn send(world: &SimpleCommunicator, to: i32, a: &Assign) {
 
 impl Dispatcher<'_> {
     /// Answers the requests waiting: each row returned is collected, each asker gets the next
-    /// point or waits in `idle`. Returns the rows and the change in points out on other ranks.
+    /// point or waits in `idle`. Returns the rows and the change in the number of points out
+    /// on other ranks (handed out minus returned).
     fn serve(&mut self, queue: &Mutex<VecDeque<Point>>) -> anyhow::Result<(Vec<Row>, isize)> {
         let mut rows = Vec::new();
-        let mut out = 0isize;
+        let mut handed = 0isize;
         while let Some(probed) = self
             .world
             .any_process()
@@ -126,7 +148,7 @@ impl Dispatcher<'_> {
                 .map_err(|e| anyhow::anyhow!("a malformed request from an MPI rank: {e}"))?;
             if let Some(r) = req.row {
                 rows.push(r);
-                out -= 1;
+                handed -= 1;
             }
             self.idle.push_back(status.source_rank());
         }
@@ -136,9 +158,9 @@ impl Dispatcher<'_> {
             };
             let to = self.idle.pop_front().expect("not empty");
             send(self.world, to, &Assign::Point(p.0));
-            out += 1;
+            handed += 1;
         }
-        Ok((rows, out))
+        Ok((rows, handed))
     }
 }
 
@@ -153,13 +175,17 @@ impl Runner for Dispatcher<'_> {
         let mut remote = 0isize;
         let jobs = self.jobs;
         // Hand out the first points before the local threads take theirs.
-        let (rows, out) = self.serve(&queue)?;
-        debug_assert!(rows.is_empty());
-        remote += out;
+        let (rows, handed) = self.serve(&queue)?;
+        remote += handed;
+        for r in rows {
+            // A row from the batch before (none is expected: that batch ended with all in).
+            remote += 1;
+            done(r)?;
+        }
         let mut poll = || -> Option<anyhow::Result<Vec<Row>>> {
             match self.serve(&queue) {
-                Ok((rows, out)) => {
-                    remote += out;
+                Ok((rows, handed)) => {
+                    remote += handed;
                     if rows.is_empty() && remote == 0 && queue.lock().expect("queue").is_empty() {
                         None
                     } else {

@@ -36,8 +36,9 @@ pub const DERIVED_FIELDS: [(&str, &str); 3] = [
     ),
 ];
 
-/// Most points a sweep may hold (grid or list), and most refinement rounds.
+/// Most points a sweep may hold (grid or list).
 pub const MAX_POINTS: usize = 100_000;
+/// Most refinement rounds.
 pub const MAX_ROUNDS: usize = 20;
 const MAX_AXES: usize = 8;
 
@@ -106,9 +107,11 @@ pub struct SweepSpec {
     pub base: String,
     /// Keep each point's run directory (fields.h5, density.png, ...), not only its row.
     pub keep_fields: bool,
-    /// Fields set on the base before any axis, in the order written.
+    /// Fields set on the base before any axis, in alphabetical order of their names (so
+    /// `mesh.h` is set before `mesh_scale` scales it).
     pub set: Vec<(String, toml::Value)>,
-    /// The axes' fields, in the order written (the columns of a row).
+    /// The axes' fields in the order written, or a list's in alphabetical order (the key
+    /// columns of a row, and the order a point's values are applied in).
     pub fields: Vec<String>,
     /// The initial points, each with one value per field.
     pub points: Vec<Point>,
@@ -231,7 +234,14 @@ impl SweepSpec {
                             keys, fields
                         )));
                     }
-                    points.push(Point(p.values().cloned().collect()));
+                    let point = Point(p.values().cloned().collect());
+                    if points.iter().any(|q: &Point| q.key() == point.key()) {
+                        return Err(invalid(format!(
+                            "points[{i}] repeats an earlier point ({})",
+                            point.label(&fields)
+                        )));
+                    }
+                    points.push(point);
                 }
                 points
             }
@@ -245,6 +255,11 @@ impl SweepSpec {
             }
         }
         if let Some(r) = &raw.refine {
+            if raw.axis.is_empty() {
+                return Err(invalid(
+                    "[refine] needs a grid ([[axis]] tables): the lines it bisects along are the grid's".into(),
+                ));
+            }
             if !raw.axis.iter().any(|a| a.field == r.axis) {
                 return Err(invalid(format!(
                     "refine.axis = \"{}\" is not one of the axes ({})",
@@ -373,10 +388,10 @@ pub const MEASURED_PLOT_FIELDS: [&str; 5] = [
     "energy",
 ];
 
-/// The points of `done` grouped by all fields but `k`, each group sorted along `k`.
 /// A point with its tether flag.
 type Flagged = (Point, bool);
 
+/// The points of `done` grouped by all fields but `k`, each group sorted along `k`.
 fn lines(done: &[Flagged], k: usize) -> Vec<Vec<&Flagged>> {
     let mut groups: Vec<(Vec<String>, Vec<&Flagged>)> = Vec::new();
     for d in done {
@@ -503,9 +518,7 @@ fn axis_values(a: &AxisSpec) -> Result<Vec<toml::Value>, String> {
         if values[..i].iter().any(|w| value_text(w) == value_text(v)) {
             return Err(format!("the value {} appears twice", value_text(v)));
         }
-        if let Some(x) = number(v)
-            && !x.is_finite()
-        {
+        if number(v).is_some_and(|x| !x.is_finite()) {
             return Err(format!("values[{i}] = {} is not finite", value_text(v)));
         }
     }
@@ -621,14 +634,16 @@ pub struct PointMeasures {
 impl PointMeasures {
     pub fn of(sol: &Solution, a: &Analysis) -> Self {
         let holes = &sol.scenario.geometry.holes;
-        let last = sol.steps.last().map(|r| r.contraction_percent);
-        let deformed_distance_radii = (holes.len() >= 2 && a.centres.len() >= 2).then(|| {
-            let (z0, z1) = (a.centres[0], a.centres[1]);
-            // The contraction the last step reached (a reverse leg ends below the full one).
-            let percent = last.unwrap_or_else(|| sol.scenario.contraction_percent());
-            let radius = |i: usize| holes[i].radius * (1.0 - percent / 100.0);
-            (z1[0] - z0[0]).hypot(z1[1] - z0[1]) / (0.5 * (radius(0) + radius(1)))
-        });
+        // Each particle's contraction at the last load step (a reverse leg ends below the
+        // full one): its deformed radius is R_i − u_i.
+        let path = crate::solve::load_path(&sol.scenario);
+        let last = path.last().cloned().unwrap_or_default();
+        let deformed_distance_radii = (holes.len() >= 2 && a.centres.len() >= 2 && last.len() >= 2)
+            .then(|| {
+                let (z0, z1) = (a.centres[0], a.centres[1]);
+                let radius = |i: usize| holes[i].radius - last[i];
+                (z1[0] - z0[0]).hypot(z1[1] - z0[1]) / (0.5 * (radius(0) + radius(1)))
+            });
         Self {
             deformed_distance_radii,
             tether: a.tether,
@@ -730,6 +745,14 @@ mod tests {
             (
                 "base = \"x\"\n[[axis]]\nfield = \"contraction\"\nvalues = [1, 1.0]",
                 "appears twice",
+            ),
+            (
+                "base = \"x\"\npoints = [{ contraction = 1 }, { contraction = 1.0 }]",
+                "points[1] repeats an earlier point (contraction=1)",
+            ),
+            (
+                "base = \"x\"\npoints = [{ contraction = 1 }]\n[refine]\naxis = \"contraction\"\nrounds = 1",
+                "[refine] needs a grid",
             ),
         ];
         for (text, want) in cases {
