@@ -609,7 +609,8 @@ fn solve_and_write(
         None => solve(Parallelism::Rayon),
     }
     .map_err(scenario_error)?;
-    write_outputs(dir, s, a, &sol)?;
+    let (fields, analysis) = admissible_analysis(&sol)?;
+    write_outputs(dir, s, a, &sol, &fields, &analysis)?;
     if stop.load(Ordering::Relaxed) {
         // The solve was done: finishing the files took less than saving a checkpoint would.
         eprintln!("interrupt received while writing the outputs: they were finished first");
@@ -617,23 +618,34 @@ fn solve_and_write(
     Ok(())
 }
 
-/// Writes every output of a finished solve into the staging directory.
-pub(crate) fn write_outputs(
-    dir: &RunDir,
-    s: &Scenario,
-    a: &RunArgs,
+/// The cell fields and analysis of a finished solve, refused when the state is not
+/// admissible (never written as a result: the line searches reject +∞, so this is a bug to
+/// report).
+pub(crate) fn admissible_analysis(
     sol: &Solution,
-) -> anyhow::Result<()> {
+) -> anyhow::Result<(fem::io::CellFields, scenarios::Analysis)> {
     let (fields, wells) = cell_fields(sol);
     let analysis = analyse_fields(sol, &fields, wells);
     if analysis.min_j.is_nan() || analysis.min_j <= 0.0 || !analysis.energy.total.is_finite() {
-        // Never written as a result: the line searches reject +∞, so this is a bug to report.
         return Err(anyhow::anyhow!(
             "the final state is not admissible (min det F = {}, energy {}): nothing written",
             energy::number(analysis.min_j),
             energy::number(analysis.energy.total)
         ));
     }
+    Ok((fields, analysis))
+}
+
+/// Writes every output of a finished solve, analysed by [`admissible_analysis`], into the
+/// staging directory.
+pub(crate) fn write_outputs(
+    dir: &RunDir,
+    s: &Scenario,
+    a: &RunArgs,
+    sol: &Solution,
+    fields: &fem::io::CellFields,
+    analysis: &scenarios::Analysis,
+) -> anyhow::Result<()> {
     let last = sol.steps.last().expect("at least one step");
     let degree = match sol.space.degree {
         fem::Degree::P1 => "p1",
@@ -684,7 +696,7 @@ pub(crate) fn write_outputs(
         &sol.mesh,
         &sol.space,
         &sol.u,
-        &fields,
+        fields,
     )?;
     write_atomically(&dir.file("density.png"), |p| {
         crate::density_plot::write_density_png(

@@ -5,7 +5,7 @@
 //! feature and started under `mpirun`, spread over the ranks (`sweep_mpi`). Ends with the map
 //! plot and the separatrix (`sweep_plot`).
 
-use std::collections::{HashMap, VecDeque};
+use std::collections::{HashMap, HashSet, VecDeque};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
@@ -13,8 +13,8 @@ use std::time::Instant;
 
 use clap::Args;
 use fem::Parallelism;
+use scenarios::Scenario;
 use scenarios::sweep::{Point, PointMeasures, SweepSpec};
-use scenarios::{Scenario, analyse_fields, cell_fields};
 use serde::{Deserialize, Serialize};
 
 use crate::input::input_error;
@@ -236,25 +236,13 @@ impl Context {
         }
         // A refinement axis must take the values between its grid's (not `loading.steps`):
         // tried on the first midpoint, so that it fails here and not as a row per round.
-        if let Some(k) = ctx.spec.refine_index() {
-            let values: Vec<f64> = ctx
-                .spec
-                .points
-                .iter()
-                .filter_map(|p| p.0[k].as_float().or(p.0[k].as_integer().map(|i| i as f64)))
-                .collect();
-            let lo = values.iter().cloned().fold(f64::INFINITY, f64::min);
-            let hi = values.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
-            if hi > lo {
-                let mut mid = ctx.spec.points[0].clone();
-                mid.0[k] = toml::Value::Float(0.5 * (lo + hi));
-                ctx.check(&mid).map_err(|e| {
-                    input_error(format!(
-                        "refine.axis = \"{}\": its midpoints must be valid values too: {e:#}",
-                        ctx.spec.fields[k]
-                    ))
-                })?;
-            }
+        if let Some(mid) = ctx.spec.first_midpoint() {
+            ctx.check(&mid).map_err(|e| {
+                input_error(format!(
+                    "refine.axis = \"{}\": its midpoints must be valid values too: {e:#}",
+                    ctx.spec.refine.as_ref().map_or("", |r| r.axis.as_str())
+                ))
+            })?;
         }
         Ok(ctx)
     }
@@ -286,17 +274,7 @@ impl Context {
         let solve = || -> anyhow::Result<PointMeasures> {
             let s = self.check(p)?;
             let sol = scenarios::solve(&s, parallelism, &mut |_| {}).map_err(scenario_error)?;
-            let (fields, wells) = cell_fields(&sol);
-            let analysis = analyse_fields(&sol, &fields, wells);
-            if analysis.min_j.is_nan()
-                || analysis.min_j <= 0.0
-                || !analysis.energy.total.is_finite()
-            {
-                anyhow::bail!(
-                    "the final state is not admissible (min det F = {})",
-                    energy::number(analysis.min_j)
-                );
-            }
+            let (fields, analysis) = run_cmd::admissible_analysis(&sol)?;
             if self.spec.keep_fields {
                 let target = self
                     .out
@@ -312,7 +290,7 @@ impl Context {
                     ..RunArgs::default()
                 };
                 std::fs::write(dir.file("scenario.toml"), s.to_toml())?;
-                run_cmd::write_outputs(&dir, &s, &args, &sol)?;
+                run_cmd::write_outputs(&dir, &s, &args, &sol, &fields, &analysis)?;
                 dir.commit()?;
             }
             Ok(PointMeasures::of(&sol, &analysis))
@@ -500,14 +478,9 @@ impl Store {
             std::fs::write(p, &base_text).map_err(Into::into)
         })?;
         // Rewritten with the whole rows only, so that appending continues a clean file.
-        let mut text = header + "\n";
         let mut kept: Vec<&Row> = rows.values().collect();
         kept.sort_by(|a, b| a.key.cmp(&b.key));
-        for r in &kept {
-            text.push_str(&r.line());
-            text.push('\n');
-        }
-        write_atomically(&csv, |p| std::fs::write(p, &text).map_err(Into::into))?;
+        write_csv(&csv, &header, &kept)?;
         if !rows.is_empty() && !quiet {
             eprintln!(
                 "resuming the sweep in {}: {} points already done",
@@ -536,31 +509,55 @@ impl Store {
         Ok(())
     }
 
+    /// The keys of the points made so far.
+    pub fn made(&self) -> HashSet<Vec<String>> {
+        self.order.iter().map(Point::key).collect()
+    }
+
+    /// The points made so far that have a tether flag (those that did not fail), in order.
+    pub fn solved(&self) -> Vec<(Point, bool)> {
+        self.order
+            .iter()
+            .filter_map(|p| {
+                let flag = self.rows.get(&p.key()).and_then(Row::tether);
+                flag.map(|t| (p.clone(), t))
+            })
+            .collect()
+    }
+
     /// Rewrites `sweep.csv` in the order the points were made (grid, then each refinement
     /// round), so that sweeps run in any order or split write the same file. Rows of points
     /// the spec no longer makes (it was edited between runs) stay, after the others.
     pub fn finish(&self, spec: &SweepSpec) -> anyhow::Result<Vec<&Row>> {
-        let rows: Vec<&Row> = self
-            .order
-            .iter()
-            .filter_map(|p| self.rows.get(&p.key()))
-            .collect();
-        let made: std::collections::HashSet<Vec<String>> =
-            self.order.iter().map(Point::key).collect();
+        let made = self.made();
         let mut others: Vec<&Row> = self
             .rows
             .values()
             .filter(|r| !made.contains(&r.key))
             .collect();
         others.sort_by(|a, b| a.key.cmp(&b.key));
-        let mut text = header(spec) + "\n";
-        for r in rows.iter().chain(&others) {
-            text.push_str(&r.line());
-            text.push('\n');
-        }
-        write_atomically(&self.csv, |p| std::fs::write(p, &text).map_err(Into::into))?;
+        let rows: Vec<&Row> = self
+            .order
+            .iter()
+            .filter_map(|p| self.rows.get(&p.key()))
+            .collect();
+        write_csv(
+            &self.csv,
+            &header(spec),
+            &[rows.as_slice(), &others].concat(),
+        )?;
         Ok(rows)
     }
+}
+
+/// Writes `sweep.csv` whole: the header and the rows.
+fn write_csv(path: &Path, header: &str, rows: &[&Row]) -> anyhow::Result<()> {
+    let mut text = format!("{header}\n");
+    for r in rows {
+        text.push_str(&r.line());
+        text.push('\n');
+    }
+    write_atomically(path, |p| std::fs::write(p, &text).map_err(Into::into))
 }
 
 /// Progress of a batch on stderr: each finished point, with an estimate of the time left.
@@ -593,11 +590,6 @@ impl Progress {
         if self.quiet {
             return;
         }
-        let label: Vec<String> = fields
-            .iter()
-            .zip(&row.key)
-            .map(|(f, v)| format!("{f}={v}"))
-            .collect();
         let result = match &row.measures {
             Some(m) => format!(
                 "{}{}, d/r {}",
@@ -619,7 +611,7 @@ impl Progress {
             self.what,
             self.done,
             self.total,
-            label.join(" "),
+            scenarios::sweep::label(fields, &row.key),
             row.wall_time_s,
             duration(eta)
         );
@@ -717,27 +709,27 @@ pub fn local_workers(
         };
         let result = (|| -> anyhow::Result<()> {
             loop {
-                match rx.recv_timeout(std::time::Duration::from_millis(10)) {
-                    Ok(row) => done(row)?,
-                    Err(std::sync::mpsc::RecvTimeoutError::Timeout) => {}
-                    Err(std::sync::mpsc::RecvTimeoutError::Disconnected) => {
-                        // Local work is over; remote work may still be in flight.
-                        match poll() {
-                            None => return Ok(()),
-                            Some(rows) => {
-                                for r in rows? {
-                                    done(r)?;
-                                }
-                                std::thread::sleep(std::time::Duration::from_millis(10));
-                            }
+                let local_over = match rx.recv_timeout(std::time::Duration::from_millis(10)) {
+                    Ok(row) => {
+                        done(row)?;
+                        false
+                    }
+                    Err(std::sync::mpsc::RecvTimeoutError::Timeout) => false,
+                    Err(std::sync::mpsc::RecvTimeoutError::Disconnected) => true,
+                };
+                match poll() {
+                    Some(rows) => {
+                        for r in rows? {
+                            done(r)?;
                         }
-                        continue;
                     }
+                    // Local work is over and none is out elsewhere.
+                    None if local_over => return Ok(()),
+                    None => {}
                 }
-                if let Some(rows) = poll() {
-                    for r in rows? {
-                        done(r)?;
-                    }
+                if local_over {
+                    // Remote work in flight: wait for it without spinning.
+                    std::thread::sleep(std::time::Duration::from_millis(10));
                 }
             }
         })();
@@ -765,9 +757,9 @@ pub fn run(a: &SweepArgs) -> anyhow::Result<()> {
     drive(a, &ctx, store, &mut runner)
 }
 
-/// The number of ranks an MPI launcher says it started (1 without one).
-#[cfg(not(feature = "mpi"))]
-fn launched_ranks() -> usize {
+/// The number of ranks an MPI launcher (Open MPI's or a PMI one) says it started; 1 without
+/// one.
+pub(crate) fn launched_ranks() -> usize {
     ["OMPI_COMM_WORLD_SIZE", "PMI_SIZE"]
         .iter()
         .find_map(|v| std::env::var(v).ok()?.parse().ok())
@@ -795,18 +787,9 @@ pub fn drive(
     let mut busy = 0.0f64;
     for round in 0..=rounds {
         if round > 0 {
-            let solved: Vec<(Point, bool)> = store
-                .order
-                .iter()
-                .filter_map(|p| {
-                    let flag = store.rows.get(&p.key()).and_then(Row::tether);
-                    flag.map(|t| (p.clone(), t))
-                })
-                .collect();
             // A midpoint made before that failed stays failed: not made again.
-            let made: std::collections::HashSet<Vec<String>> =
-                store.order.iter().map(Point::key).collect();
-            batch = ctx.spec.bisect(&solved);
+            let made = store.made();
+            batch = ctx.spec.bisect(&store.solved());
             batch.retain(|p| !made.contains(&p.key()));
             if batch.is_empty() {
                 break;
@@ -846,7 +829,7 @@ pub fn drive(
     runner.close()?;
     let rows = store.finish(&ctx.spec)?;
     let elapsed = start.elapsed().as_secs_f64();
-    crate::sweep_plot::finish(ctx, &rows, &store.order, a.quiet)?;
+    crate::sweep_plot::finish(ctx, &rows, &store, a.quiet)?;
     let failed = rows.iter().filter(|r| r.measures.is_none()).count();
     if !a.quiet {
         let rate = if ran > 0 {

@@ -36,17 +36,11 @@ enum Assign {
     Done,
 }
 
-/// Whether this process was started by an MPI launcher (Open MPI's or a PMI one's variables).
-fn launched() -> bool {
-    ["OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "PMIX_RANK"]
-        .iter()
-        .any(|v| std::env::var_os(v).is_some())
-}
-
 /// Runs the sweep over the MPI ranks when started under `mpirun` with more than one; `None`
 /// otherwise (the sweep then runs in this process alone).
 pub fn run_if_launched(a: &SweepArgs) -> Option<anyhow::Result<()>> {
-    if !launched() {
+    // PMIx launchers (srun) may set no size: MPI itself is then asked.
+    if crate::sweep_cmd::launched_ranks() < 2 && std::env::var_os("PMIX_RANK").is_none() {
         return None;
     }
     // Rank 0's solver threads call no MPI: only its main thread does.

@@ -13,7 +13,7 @@ use scenarios::sweep::{Point, Transition, transitions};
 use serde::Serialize;
 
 use crate::output::write_atomically;
-use crate::sweep_cmd::{Context, Row};
+use crate::sweep_cmd::{Context, Row, Store};
 
 const FONT: &str = "sans-serif";
 
@@ -108,20 +108,11 @@ struct SweepSummary<'a> {
     flips: Vec<Flips>,
 }
 
-pub fn finish(ctx: &Context, rows: &[&Row], order: &[Point], quiet: bool) -> anyhow::Result<()> {
+/// `rows`: the sweep's rows in order, as [`Store::finish`] wrote them.
+pub fn finish(ctx: &Context, rows: &[&Row], store: &Store, quiet: bool) -> anyhow::Result<()> {
     let fields = &ctx.spec.fields;
-    let by_key: BTreeMap<&[String], &Row> = rows.iter().map(|r| (r.key.as_slice(), *r)).collect();
-    let solved: Vec<(Point, bool)> = order
-        .iter()
-        .filter_map(|p| {
-            let r = by_key.get(p.key().as_slice())?;
-            r.tether().map(|t| (p.clone(), t))
-        })
-        .collect();
-    let solved_rows: Vec<&Row> = solved
-        .iter()
-        .map(|(p, _)| by_key[p.key().as_slice()])
-        .collect();
+    let solved = store.solved();
+    let solved_rows: Vec<&Row> = solved.iter().map(|(p, _)| &store.rows[&p.key()]).collect();
     let layout = layout(ctx);
     let ts = transitions(&ctx.spec, &solved);
     let k = ctx.spec.refine_index();
@@ -155,7 +146,9 @@ pub fn finish(ctx: &Context, rows: &[&Row], order: &[Point], quiet: bool) -> any
         *per_line.entry(t.line.clone()).or_default() += 1;
     }
     let several = per_line.values().filter(|&&n| n > 1).count();
-    let flips = flips(ctx, &solved);
+    let flips = layout
+        .as_ref()
+        .map_or_else(Vec::new, |l| flips(ctx, l, &solved));
     let summary = SweepSummary {
         name: &ctx.spec.name,
         points: rows.len(),
@@ -223,10 +216,7 @@ pub fn finish(ctx: &Context, rows: &[&Row], order: &[Point], quiet: bool) -> any
 
 /// For each series field, between consecutive values: the points equal in every other field
 /// whose flags differ.
-fn flips(ctx: &Context, solved: &[(Point, bool)]) -> Vec<Flips> {
-    let Some(l) = layout(ctx) else {
-        return Vec::new();
-    };
+fn flips(ctx: &Context, l: &Layout, solved: &[(Point, bool)]) -> Vec<Flips> {
     let fields = &ctx.spec.fields;
     let mut out = Vec::new();
     for &s in &l.series {

@@ -132,13 +132,18 @@ impl Point {
 
     /// `field=value` pairs, for messages and directory names.
     pub fn label(&self, fields: &[String]) -> String {
-        fields
-            .iter()
-            .zip(self.key())
-            .map(|(f, v)| format!("{f}={v}"))
-            .collect::<Vec<_>>()
-            .join(" ")
+        label(fields, &self.key())
     }
+}
+
+/// `field=value` pairs of a point's key (its values as text), separated by spaces.
+pub fn label(fields: &[String], key: &[String]) -> String {
+    fields
+        .iter()
+        .zip(key)
+        .map(|(f, v)| format!("{f}={v}"))
+        .collect::<Vec<_>>()
+        .join(" ")
 }
 
 /// A value as a cell of `sweep.csv`.
@@ -353,29 +358,38 @@ impl SweepSpec {
 
     /// The points a refinement round adds to `done` (the points solved so far with their
     /// tether flags): along every line (the points equal in all fields but the refinement
-    /// axis), the midpoint of each pair of neighbours whose flags differ. Points not in `done`
-    /// (failed ones) break no bracket. Empty without `[refine]`.
+    /// axis), the midpoint of each pair of neighbours whose flags differ ([`transitions`]).
+    /// Points not in `done` (failed ones) break no bracket. Empty without `[refine]`.
     pub fn bisect(&self, done: &[(Point, bool)]) -> Vec<Point> {
         let Some(k) = self.refine_index() else {
             return Vec::new();
         };
-        let mut new = Vec::new();
-        for line in lines(done, k) {
-            for pair in line.windows(2) {
-                let ((a, fa), (b, fb)) = (&pair[0], &pair[1]);
-                if fa != fb {
-                    let (va, vb) = (number(&a.0[k]).unwrap(), number(&b.0[k]).unwrap());
-                    let mut mid = a.clone();
-                    mid.0[k] = toml::Value::Float(0.5 * (va + vb));
-                    let key = mid.key();
-                    let known = |q: &Point| q.key() == key;
-                    if !new.iter().any(known) && !done.iter().any(|(q, _)| known(q)) {
-                        new.push(mid);
-                    }
-                }
+        let mut new: Vec<Point> = Vec::new();
+        for t in transitions(self, done) {
+            let mut mid = done[t.points[0]].0.clone();
+            mid.0[k] = toml::Value::Float(0.5 * (t.below + t.above));
+            let key = mid.key();
+            let known = |q: &Point| q.key() == key;
+            if !new.iter().any(known) && !done.iter().any(|(q, _)| known(q)) {
+                new.push(mid);
             }
         }
         new
+    }
+
+    /// The midpoint of the refinement axis's whole range on the first point: a value a
+    /// bisection may make, to be checked before any run (`None` without `[refine]` or with a
+    /// single value).
+    pub fn first_midpoint(&self) -> Option<Point> {
+        let k = self.refine_index()?;
+        let values: Vec<f64> = self.points.iter().filter_map(|p| number(&p.0[k])).collect();
+        let lo = values.iter().cloned().fold(f64::INFINITY, f64::min);
+        let hi = values.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+        (hi > lo).then(|| {
+            let mut mid = self.points[0].clone();
+            mid.0[k] = toml::Value::Float(0.5 * (lo + hi));
+            mid
+        })
     }
 }
 
@@ -388,28 +402,23 @@ pub const MEASURED_PLOT_FIELDS: [&str; 5] = [
     "energy",
 ];
 
-/// A point with its tether flag.
-type Flagged = (Point, bool);
-
-/// The points of `done` grouped by all fields but `k`, each group sorted along `k`.
-fn lines(done: &[Flagged], k: usize) -> Vec<Vec<&Flagged>> {
-    let mut groups: Vec<(Vec<String>, Vec<&Flagged>)> = Vec::new();
-    for d in done {
+/// The indices of the points of `done` grouped by all fields but `k`, each group sorted
+/// along `k`.
+fn lines(done: &[(Point, bool)], k: usize) -> Vec<Vec<usize>> {
+    let mut groups: Vec<(Vec<String>, Vec<usize>)> = Vec::new();
+    for (i, d) in done.iter().enumerate() {
         let mut key = d.0.key();
         key.remove(k);
         match groups.iter_mut().find(|(g, _)| *g == key) {
-            Some((_, members)) => members.push(d),
-            None => groups.push((key, vec![d])),
+            Some((_, members)) => members.push(i),
+            None => groups.push((key, vec![i])),
         }
     }
+    let along = |i: usize| number(&done[i].0.0[k]).expect("a numeric refinement axis");
     groups
         .into_iter()
         .map(|(_, mut m)| {
-            m.sort_by(|a, b| {
-                number(&a.0.0[k])
-                    .unwrap()
-                    .total_cmp(&number(&b.0.0[k]).unwrap())
-            });
+            m.sort_by(|&a, &b| along(a).total_cmp(&along(b)));
             m
         })
         .collect()
@@ -435,23 +444,20 @@ pub fn transitions(spec: &SweepSpec, done: &[(Point, bool)]) -> Vec<Transition> 
     let Some(k) = spec.refine_index() else {
         return Vec::new();
     };
-    let index = |p: &(Point, bool)| {
-        done.iter()
-            .position(|d| std::ptr::eq(d, p))
-            .expect("from done")
-    };
+    let along = |i: usize| number(&done[i].0.0[k]).expect("a numeric refinement axis");
     let mut out = Vec::new();
     for line in lines(done, k) {
         for pair in line.windows(2) {
-            if pair[0].1 != pair[1].1 {
-                let mut key = pair[0].0.key();
+            let (a, b) = (pair[0], pair[1]);
+            if done[a].1 != done[b].1 {
+                let mut key = done[a].0.key();
                 key.remove(k);
                 out.push(Transition {
                     line: key,
-                    below: number(&pair[0].0.0[k]).unwrap(),
-                    above: number(&pair[1].0.0[k]).unwrap(),
-                    flag_below: pair[0].1,
-                    points: [index(pair[0]), index(pair[1])],
+                    below: along(a),
+                    above: along(b),
+                    flag_below: done[a].1,
+                    points: [a, b],
                 });
             }
         }
