@@ -86,7 +86,7 @@ pub use linesearch::{
 pub use minimizer::{Minimizer, Run};
 pub use ncg::{BetaRule, NonlinearCg};
 pub use objective::{IdentityPreconditioner, LinearOperator, Objective, Preconditioner};
-pub use precond::{DiagonalPreconditioner, SparseCholeskyPreconditioner};
+pub use precond::{DiagonalPreconditioner, FactorPrecision, SparseCholeskyPreconditioner};
 pub use trust_region::TrustRegionNewtonCg;
 
 /// Any of the methods, for callers that pick one at run time.

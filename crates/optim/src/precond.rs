@@ -1,9 +1,19 @@
 //! Preconditioners for finite-element energies: Jacobi and a sparse Cholesky factorisation
-//! (faer) of a stiffness-like matrix, shifted until it is positive definite, factored once.
+//! (faer) of a stiffness-like matrix, shifted until it is positive definite, factored once,
+//! and kept in f64 or f32.
+//!
+//! Why f32 is offered: on the P2 tether pair an apply reads the whole factor (5.6·10⁶ entries
+//! at 22 848 unknowns, 244 per row) and is memory bound; it was 74 % of a run's time on one
+//! thread (perf, 5 651 cells), against 19 % for the energy and gradient. In f32 the same apply
+//! took 8.5 ms instead of 12.7 ms there, and whole runs took 1.6–1.8× less time.
 
-use faer::linalg::solvers::Solve;
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::sparse::linalg::cholesky::{
+    CholeskySymbolicParams, LltRef, SymbolicCholesky, SymmetricOrdering,
+    factorize_symbolic_cholesky,
+};
 use faer::sparse::{SparseColMat, Triplet};
-use faer::{MatMut, Side};
+use faer::{Conj, MatMut, Side, get_global_parallelism};
 
 use crate::error::{OptimError, check};
 use crate::objective::Preconditioner;
@@ -36,11 +46,30 @@ impl Preconditioner for DiagonalPreconditioner {
 /// M = A + σI = LLᵀ for a symmetric matrix A given by triplets (duplicates summed; only the
 /// lower triangle is read). σ = 0 when A is positive definite; otherwise the smallest of
 /// 10⁻⁸, 10⁻⁷, ... times max|A_ii| that makes the factorisation succeed (the Hessian "made
-/// positive definite").
+/// positive definite"). With [`FactorPrecision::Single`] the computed L is rounded to f32 and
+/// applied in f32: M = L̃L̃ᵀ, still symmetric positive definite, within a relative 10⁻⁷ κ of
+/// the exact factor.
 pub struct SparseCholeskyPreconditioner {
-    n: usize,
-    llt: faer::sparse::linalg::solvers::Llt<usize, f64>,
+    symbolic: SymbolicCholesky<usize>,
+    factor: Factor,
     shift: f64,
+}
+
+/// The floating-point type a [`SparseCholeskyPreconditioner`] keeps its factor in. Every
+/// apply reads the whole factor, and on meshes past the caches that read is the apply's cost.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum FactorPrecision {
+    /// Factored and applied in f64.
+    #[default]
+    Double,
+    /// Factored in f64, then rounded to f32 and applied in f32: half the memory and about
+    /// half the time of an apply. M = L̃L̃ᵀ stays symmetric positive definite.
+    Single,
+}
+
+enum Factor {
+    Double(Vec<f64>),
+    Single(Vec<f32>),
 }
 
 impl SparseCholeskyPreconditioner {
@@ -73,7 +102,17 @@ impl SparseCholeskyPreconditioner {
     /// [`Self::new`] from the lower triangle already compressed, with every diagonal entry in
     /// its pattern (entries above the diagonal are not read). The shift is added to the
     /// diagonal in place: no copy of the matrix is made.
-    pub fn from_lower(mut a: SparseColMat<usize, f64>) -> Result<Self, OptimError> {
+    pub fn from_lower(a: SparseColMat<usize, f64>) -> Result<Self, OptimError> {
+        Self::from_lower_with(a, FactorPrecision::default())
+    }
+
+    /// [`Self::from_lower`] with the factor kept in `precision`. The symbolic factorisation
+    /// (faer's approximate minimum degree ordering) is made once; only the numeric one is
+    /// repeated while a shift is sought.
+    pub fn from_lower_with(
+        mut a: SparseColMat<usize, f64>,
+        precision: FactorPrecision,
+    ) -> Result<Self, OptimError> {
         let n = a.nrows();
         if a.ncols() != n {
             return Err(OptimError::Factorisation(format!(
@@ -96,6 +135,24 @@ impl SparseCholeskyPreconditioner {
                 })
                 .collect::<Result<_, _>>()?
         };
+        let factorisation = |e: &dyn std::fmt::Debug| OptimError::Factorisation(format!("{e:?}"));
+        let symbolic = factorize_symbolic_cholesky(
+            a.symbolic(),
+            Side::Lower,
+            SymmetricOrdering::Amd,
+            CholeskySymbolicParams::default(),
+        )
+        .map_err(|e| factorisation(&e))?;
+        let mut factor = Vec::new();
+        factor
+            .try_reserve_exact(symbolic.len_val())
+            .map_err(|e| factorisation(&e))?;
+        factor.resize(symbolic.len_val(), 0.0);
+        let par = get_global_parallelism();
+        let mut scratch = MemBuffer::try_new(
+            symbolic.factorize_numeric_llt_scratch::<f64>(par, Default::default()),
+        )
+        .map_err(|e| factorisation(&e))?;
         // Each try sets A_ii + σ from the unshifted A_ii, one rounding as when σ was a triplet
         // of its own; adding the increments instead rounds differently, and on an indefinite
         // two-phase Hessian that is enough to steer the descent to another metastable state.
@@ -104,8 +161,29 @@ impl SparseCholeskyPreconditioner {
         let diag_max = if diag_max > 0.0 { diag_max } else { 1.0 };
         let mut shift = 0.0;
         for attempt in 0..17 {
-            if let Ok(llt) = a.sp_cholesky(Side::Lower) {
-                return Ok(Self { n, llt, shift });
+            let factored = symbolic
+                .factorize_numeric_llt::<f64>(
+                    &mut factor,
+                    a.as_ref(),
+                    Side::Lower,
+                    Default::default(),
+                    par,
+                    MemStack::new(&mut scratch),
+                    Default::default(),
+                )
+                .is_ok();
+            if factored {
+                let factor = match precision {
+                    FactorPrecision::Double => Factor::Double(factor),
+                    FactorPrecision::Single => {
+                        Factor::Single(factor.into_iter().map(|v| v as f32).collect())
+                    }
+                };
+                return Ok(Self {
+                    symbolic,
+                    factor,
+                    shift,
+                });
             }
             shift = diag_max * 10f64.powi(attempt - 8);
             let values = a.val_mut();
@@ -118,6 +196,14 @@ impl SparseCholeskyPreconditioner {
         ))
     }
 
+    /// Entries of the Cholesky factor: its memory is eight bytes each.
+    pub fn factor_entries(&self) -> usize {
+        match &self.factor {
+            Factor::Double(l) => l.len(),
+            Factor::Single(l) => l.len(),
+        }
+    }
+
     /// The σ that was added to the diagonal.
     pub fn shift(&self) -> f64 {
         self.shift
@@ -126,11 +212,37 @@ impl SparseCholeskyPreconditioner {
 
 impl Preconditioner for SparseCholeskyPreconditioner {
     fn apply(&self, r: &[f64], z: &mut [f64]) {
-        z.copy_from_slice(r);
-        self.llt
-            .solve_in_place(MatMut::from_column_major_slice_mut(z, self.n, 1));
+        let par = get_global_parallelism();
+        match &self.factor {
+            Factor::Double(l) => {
+                z.copy_from_slice(r);
+                solve(&self.symbolic, l, z, par);
+            }
+            Factor::Single(l) => {
+                let mut r32: Vec<f32> = r.iter().map(|&v| v as f32).collect();
+                solve(&self.symbolic, l, &mut r32, par);
+                for (zi, v) in z.iter_mut().zip(&r32) {
+                    *zi = f64::from(*v);
+                }
+            }
+        }
     }
 }
 
-// faer's factorisation is plain data behind an Arc.
-unsafe impl Sync for SparseCholeskyPreconditioner {}
+/// x ← (LLᵀ)⁻¹ x.
+fn solve<T: faer::traits::ComplexField>(
+    symbolic: &SymbolicCholesky<usize>,
+    l: &[T],
+    x: &mut [T],
+    par: faer::Par,
+) {
+    let n = x.len();
+    let mut scratch = MemBuffer::new(symbolic.solve_in_place_scratch::<T>(1, par));
+    LltRef::<'_, usize, T>::new(symbolic, l).solve_in_place_with_conj(
+        Conj::No,
+        MatMut::from_column_major_slice_mut(x, n, 1),
+        par,
+        MemStack::new(&mut scratch),
+    );
+}
+

@@ -45,8 +45,9 @@ pub use presets::{
 };
 pub use probe::{PointState, line_points, probe, probe_with};
 pub use scenario::{
-    Discretisation, Loading, MAX_LINE_SAMPLES, Material, MethodName, OuterBoundary, Particles,
-    PreconditionerName, ProbeLine, Probes, RectangleSides, Scenario, SideCondition, Solver,
+    Discretisation, FactorPrecisionName, Loading, MAX_LINE_SAMPLES, Material, MethodName,
+    OuterBoundary, Particles, PreconditionerName, ProbeLine, Probes, RectangleSides, Scenario,
+    SideCondition, Solver,
 };
 pub use solve::{
     Event, HistoryRow, InitialGuess, LoadSteps, SavedStep, Solution, StartState, StepRecord,

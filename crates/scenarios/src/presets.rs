@@ -23,7 +23,7 @@ use crate::scenario::{
 };
 
 /// (name, one-line description) of every preset.
-pub const PRESETS: [(&str, &str); 22] = [
+pub const PRESETS: [(&str, &str); 23] = [
     (
         "tether-pair",
         "Fig. 3a,b: two active particles (75.8 and 72.6 µm, 227.7 µm apart) contract to 52 and 49.6 µm; bistable, k = 10, free centres; P2 on curved cells, ε = 0.01 R",
@@ -112,6 +112,10 @@ pub const PRESETS: [(&str, &str); 22] = [
         "epsilon-rectangle",
         "the authors' example_epsilon.py: radius-2 particles at (±4, 0) in the rectangle [-12, 12] x [-10, 10], left and right sides fixed, top and bottom free; u0 = 1 prescribed, monostable, P2, ε = 0.05",
     ),
+    (
+        "tether-pair-0.02R",
+        "the tether pair with ε = 0.02 R, where its refinement ladder converges: one tether about 1.0 wide, no radial bands; energy within 1e-4 and densified area within 1 % of the refined state",
+    ),
 ];
 
 /// Micrometres to model units: the mean initial particle radius becomes 2 (MODEL.md §6).
@@ -143,6 +147,7 @@ pub fn preset(name: &str) -> Result<Scenario, ScenarioError> {
         "cluster-pair-k1-free" => Ok(cluster_pair(PRESETS[19], true)),
         "acini" => Ok(acini()),
         "epsilon-rectangle" => Ok(epsilon_rectangle()),
+        "tether-pair-0.02R" => Ok(tether_pair_converged()),
         other => Err(ScenarioError::UnknownPreset(other.to_string())),
     }
 }
@@ -195,6 +200,21 @@ pub fn tether_pair() -> Scenario {
     s.name = PRESETS[0].0.into();
     s.description = PRESETS[0].1.into();
     regularised(s)
+}
+
+/// [`tether_pair`] with ε = 0.02 R = 0.04: on the refinement ladder of
+/// docs/convergence/tether-pair-0.02R (P2, curved cells, 5 651 to 361 664 cells) every
+/// quantity's differences between levels shrink, the energy's at order 2.1–2.2, and at the
+/// preset's sizes the energy is within 7·10⁻⁵ (relative) and the densified area within 0.4 %
+/// of the finest level. The price is the figure's look: one tether about 1.0 wide and no
+/// radial bands, where ε = 0.01 R gives two strands and four bands that keep moving under
+/// refinement.
+pub fn tether_pair_converged() -> Scenario {
+    let mut s = tether_pair();
+    s.name = PRESETS[22].0.into();
+    s.description = PRESETS[22].1.into();
+    s.epsilon = 0.04;
+    s
 }
 
 /// [`tether_pair`] on its mesh at twice the sizes (5 651 cells), refined adaptively in 13
@@ -612,6 +632,18 @@ pub fn error_estimate(s: &Scenario) -> Option<ErrorEstimate> {
             tether_width: 0.009,
             converged: false,
             basis: "refinement studies (docs/convergence/README.md): distance of the preset's last cycle to the best-resolved state measured, the same adaptive refinement eight cycles further (78 641 cells); that state was still changing, so a lower bound",
+        }),
+        // Level 1 of the cold ladder in docs/convergence/tether-pair-0.02R (the preset's
+        // sizes; 22 604 cells: energy 0.8217941, densified area 0.9808 %, tether width 0.9959)
+        // against its Richardson energy (0.8217353, order 2.2) and its finest level (361 664
+        // cells: 0.9847 %, 1.0039), plus the finest level's own last difference (0.0037 % of
+        // area, 0.002 in width), since area and width have no stable order to extrapolate with.
+        "tether-pair-0.02R" => Some(ErrorEstimate {
+            energy_relative: 7.2e-5,
+            densified_area_relative: 0.008,
+            tether_width: 0.010,
+            converged: true,
+            basis: "refinement ladder (docs/convergence/README.md, tether-pair-0.02R): the preset's sizes against the Richardson extrapolation of the energy and the finest of four levels (361 664 cells) for area and width, the latter widened by that level's last difference; every difference shrank on the last three levels",
         }),
         _ => None,
     }

@@ -370,6 +370,35 @@ pub struct Solver {
         skip_serializing_if = "is_default_confirm_iterations"
     )]
     pub confirm_iterations: usize,
+    /// The floating-point type the reference-stiffness factor is kept and applied in. Single
+    /// (the default) halves its memory and the time of each apply, which is most of a P2 run's
+    /// time; the tether pair reaches the same state (energies within 3·10⁻¹⁰, the same
+    /// densified area) 1.6–1.8× sooner. Double is the factor as computed.
+    #[serde(default, skip_serializing_if = "FactorPrecisionName::is_default")]
+    pub factor_precision: FactorPrecisionName,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum FactorPrecisionName {
+    /// f32: factored in f64, rounded, applied in f32.
+    #[default]
+    Single,
+    /// f64.
+    Double,
+}
+
+impl FactorPrecisionName {
+    fn is_default(&self) -> bool {
+        *self == Self::default()
+    }
+
+    pub fn precision(self) -> optim::FactorPrecision {
+        match self {
+            Self::Single => optim::FactorPrecision::Single,
+            Self::Double => optim::FactorPrecision::Double,
+        }
+    }
 }
 
 fn default_confirm_iterations() -> usize {
@@ -389,6 +418,7 @@ impl Default for Solver {
             max_iterations: 200_000,
             polyconvex_initial_guess: true,
             confirm_iterations: default_confirm_iterations(),
+            factor_precision: FactorPrecisionName::default(),
         }
     }
 }

@@ -24,7 +24,9 @@ use crate::checkpoint::{
 };
 use crate::error::ScenarioError;
 use crate::objective::FeObjective;
-use crate::scenario::{MethodName, OuterBoundary, PreconditionerName, Scenario};
+use crate::scenario::{
+    FactorPrecisionName, MethodName, OuterBoundary, PreconditionerName, Scenario,
+};
 
 /// What a long run reports while it works.
 #[derive(Debug, Clone)]
@@ -304,6 +306,7 @@ pub fn functional(
 /// reference stiffness of the scene's density. The load of `f` is restored.
 fn stiffness_at_rest<S: energy::StrainEnergy>(
     f: &mut EnergyFunctional<S>,
+    precision: FactorPrecisionName,
 ) -> Result<SparseCholeskyPreconditioner, ScenarioError> {
     let load = f.load().cloned();
     let n_particles = f.particles().map_or(0, |p| p.particles.len());
@@ -318,7 +321,8 @@ fn stiffness_at_rest<S: energy::StrainEnergy>(
     if let Some(load) = load {
         f.set_load(&load).map_err(ScenarioError::Discretisation)?;
     }
-    SparseCholeskyPreconditioner::from_lower(a).map_err(ScenarioError::Preconditioner)
+    SparseCholeskyPreconditioner::from_lower_with(a, precision.precision())
+        .map_err(ScenarioError::Preconditioner)
 }
 
 /// The start of the first load step, with the evaluations it took.
@@ -373,7 +377,7 @@ pub fn initial_guess(
         .particles(prescribed.clone(), load.clone())
         .build()
         .map_err(ScenarioError::Discretisation)?;
-    let m = stiffness_at_rest(&mut guess)?;
+    let m = stiffness_at_rest(&mut guess, s.solver.factor_precision)?;
     let stop = Stopping {
         gradient_tolerance: 1e-6,
         max_iterations: 5_000,
@@ -446,7 +450,9 @@ pub fn preconditioner(
 ) -> Result<Option<SparseCholeskyPreconditioner>, ScenarioError> {
     match s.solver.preconditioner {
         PreconditionerName::None => Ok(None),
-        PreconditionerName::ReferenceStiffness => stiffness_at_rest(f).map(Some),
+        PreconditionerName::ReferenceStiffness => {
+            stiffness_at_rest(f, s.solver.factor_precision).map(Some)
+        }
     }
 }
 
