@@ -69,7 +69,43 @@ pub enum FactorPrecision {
 
 enum Factor {
     Double(Vec<f64>),
-    Single(Vec<f32>),
+    Single(SingleFactor),
+}
+
+/// An f32 factor kept two values to an f64 slot, in the buffer the f64 factor was computed
+/// in: rounding it takes no second allocation (at 10⁵–10⁶ cells the factor is most of a run's
+/// memory, and a copy beside it would raise the peak by half), and the buffer is then shrunk
+/// to half its size.
+struct SingleFactor {
+    words: Vec<f64>,
+    len: usize,
+}
+
+impl SingleFactor {
+    fn round(mut factor: Vec<f64>) -> Self {
+        let len = factor.len();
+        for k in 0..len.div_ceil(2) {
+            // Slot k takes values 2k and 2k + 1, both at or after k: not yet overwritten.
+            let lo = factor[2 * k] as f32;
+            let hi = factor.get(2 * k + 1).map_or(0.0, |&v| v as f32);
+            let mut bytes = [0u8; 8];
+            bytes[..4].copy_from_slice(&lo.to_ne_bytes());
+            bytes[4..].copy_from_slice(&hi.to_ne_bytes());
+            factor[k] = f64::from_ne_bytes(bytes);
+        }
+        factor.truncate(len.div_ceil(2));
+        factor.shrink_to_fit();
+        Self { words: factor, len }
+    }
+
+    fn values(&self) -> &[f32] {
+        // SAFETY: the buffer holds `words.len()` initialised f64 (8 bytes each, aligned to 8,
+        // which f32's alignment of 4 divides); `len` f32 take 4 · len ≤ 8 · words.len() bytes
+        // of it; every bit pattern is a valid f32; the slice borrows `self`, so the buffer
+        // outlives it and is not written meanwhile. Each slot's bytes were written as two
+        // f32 in memory order, so value i is the i-th f32 of the buffer on any endianness.
+        unsafe { std::slice::from_raw_parts(self.words.as_ptr().cast::<f32>(), self.len) }
+    }
 }
 
 impl SparseCholeskyPreconditioner {
@@ -175,9 +211,7 @@ impl SparseCholeskyPreconditioner {
             if factored {
                 let factor = match precision {
                     FactorPrecision::Double => Factor::Double(factor),
-                    FactorPrecision::Single => {
-                        Factor::Single(factor.into_iter().map(|v| v as f32).collect())
-                    }
+                    FactorPrecision::Single => Factor::Single(SingleFactor::round(factor)),
                 };
                 return Ok(Self {
                     symbolic,
@@ -196,11 +230,11 @@ impl SparseCholeskyPreconditioner {
         ))
     }
 
-    /// Entries of the Cholesky factor: its memory is eight bytes each.
+    /// Entries of the Cholesky factor: eight bytes each in f64, four in f32.
     pub fn factor_entries(&self) -> usize {
         match &self.factor {
             Factor::Double(l) => l.len(),
-            Factor::Single(l) => l.len(),
+            Factor::Single(l) => l.len,
         }
     }
 
@@ -220,7 +254,7 @@ impl Preconditioner for SparseCholeskyPreconditioner {
             }
             Factor::Single(l) => {
                 let mut r32: Vec<f32> = r.iter().map(|&v| v as f32).collect();
-                solve(&self.symbolic, l, &mut r32, par);
+                solve(&self.symbolic, l.values(), &mut r32, par);
                 for (zi, v) in z.iter_mut().zip(&r32) {
                     *zi = f64::from(*v);
                 }
@@ -246,3 +280,23 @@ fn solve<T: faer::traits::ComplexField>(
     );
 }
 
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_rounded_factor_holds_each_value_as_f32_in_half_the_slots() {
+        for len in [0usize, 1, 2, 7, 1000] {
+            let values: Vec<f64> = (0..len)
+                .map(|i| (i as f64 * 0.37).sin() * 1e3 + 1e-9)
+                .collect();
+            let packed = SingleFactor::round(values.clone());
+            assert_eq!(packed.words.len(), len.div_ceil(2));
+            let got = packed.values();
+            assert_eq!(got.len(), len);
+            for (g, v) in got.iter().zip(&values) {
+                assert_eq!(g.to_bits(), (*v as f32).to_bits());
+            }
+        }
+    }
+}
