@@ -1,6 +1,6 @@
 //! Preconditioners for finite-element energies: Jacobi and a sparse Cholesky factorisation
 //! (faer) of a stiffness-like matrix, shifted until it is positive definite, factored once,
-//! and kept in f64 or f32.
+//! in f64 or f32.
 //!
 //! Why f32 is offered: on the P2 tether pair an apply reads the whole factor (5.6·10⁶ entries
 //! at 22 848 unknowns, 244 per row) and is memory bound; it was 74 % of a run's time on one
@@ -46,9 +46,8 @@ impl Preconditioner for DiagonalPreconditioner {
 /// M = A + σI = LLᵀ for a symmetric matrix A given by triplets (duplicates summed; only the
 /// lower triangle is read). σ = 0 when A is positive definite; otherwise the smallest of
 /// 10⁻⁸, 10⁻⁷, ... times max|A_ii| that makes the factorisation succeed (the Hessian "made
-/// positive definite"). With [`FactorPrecision::Single`] the computed L is rounded to f32 and
-/// applied in f32: M = L̃L̃ᵀ, still symmetric positive definite, within a relative 10⁻⁷ κ of
-/// the exact factor.
+/// positive definite"). With [`FactorPrecision::Single`] the factor is computed, kept and
+/// applied in f32.
 pub struct SparseCholeskyPreconditioner {
     symbolic: SymbolicCholesky<usize>,
     factor: Factor,
@@ -62,14 +61,20 @@ pub enum FactorPrecision {
     /// Factored and applied in f64.
     #[default]
     Double,
-    /// Factored in f64, then rounded to f32 and applied in f32: half the memory and about
-    /// half the time of an apply. M = L̃L̃ᵀ stays symmetric positive definite.
+    /// Factored in f64, then rounded to f32 (in the f64 factor's own buffer) and applied in
+    /// f32: about half the time of an apply, half the memory after the factorisation, the
+    /// same peak during it. M = L̃L̃ᵀ stays symmetric positive definite.
     Single,
+    /// Factored and applied in f32 (A rounded to f32 first): half the factor's memory at its
+    /// peak too, for a preconditioner further from A (the f32 factorisation's round-off is
+    /// amplified by κ(A)): on the tether pair 10–25 % more evaluations than [`Self::Single`].
+    SingleThroughout,
 }
 
 enum Factor {
     Double(Vec<f64>),
-    Single(SingleFactor),
+    Rounded(SingleFactor),
+    Single(Vec<f32>),
 }
 
 /// An f32 factor kept two values to an f64 slot, in the buffer the f64 factor was computed
@@ -142,9 +147,9 @@ impl SparseCholeskyPreconditioner {
         Self::from_lower_with(a, FactorPrecision::default())
     }
 
-    /// [`Self::from_lower`] with the factor kept in `precision`. The symbolic factorisation
-    /// (faer's approximate minimum degree ordering) is made once; only the numeric one is
-    /// repeated while a shift is sought.
+    /// [`Self::from_lower`] with the factor computed and kept in `precision`. The symbolic
+    /// factorisation (faer's approximate minimum degree ordering) is made once; only the
+    /// numeric one is repeated while a shift is sought.
     pub fn from_lower_with(
         mut a: SparseColMat<usize, f64>,
         precision: FactorPrecision,
@@ -179,62 +184,38 @@ impl SparseCholeskyPreconditioner {
             CholeskySymbolicParams::default(),
         )
         .map_err(|e| factorisation(&e))?;
-        let mut factor = Vec::new();
-        factor
-            .try_reserve_exact(symbolic.len_val())
-            .map_err(|e| factorisation(&e))?;
-        factor.resize(symbolic.len_val(), 0.0);
-        let par = get_global_parallelism();
-        let mut scratch = MemBuffer::try_new(
-            symbolic.factorize_numeric_llt_scratch::<f64>(par, Default::default()),
-        )
-        .map_err(|e| factorisation(&e))?;
-        // Each try sets A_ii + σ from the unshifted A_ii, one rounding as when σ was a triplet
-        // of its own; adding the increments instead rounds differently, and on an indefinite
-        // two-phase Hessian that is enough to steer the descent to another metastable state.
-        let unshifted: Vec<f64> = diagonal.iter().map(|&k| a.val()[k]).collect();
-        let diag_max = unshifted.iter().map(|v| v.abs()).fold(0.0f64, f64::max);
-        let diag_max = if diag_max > 0.0 { diag_max } else { 1.0 };
-        let mut shift = 0.0;
-        for attempt in 0..17 {
-            let factored = symbolic
-                .factorize_numeric_llt::<f64>(
-                    &mut factor,
-                    a.as_ref(),
-                    Side::Lower,
-                    Default::default(),
-                    par,
-                    MemStack::new(&mut scratch),
-                    Default::default(),
-                )
-                .is_ok();
-            if factored {
-                let factor = match precision {
-                    FactorPrecision::Double => Factor::Double(factor),
-                    FactorPrecision::Single => Factor::Single(SingleFactor::round(factor)),
-                };
-                return Ok(Self {
-                    symbolic,
-                    factor,
-                    shift,
-                });
+        let (factor, shift) = match precision {
+            FactorPrecision::Double => {
+                let (pattern, values) = a.parts_mut();
+                let (l, shift) = factor_numeric(&symbolic, pattern, values, &diagonal)?;
+                (Factor::Double(l), shift)
             }
-            shift = diag_max * 10f64.powi(attempt - 8);
-            let values = a.val_mut();
-            for (&k, &v) in diagonal.iter().zip(&unshifted) {
-                values[k] = v + shift;
+            FactorPrecision::Single => {
+                let (pattern, values) = a.parts_mut();
+                let (l, shift) = factor_numeric(&symbolic, pattern, values, &diagonal)?;
+                (Factor::Rounded(SingleFactor::round(l)), shift)
             }
-        }
-        Err(OptimError::Factorisation(
-            "not positive definite even with a shift of 10⁸ max|A_ii|".into(),
-        ))
+            FactorPrecision::SingleThroughout => {
+                // The f32 copy of A is a small fraction of the factor's size; A itself is
+                // only read.
+                let mut values: Vec<f32> = a.val().iter().map(|&v| v as f32).collect();
+                let (l, shift) = factor_numeric(&symbolic, a.symbolic(), &mut values, &diagonal)?;
+                (Factor::Single(l), shift)
+            }
+        };
+        Ok(Self {
+            symbolic,
+            factor,
+            shift,
+        })
     }
 
     /// Entries of the Cholesky factor: eight bytes each in f64, four in f32.
     pub fn factor_entries(&self) -> usize {
         match &self.factor {
             Factor::Double(l) => l.len(),
-            Factor::Single(l) => l.len,
+            Factor::Rounded(l) => l.len,
+            Factor::Single(l) => l.len(),
         }
     }
 
@@ -247,20 +228,98 @@ impl SparseCholeskyPreconditioner {
 impl Preconditioner for SparseCholeskyPreconditioner {
     fn apply(&self, r: &[f64], z: &mut [f64]) {
         let par = get_global_parallelism();
-        match &self.factor {
+        let l = match &self.factor {
             Factor::Double(l) => {
                 z.copy_from_slice(r);
                 solve(&self.symbolic, l, z, par);
+                return;
             }
-            Factor::Single(l) => {
-                let mut r32: Vec<f32> = r.iter().map(|&v| v as f32).collect();
-                solve(&self.symbolic, l.values(), &mut r32, par);
-                for (zi, v) in z.iter_mut().zip(&r32) {
-                    *zi = f64::from(*v);
-                }
-            }
+            Factor::Rounded(l) => l.values(),
+            Factor::Single(l) => l.as_slice(),
+        };
+        let mut r32: Vec<f32> = r.iter().map(|&v| v as f32).collect();
+        solve(&self.symbolic, l, &mut r32, par);
+        for (zi, v) in z.iter_mut().zip(&r32) {
+            *zi = f64::from(*v);
         }
     }
+}
+
+/// The two types a factor is computed in.
+trait Real: faer::traits::ComplexField + Copy {
+    fn from_f64(v: f64) -> Self;
+    fn to_f64(self) -> f64;
+}
+
+impl Real for f64 {
+    fn from_f64(v: f64) -> Self {
+        v
+    }
+    fn to_f64(self) -> f64 {
+        self
+    }
+}
+
+impl Real for f32 {
+    fn from_f64(v: f64) -> Self {
+        v as f32
+    }
+    fn to_f64(self) -> f64 {
+        f64::from(self)
+    }
+}
+
+/// The numeric factor of A (`values` on `pattern`, lower triangle) in T, with σ = 0 or the
+/// smallest of 10⁻⁸, 10⁻⁷, ... times max|A_ii| for which it exists; `values` is left shifted.
+fn factor_numeric<T: Real>(
+    symbolic: &SymbolicCholesky<usize>,
+    pattern: faer::sparse::SymbolicSparseColMatRef<'_, usize>,
+    values: &mut [T],
+    diagonal: &[usize],
+) -> Result<(Vec<T>, f64), OptimError> {
+    let factorisation = |e: &dyn std::fmt::Debug| OptimError::Factorisation(format!("{e:?}"));
+    let mut factor: Vec<T> = Vec::new();
+    factor
+        .try_reserve_exact(symbolic.len_val())
+        .map_err(|e| factorisation(&e))?;
+    factor.resize(symbolic.len_val(), T::from_f64(0.0));
+    let par = get_global_parallelism();
+    let mut scratch =
+        MemBuffer::try_new(symbolic.factorize_numeric_llt_scratch::<T>(par, Default::default()))
+            .map_err(|e| factorisation(&e))?;
+    // Each try sets A_ii + σ from the unshifted A_ii, one rounding as when σ was a triplet of
+    // its own; adding the increments instead rounds differently, and on an indefinite
+    // two-phase Hessian that is enough to steer the descent to another metastable state.
+    let unshifted: Vec<T> = diagonal.iter().map(|&k| values[k]).collect();
+    let diag_max = unshifted
+        .iter()
+        .map(|&v| v.to_f64().abs())
+        .fold(0.0f64, f64::max);
+    let diag_max = if diag_max > 0.0 { diag_max } else { 1.0 };
+    let mut shift = 0.0;
+    for attempt in 0..17 {
+        let factored = symbolic
+            .factorize_numeric_llt::<T>(
+                &mut factor,
+                faer::sparse::SparseColMatRef::new(pattern, values),
+                Side::Lower,
+                Default::default(),
+                par,
+                MemStack::new(&mut scratch),
+                Default::default(),
+            )
+            .is_ok();
+        if factored {
+            return Ok((factor, shift));
+        }
+        shift = diag_max * 10f64.powi(attempt - 8);
+        for (&k, &v) in diagonal.iter().zip(&unshifted) {
+            values[k] = T::from_f64(v.to_f64() + shift);
+        }
+    }
+    Err(OptimError::Factorisation(
+        "not positive definite even with a shift of 10⁸ max|A_ii|".into(),
+    ))
 }
 
 /// x ← (LLᵀ)⁻¹ x.

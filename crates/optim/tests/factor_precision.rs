@@ -65,17 +65,27 @@ impl Objective for Laplacian {
     }
 }
 
-fn factors(q: &Laplacian) -> (SparseCholeskyPreconditioner, SparseCholeskyPreconditioner) {
-    let double = SparseCholeskyPreconditioner::from_lower_with(q.lower(), FactorPrecision::Double);
-    let single = SparseCholeskyPreconditioner::from_lower_with(q.lower(), FactorPrecision::Single);
-    (double.unwrap(), single.unwrap())
+fn factor(q: &Laplacian, precision: FactorPrecision) -> SparseCholeskyPreconditioner {
+    SparseCholeskyPreconditioner::from_lower_with(q.lower(), precision).unwrap()
 }
 
 #[test]
 fn a_single_precision_factor_solves_to_f32_accuracy_times_the_condition() {
     let q = Laplacian { m: 40 };
-    let (double, single) = factors(&q);
-    assert_eq!(double.factor_entries(), single.factor_entries());
+    let double = factor(&q, FactorPrecision::Double);
+    for precision in [FactorPrecision::Single, FactorPrecision::SingleThroughout] {
+        let single = factor(&q, precision);
+        assert_eq!(double.factor_entries(), single.factor_entries());
+        compare(&q, &double, &single, precision);
+    }
+}
+
+fn compare(
+    q: &Laplacian,
+    double: &SparseCholeskyPreconditioner,
+    single: &SparseCholeskyPreconditioner,
+    precision: FactorPrecision,
+) {
     let n = q.dim();
     let r: Vec<f64> = (0..n)
         .map(|i| ((i * 7919) % 101) as f64 / 101.0 - 0.5)
@@ -102,7 +112,7 @@ fn a_single_precision_factor_solves_to_f32_accuracy_times_the_condition() {
         .fold(0.0, f64::max);
     assert!(
         error / scale < 1e-5,
-        "relative difference {:e}",
+        "{precision:?}: relative difference {:e}",
         error / scale
     );
     assert!(
@@ -115,39 +125,43 @@ fn a_single_precision_factor_solves_to_f32_accuracy_times_the_condition() {
 #[test]
 fn cg_with_a_single_precision_factor_converges_in_a_few_iterations() {
     let q = Laplacian { m: 40 };
-    let (double, single) = factors(&q);
     let stop = Stopping {
         gradient_tolerance: 1e-10,
         ..Default::default()
     };
     let mut cg = NonlinearCg::polak_ribiere_plus();
     cg.initial_step = Some(1.0);
+    let double = factor(&q, FactorPrecision::Double);
     let exact = cg
         .minimize(&q, vec![0.0; q.dim()], &stop, Some(&double), &mut [])
-        .unwrap();
-    let rounded = cg
-        .minimize(&q, vec![0.0; q.dim()], &stop, Some(&single), &mut [])
         .unwrap();
     let plain = cg
         .minimize(&q, vec![0.0; q.dim()], &stop, None, &mut [])
         .unwrap();
-    assert!(exact.grad_inf_norm < 1e-10 && rounded.grad_inf_norm < 1e-10);
+    assert!(exact.grad_inf_norm < 1e-10);
     assert!(
         exact.iterations <= 2,
         "exact factor: {} iterations",
         exact.iterations
     );
-    // Each f32 apply removes the error to ~10⁻⁴ of itself: 10⁻¹⁰ from 1 in a handful.
-    assert!(
-        rounded.iterations <= 6,
-        "f32 factor: {} iterations",
-        rounded.iterations
-    );
-    assert!(
-        plain.iterations > 10 * rounded.iterations,
-        "unpreconditioned {} against {}",
-        plain.iterations,
-        rounded.iterations
-    );
-    assert!((rounded.value - exact.value).abs() <= 1e-12 * exact.value.abs());
+    for precision in [FactorPrecision::Single, FactorPrecision::SingleThroughout] {
+        let single = factor(&q, precision);
+        let rounded = cg
+            .minimize(&q, vec![0.0; q.dim()], &stop, Some(&single), &mut [])
+            .unwrap();
+        assert!(rounded.grad_inf_norm < 1e-10, "{precision:?}");
+        // Each f32 apply removes the error to ~10⁻⁴ of itself: 10⁻¹⁰ from 1 in a handful.
+        assert!(
+            rounded.iterations <= 6,
+            "{precision:?}: {} iterations",
+            rounded.iterations
+        );
+        assert!(
+            plain.iterations > 10 * rounded.iterations,
+            "unpreconditioned {} against {}",
+            plain.iterations,
+            rounded.iterations
+        );
+        assert!((rounded.value - exact.value).abs() <= 1e-12 * exact.value.abs());
+    }
 }

@@ -371,9 +371,10 @@ pub struct Solver {
     )]
     pub confirm_iterations: usize,
     /// The floating-point type the reference-stiffness factor is kept and applied in. Single
-    /// (the default) halves its memory and the time of each apply, which is most of a P2 run's
-    /// time; the tether pair reaches the same state (energies within 3·10⁻¹⁰, the same
-    /// densified area) 1.6–1.8× sooner. Double is the factor as computed.
+    /// (the default) halves the time of each apply, which is most of a P2 run's time: the
+    /// tether pair reaches the same state (energies within 3·10⁻¹⁰, the same densified area)
+    /// 1.6–1.8× sooner. Single-throughout also factors in f32, for the largest meshes, whose
+    /// peak memory is the factorisation's. Double is the f64 factor.
     #[serde(default, skip_serializing_if = "FactorPrecisionName::is_default")]
     pub factor_precision: FactorPrecisionName,
 }
@@ -384,6 +385,9 @@ pub enum FactorPrecisionName {
     /// f32: factored in f64, rounded, applied in f32.
     #[default]
     Single,
+    /// f32 throughout: the rest stiffness rounded to f32, factored and applied in f32 (a
+    /// third less peak memory on the tether pair, 10–25 % more evaluations).
+    SingleThroughout,
     /// f64.
     Double,
 }
@@ -396,6 +400,7 @@ impl FactorPrecisionName {
     pub fn precision(self) -> optim::FactorPrecision {
         match self {
             Self::Single => optim::FactorPrecision::Single,
+            Self::SingleThroughout => optim::FactorPrecision::SingleThroughout,
             Self::Double => optim::FactorPrecision::Double,
         }
     }
