@@ -432,11 +432,17 @@ fn a_scenario_with_adaptive_cycles_reports_each_cycle_and_ends_on_the_refined_me
         );
     assert!(toml.contains("adaptive_cycles = 2"), "{toml}");
     std::fs::write(&file, toml).unwrap();
+    // The default cell limit is what 80 % of the available memory holds, and the scenario's
+    // adaptive_max_cells (200 000) is checked against it: beside a 14 GB run the limit fell to
+    // 169 615 cells and the run was refused. The limit is given so the test does not depend on
+    // what else the machine holds.
     let out = cli(&[
         "run",
         file.to_str().unwrap(),
         "--mesh-scale",
         "2",
+        "--max-cells",
+        "300000",
         "--out",
         dir.to_str().unwrap(),
     ]);
