@@ -114,7 +114,7 @@ pub const PRESETS: [(&str, &str); 23] = [
     ),
     (
         "tether-pair-0.02R",
-        "the tether pair with ε = 0.02 R, where its refinement ladder converges: one tether about 1.0 wide, no radial bands; energy within 1e-4 and densified area within 1 % of the refined state",
+        "the tether pair with ε = 0.02 R, where its refinement ladder converges: a diffuse densified band across the middle of the gap, about 1.0 wide (max rho/rho0 2.05), that does not reach the particles (the tether flag is false), no radial bands; energy within 1e-4 and densified area within 1 % of the refined state",
     ),
 ];
 
@@ -206,14 +206,20 @@ pub fn tether_pair() -> Scenario {
 /// docs/convergence/tether-pair-0.02R (P2, curved cells, 5 651 to 361 664 cells) every
 /// quantity's differences between levels shrink, the energy's at order 2.1–2.2, and at the
 /// preset's sizes the energy is within 7·10⁻⁵ (relative) and the densified area within 0.4 %
-/// of the finest level. The price is the figure's look: one tether about 1.0 wide and no
-/// radial bands, where ε = 0.01 R gives two strands and four bands that keep moving under
-/// refinement.
+/// of the finest level. The price is the figure's look: a diffuse densified band across the
+/// middle of the gap, about 1.0 wide with ρ/ρ0 up to 2.05, that reaches neither particle (the
+/// run's `tether` flag is false), and no radial bands, where ε = 0.01 R gives a tether of two
+/// strands and four bands that keep moving under refinement.
 pub fn tether_pair_converged() -> Scenario {
     let mut s = tether_pair();
     s.name = PRESETS[22].0.into();
     s.description = PRESETS[22].1.into();
     s.epsilon = 0.04;
+    // data/sweeps/tolerance-0.02R.toml: at 10⁻⁵ the energy is 3·10⁻¹¹ (relative) from the
+    // 10⁻⁷ state and the densified area the same to 10⁻⁷, far below a tenth of the
+    // discretisation error (7·10⁻⁵, 0.8 %), in half the time of 10⁻⁶; 10⁻⁴ moves the area by
+    // 0.2 %, more than that tenth.
+    s.solver.gradient_tolerance = 1e-5;
     s
 }
 
@@ -634,10 +640,11 @@ pub fn error_estimate(s: &Scenario) -> Option<ErrorEstimate> {
             basis: "refinement studies (docs/convergence/README.md): distance of the preset's last cycle to the best-resolved state measured, the same adaptive refinement eight cycles further (78 641 cells); that state was still changing, so a lower bound",
         }),
         // Level 1 of the cold ladder in docs/convergence/tether-pair-0.02R (the preset's
-        // sizes; 22 604 cells: energy 0.8217941, densified area 0.9808 %, tether width 0.9959)
-        // against its Richardson energy (0.8217353, order 2.2) and its finest level (361 664
-        // cells: 0.9847 %, 1.0039), plus the finest level's own last difference (0.0037 % of
-        // area, 0.002 in width), since area and width have no stable order to extrapolate with.
+        // sizes; 22 604 cells: energy 0.8217941, densified area 0.9808 reference units²,
+        // tether width 0.9959) against its Richardson energy (0.8217353, order 2.2) and its
+        // finest level (361 664 cells: 0.9847, 1.0039), plus the finest level's own last
+        // difference (0.0037 in area, 0.002 in width), since area and width have no stable
+        // order to extrapolate with.
         "tether-pair-0.02R" => Some(ErrorEstimate {
             energy_relative: 7.2e-5,
             densified_area_relative: 0.008,
