@@ -46,8 +46,8 @@ impl Preconditioner for DiagonalPreconditioner {
 /// M = A + σI = LLᵀ for a symmetric matrix A given by triplets (duplicates summed; only the
 /// lower triangle is read). σ = 0 when A is positive definite; otherwise the smallest of
 /// 10⁻⁸, 10⁻⁷, ... times max|A_ii| that makes the factorisation succeed (the Hessian "made
-/// positive definite"). With [`FactorPrecision::Single`] the factor is computed, kept and
-/// applied in f32.
+/// positive definite"). [`FactorPrecision`] says whether the factor is kept and applied in f64
+/// or f32.
 pub struct SparseCholeskyPreconditioner {
     symbolic: SymbolicCholesky<usize>,
     factor: Factor,
@@ -176,7 +176,6 @@ impl SparseCholeskyPreconditioner {
                 })
                 .collect::<Result<_, _>>()?
         };
-        let factorisation = |e: &dyn std::fmt::Debug| OptimError::Factorisation(format!("{e:?}"));
         let symbolic = factorize_symbolic_cholesky(
             a.symbolic(),
             Side::Lower,
@@ -245,6 +244,11 @@ impl Preconditioner for SparseCholeskyPreconditioner {
     }
 }
 
+/// A faer error while factoring, as ours.
+fn factorisation(e: &dyn std::fmt::Debug) -> OptimError {
+    OptimError::Factorisation(format!("{e:?}"))
+}
+
 /// The two types a factor is computed in.
 trait Real: faer::traits::ComplexField + Copy {
     fn from_f64(v: f64) -> Self;
@@ -277,7 +281,6 @@ fn factor_numeric<T: Real>(
     values: &mut [T],
     diagonal: &[usize],
 ) -> Result<(Vec<T>, f64), OptimError> {
-    let factorisation = |e: &dyn std::fmt::Debug| OptimError::Factorisation(format!("{e:?}"));
     let mut factor: Vec<T> = Vec::new();
     factor
         .try_reserve_exact(symbolic.len_val())
