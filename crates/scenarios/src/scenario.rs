@@ -357,6 +357,8 @@ pub struct Solver {
     pub preconditioner: PreconditionerName,
     /// Stop when max |∂Π/∂x_i| < this (the authors use 10⁻⁵).
     pub gradient_tolerance: f64,
+    /// Iterations allowed over the whole run. 0 minimises nothing: the run writes the state
+    /// its first load step starts from (the peer benchmark starts every minimiser there).
     pub max_iterations: usize,
     /// Start the first load step from the polyconvex solve of MODEL.md §5.
     pub polyconvex_initial_guess: bool,
@@ -608,8 +610,6 @@ impl Scenario {
         let t = self.solver.gradient_tolerance;
         // Below 1e-14 a max-norm of a gradient sits in round-off: the line search fails.
         range("solver.gradient_tolerance", t, t >= 1e-14, ">= 1e-14")?;
-        let it = self.solver.max_iterations as f64;
-        range("solver.max_iterations", it, it >= 1.0, ">= 1")?;
         let c = self.solver.confirm_iterations as f64;
         range(
             "solver.confirm_iterations",
