@@ -234,6 +234,54 @@ fn a_run_that_stops_early_says_so() {
     assert_eq!(summary["converged"], false);
 }
 
+/// `max_iterations = 0` writes the state the first load step starts from (what the peer
+/// benchmark starts every minimiser from): no iteration, its energy above a run's that is
+/// allowed three, the same for the polyconvex guess switched on or off only where that
+/// guess changes the start.
+#[test]
+fn zero_iterations_write_the_start_state() {
+    let run = |name: &str, max_iterations: usize, guess: bool| -> serde_json::Value {
+        let dir = scratch(name);
+        let file = std::env::temp_dir().join(format!("cli-run-{}-{name}.toml", std::process::id()));
+        let toml = String::from_utf8(cli(&["scenario", "show", "reference-pair"]).stdout)
+            .unwrap()
+            .replace(
+                "max_iterations = 200000",
+                &format!("max_iterations = {max_iterations}"),
+            )
+            .replace(
+                "polyconvex_initial_guess = true",
+                &format!("polyconvex_initial_guess = {guess}"),
+            );
+        std::fs::write(&file, toml).unwrap();
+        let out = cli(&[
+            "run",
+            file.to_str().unwrap(),
+            "--mesh-scale",
+            "3",
+            "--quiet",
+            "--out",
+            dir.to_str().unwrap(),
+        ]);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
+    };
+    let start = run("start", 0, false);
+    let three = run("three", 3, false);
+    let guessed = run("start-guess", 0, true);
+    assert_eq!(start["iterations"], 0);
+    assert_eq!(start["converged"], false);
+    let e = |v: &serde_json::Value| v["energy"].as_f64().unwrap();
+    assert!(e(&start) > e(&three), "{} vs {}", e(&start), e(&three));
+    // The polyconvex guess minimises another energy from the same field: a different start,
+    // lower in this one.
+    assert!(e(&guessed) < e(&start), "{} vs {}", e(&guessed), e(&start));
+}
+
 #[test]
 fn listing_and_showing_presets() {
     let out = cli(&["scenarios"]);

@@ -62,10 +62,18 @@ MATERIALS = {
 
 SCIPY_METHODS = ["scipy-cg", "scipy-lbfgsb", "scipy-trust-krylov"]
 TAO_METHODS = ["tao-blmvm", "tao-bncg", "tao-bntr", "tao-blmvm-steplimit", "tao-bncg-steplimit"]
+# The authors' own stack (legacy FEniCS 2019 + SciPy CG, plain penalty), run by legacy.py.
+LEGACY = "fenics2019-scipy-cg:plain"
 ALL_METHODS = SCIPY_METHODS + TAO_METHODS
 # A method name may end in ":plain": the same method on the plain exponential penalty (no +∞
 # barrier), the functional the authors' scripts minimise.
-DEFAULT_METHODS = ALL_METHODS + ["tao-bntr:plain"]
+DEFAULT_METHODS = [LEGACY] + ALL_METHODS + [
+    "scipy-lbfgsb:plain",
+    "tao-blmvm:plain",
+    "tao-bncg:plain",
+    "tao-bntr:plain",
+    "tao-blmvm-steplimit:plain",
+]
 
 
 class Stop(Exception):
@@ -378,6 +386,33 @@ def run_tao(p, method, x0, tol, max_evals, max_seconds):
     return finish(p, method, xs, reason, wall)
 
 
+def run_legacy(start, ours, max_evals, max_seconds):
+    """legacy.py in its own process; None where it does not apply (P2)."""
+    import subprocess
+
+    script = pathlib.Path(__file__).with_name("legacy.py")
+    out = subprocess.run(
+        [sys.executable, str(script), str(start), str(max_evals), str(max_seconds), str(ours)],
+        capture_output=True,
+        text=True,
+    )
+    lines = [ln for ln in out.stdout.splitlines() if ln.startswith("{")]
+    if out.returncode != 0 or not lines:
+        fail(f"legacy.py failed ({out.returncode}): {out.stderr[-2000:]}")
+    r = json.loads(lines[-1])
+    if "skipped" in r:
+        print(f"  skipped: {r['skipped']}", file=sys.stderr)
+        return None
+    print(
+        f"  legacy DOLFIN {r.pop('dolfin')}: {r['fixed_dofs']} fixed dofs; at the project's "
+        f"final state {r['energy_at_our_state']:.14g} against {r['our_energy']:.14g}",
+        file=sys.stderr,
+    )
+    if r["min_det_f"] <= 0.0:
+        r["energy"] = math.inf
+    return r
+
+
 def finish(p, method, x, reason, wall):
     evaluations, hessians, products = p.evaluations, p.hessians, p.hessian_products
     f, g = p.value_and_grad(x)
@@ -419,7 +454,7 @@ def main():
     a = ap.parse_args()
     methods = [m for m in a.methods.split(",") if m]
     for m in methods:
-        if m.removesuffix(":plain") not in ALL_METHODS:
+        if m != LEGACY and m.removesuffix(":plain") not in ALL_METHODS:
             fail(f"--methods: unknown {m!r}; allowed {', '.join(ALL_METHODS)}")
 
     s, nodes, cells, u_start, start_summary = read_case(a.start)
@@ -473,6 +508,12 @@ def main():
 
     for m in methods:
         print(f"running {m} ...", file=sys.stderr, flush=True)
+        if m == LEGACY:
+            r = run_legacy(a.start, a.ours, a.max_evaluations, a.max_seconds)
+            if r is not None:
+                print(f"  {r['time_s']:.1f} s, {r['evaluations']} evaluations, {r['stopped']}", file=sys.stderr)
+                rows.append(r)
+            continue
         runner = run_scipy if m.startswith("scipy") else run_tao
         p.barrier = "none" if m.endswith(":plain") else a.barrier
         r = runner(p, m.removesuffix(":plain"), x0, tol, a.max_evaluations, a.max_seconds)
@@ -501,6 +542,30 @@ def main():
         f"(ours: minimising = its load step, total = the whole run with mesh, set-up and "
         f"outputs, {ours_total:.2f} s; peers: minimising only, after {setup:.1f} s of set-up)"
     )
+    # What the issue asks for: our time against the fastest peer of each family that met the
+    # rule, with both energies.
+    def met(r):
+        return math.isfinite(r["energy"]) and r["grad_inf_norm"] < tol and r["min_det_f"] > 0
+
+    peers = [r for r in rows if not r["method"].startswith("ours") and met(r)]
+    families = [
+        ("the authors' stack (FEniCS 2019 + SciPy CG)", "fenics2019"),
+        ("DOLFINx + SciPy", "scipy"),
+        ("DOLFINx + PETSc TAO", "tao"),
+    ]
+    for label, prefix in families:
+        fam = [r for r in peers if r["method"].startswith(prefix)]
+        if not fam:
+            print(f"{label}: no method met the rule")
+            continue
+        best = min(fam, key=lambda r: r["time_s"])
+        rel = (best["energy"] - rows[0]["energy"]) / abs(rows[0]["energy"])
+        print(
+            f"fastest of {label} that met the rule: {best['method']}, {best['time_s']:.2f} s, "
+            f"{best['time_s'] / ours_t:.2f}x our minimisation ({best['time_s'] / ours_total:.2f}x "
+            f"our whole run); energy {best['energy']:.8f} against ours {rows[0]['energy']:.8f} "
+            f"({rel:+.1e} relative)"
+        )
     if a.json:
         pathlib.Path(a.json).write_text(
             json.dumps(

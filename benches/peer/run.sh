@@ -10,7 +10,8 @@
 # $OUT/<case>/table.md, rows to $OUT/<case>/peer.json (OUT defaults to out/peer).
 #
 # Environment: OUT, METHODS (a comma list for peer.py --methods), MAX_SECONDS (per method,
-# default 600). Installs Debian's python3-dolfinx, python3-scipy, python3-h5py when missing;
+# default 600). Installs Debian's python3-dolfinx, python3-dolfin, python3-scipy, python3-h5py
+# when missing;
 # not part of CI.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
@@ -19,6 +20,7 @@ MAX_SECONDS=${MAX_SECONDS:-600}
 
 need=()
 /usr/bin/python3 -c "import dolfinx" 2>/dev/null || need+=(python3-dolfinx)
+/usr/bin/python3 -c "import dolfin" 2>/dev/null || need+=(python3-dolfin)
 /usr/bin/python3 -c "import scipy" 2>/dev/null || need+=(python3-scipy)
 /usr/bin/python3 -c "import h5py" 2>/dev/null || need+=(python3-h5py)
 if [ ${#need[@]} -gt 0 ]; then
