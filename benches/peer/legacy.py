@@ -1,10 +1,12 @@
 #!/usr/bin/python3
 """The authors' own stack: legacy FEniCS (Debian's python3-dolfin, 2019) + SciPy CG, on the
-project's P1 mesh and start state, the same stopping rule as peer.py, on the functional the authors' scripts evaluate (the plain
-exponential penalty, no +∞ barrier; a final state with an inverted cell is reported with
-energy +∞ by peer.py). Run by
-peer.py in a process of its own (legacy DOLFIN and DOLFINx are not imported together); prints
-one JSON row on stdout.
+project's P1 mesh and start state, with peer.py's stopping rule. The functional is the one the
+authors' scripts evaluate: the plain exponential penalty, no +∞ barrier. peer.py reports a
+final state with an inverted cell with energy +∞.
+
+Run by peer.py in a process of its own, so that the two FEniCS generations' forms, JIT caches and
+PETSc state never share a process (it reuses peer.py's helpers, not its DOLFINx objects);
+prints one JSON row on stdout.
 
     /usr/bin/python3 benches/peer/legacy.py START_DIR MAX_EVALUATIONS MAX_SECONDS OURS_DIR
 
@@ -24,7 +26,7 @@ import scipy.spatial
 import dolfin as df
 
 sys.path.insert(0, __file__.rsplit("/", 1)[0])
-from peer import MATERIALS, Stop, check_supported, read_case  # noqa: E402
+from peer import Stop, check_supported, density, read_case  # noqa: E402
 
 
 def main():
@@ -55,17 +57,9 @@ def main():
     tree = scipy.spatial.cKDTree(nodes)
     node_of = [tree.query(coords[c])[1] for c in comp]
 
-    m = s.get("material", {})
-    mat = dict(MATERIALS[m.get("preset", "monostable")])
-    for k in ("a", "penalty_a", "penalty_b"):
-        if k in m:
-            mat[k] = float(m[k])
-    a, A, b = mat["a"], mat["penalty_a"], mat["penalty_b"]
     F = df.Identity(2) + df.grad(u)
-    I1 = df.inner(F, F)
     J = df.det(F)
-    w = (5 * I1**3 - 12 * I1 * J**2 - (1 + a) * (9 * I1**2 - 12 * J**2) + 24 * a * I1 + 8) / 96
-    w = w - a / 4 + df.exp(A * (b - J))
+    w = density(s, df.inner(F, F), J, df.exp)
     q = int(s["discretisation"]["quadrature_degree"])
     dx = df.Measure("dx", domain=mesh, metadata={"quadrature_degree": q})
 

@@ -123,6 +123,19 @@ def check_supported(s):
         fail("loading: the peer supports one load step, no reverse leg")
 
 
+def density(s, I1, J, exp):
+    """Ŵ(I1, J) + exp(A(b − J)) for the scenario's material, as a UFL expression (`exp` from
+    the UFL in use: DOLFINx's or legacy DOLFIN's)."""
+    m = s.get("material", {})
+    mat = dict(MATERIALS[m.get("preset", "monostable")])
+    for k in ("a", "penalty_a", "penalty_b"):
+        if k in m:
+            mat[k] = float(m[k])
+    a, A, b = mat["a"], mat["penalty_a"], mat["penalty_b"]
+    w = (5 * I1**3 - 12 * I1 * J**2 - (1 + a) * (9 * I1**2 - 12 * J**2) + 24 * a * I1 + 8) / 96
+    return w - a / 4 + exp(A * (b - J))
+
+
 class Problem:
     """The discrete energy on the project's mesh, its gradient and Hessian over the free dofs."""
 
@@ -145,24 +158,10 @@ class Problem:
         if dist.max() > 1e-9:
             fail(f"the mesh's dofs are not the project's nodes (off by {dist.max():.2e})")
 
-        m = s.get("material", {})
-        mat = dict(MATERIALS[m.get("preset", "monostable")])
-        for k in ("a", "penalty_a", "penalty_b"):
-            if k in m:
-                mat[k] = float(m[k])
-        a, A, b = mat["a"], mat["penalty_a"], mat["penalty_b"]
-
         d = len(ufl.grad(self.u).ufl_shape)
         F = ufl.Identity(d) + ufl.grad(self.u)
-        I1 = ufl.inner(F, F)
         J = ufl.det(F)
-        w = (
-            5 * I1**3
-            - 12 * I1 * J**2
-            - (1 + a) * (9 * I1**2 - 12 * J**2)
-            + 24 * a * I1
-            + 8
-        ) / 96 - a / 4 + ufl.exp(A * (b - J))
+        w = density(s, ufl.inner(F, F), J, ufl.exp)
         q = int(s["discretisation"]["quadrature_degree"])
         dx = ufl.Measure("dx", domain=self.mesh, metadata={"quadrature_degree": q})
 
@@ -556,7 +555,8 @@ def main():
     for label, prefix in families:
         fam = [r for r in peers if r["method"].startswith(prefix)]
         if not fam:
-            print(f"{label}: no method met the rule")
+            ran = any(r["method"].startswith(prefix) for r in rows)
+            print(f"{label}: {'no method met the rule' if ran else 'not run'}")
             continue
         best = min(fam, key=lambda r: r["time_s"])
         rel = (best["energy"] - rows[0]["energy"]) / abs(rows[0]["energy"])

@@ -4,7 +4,7 @@
 use fem::Degree;
 
 use crate::error::ScenarioError;
-use crate::scenario::Scenario;
+use crate::scenario::{FactorPrecisionName, Scenario};
 
 /// The estimated size of a run.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -26,6 +26,12 @@ fn bytes_per_cell(degree: Degree, epsilon: f64) -> f64 {
     }
 }
 
+/// The peak with `factor_precision = "single-throughout"` against the f64 factorisation's
+/// (which `single` and `double` share: `single` rounds the factor after it is made):
+/// measured on the P2 tether pair with ε = 0.01 R, 509 MB against 798 MB at 43 748 cells.
+/// At 990 000 cells the run peaked at 16.5 GB, where 28 kB per cell predicted 25.8 GiB.
+const SINGLE_THROUGHOUT_PEAK: f64 = 0.64;
+
 /// What the process holds besides the mesh: the binary, thread stacks, the allocator.
 const BASE_BYTES: f64 = 30e6;
 
@@ -40,11 +46,40 @@ pub fn estimate(s: &Scenario) -> Result<RunEstimate, ScenarioError> {
         Degree::P1 => 0.5,
         Degree::P2 => 2.0,
     };
+    let precision = match s.solver.factor_precision {
+        FactorPrecisionName::SingleThroughout => SINGLE_THROUGHOUT_PEAK,
+        FactorPrecisionName::Single | FactorPrecisionName::Double => 1.0,
+    };
     Ok(RunEstimate {
         cells,
         unknowns: (2.0 * nodes_per_cell * cells as f64).round() as usize,
         memory_bytes: (BASE_BYTES
-            + bytes_per_cell(s.discretisation.degree, s.epsilon) * cells as f64)
+            + precision * bytes_per_cell(s.discretisation.degree, s.epsilon) * cells as f64)
             as u64,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The f32 factorisation's smaller peak reaches the estimate, and nothing else moves it.
+    #[test]
+    fn single_throughout_lowers_the_memory_estimate_by_its_measured_ratio() {
+        let mut s = crate::presets::preset("tether-pair").unwrap();
+        let by = |s: &Scenario| estimate(s).unwrap();
+        s.solver.factor_precision = FactorPrecisionName::Double;
+        let double = by(&s);
+        s.solver.factor_precision = FactorPrecisionName::Single;
+        assert_eq!(by(&s), double);
+        s.solver.factor_precision = FactorPrecisionName::SingleThroughout;
+        let single = by(&s);
+        assert_eq!(
+            (single.cells, single.unknowns),
+            (double.cells, double.unknowns)
+        );
+        let ratio =
+            (single.memory_bytes as f64 - BASE_BYTES) / (double.memory_bytes as f64 - BASE_BYTES);
+        assert!((ratio - SINGLE_THROUGHOUT_PEAK).abs() < 1e-6, "{ratio}");
+    }
 }
