@@ -234,10 +234,9 @@ fn a_run_that_stops_early_says_so() {
     assert_eq!(summary["converged"], false);
 }
 
-/// `max_iterations = 0` writes the state the first load step starts from (what the peer
-/// benchmark starts every minimiser from): no iteration, its energy above a run's that is
-/// allowed three, the same for the polyconvex guess switched on or off only where that
-/// guess changes the start.
+/// `max_iterations = 0` writes the state the load step starts from (where the peer benchmark
+/// starts every minimiser): no iteration, and an energy above that of a run allowed three.
+/// With the polyconvex guess on, the start is the guess: lower still.
 #[test]
 fn zero_iterations_write_the_start_state() {
     let run = |name: &str, max_iterations: usize, guess: bool| -> serde_json::Value {
@@ -268,6 +267,7 @@ fn zero_iterations_write_the_start_state() {
             "{}",
             String::from_utf8_lossy(&out.stderr)
         );
+        let _ = std::fs::remove_file(&file);
         serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
     };
     let start = run("start", 0, false);

@@ -4,9 +4,9 @@ project's P1 mesh and start state, with peer.py's stopping rule. The functional 
 authors' scripts evaluate: the plain exponential penalty, no +∞ barrier. peer.py reports a
 final state with an inverted cell with energy +∞.
 
-Run by peer.py in a process of its own, so that the two FEniCS generations' forms, JIT caches and
-PETSc state never share a process (it reuses peer.py's helpers, not its DOLFINx objects);
-prints one JSON row on stdout.
+Run by peer.py in a process of its own, so that no DOLFINx form or PETSc object lives beside
+legacy DOLFIN's. It imports peer.py's helpers, and with them DOLFINx's modules, but makes no
+DOLFINx object. It prints one JSON row on stdout.
 
     /usr/bin/python3 benches/peer/legacy.py START_DIR MAX_EVALUATIONS MAX_SECONDS OURS_DIR
 
@@ -115,8 +115,8 @@ def main():
         return (f, g) if math.isfinite(f) else (math.inf, np.zeros(free.size))
 
     f0, _ = value_and_grad(x0)
-    # The springs and the fixed circle are where peer.py puts them: the same number of
-    # fixed dofs, and the project's final state has the project's energy.
+    # peer.py checks that the springs and the fixed circle are where it puts them: the same
+    # number of fixed dofs, and the project's energy at the project's final state.
     s2, n2, c2, u_ours, ours = read_case(sys.argv[4])
     for kk in range(2):
         full[comp[kk]] = u_ours[node_of[kk], kk]

@@ -32,12 +32,12 @@ import math
 import pathlib
 import sys
 import time
-import tomllib
-
-import h5py
-import numpy as np
 
 try:
+    import tomllib
+
+    import h5py
+    import numpy as np
     import basix
     import dolfinx
     import dolfinx.fem
@@ -157,6 +157,8 @@ class Problem:
         dist, self.node_of_block = scipy.spatial.cKDTree(nodes).query(coords)
         if dist.max() > 1e-9:
             fail(f"the mesh's dofs are not the project's nodes (off by {dist.max():.2e})")
+        if np.unique(self.node_of_block).size != len(nodes) or len(coords) != len(nodes):
+            fail("the mesh's dofs do not map one to one onto the project's nodes")
 
         d = len(ufl.grad(self.u).ufl_shape)
         F = ufl.Identity(d) + ufl.grad(self.u)
@@ -385,8 +387,9 @@ def run_tao(p, method, x0, tol, max_evals, max_seconds):
     return finish(p, method, xs, reason, wall)
 
 
-def run_legacy(start, ours, max_evals, max_seconds):
-    """legacy.py in its own process; None where it does not apply (P2)."""
+def run_legacy(start, ours, max_evals, max_seconds, fixed):
+    """legacy.py in its own process; None where it does not apply (P2). A failure, or another
+    problem than peer.py's (fixed dofs, energy at our state), is a row that says so."""
     import subprocess
 
     script = pathlib.Path(__file__).with_name("legacy.py")
@@ -396,8 +399,13 @@ def run_legacy(start, ours, max_evals, max_seconds):
         text=True,
     )
     lines = [ln for ln in out.stdout.splitlines() if ln.startswith("{")]
+    failed = dict(
+        method=LEGACY, time_s=math.nan, evaluations=0, hessians=0, hessian_products=0,
+        energy=math.inf, grad_inf_norm=math.inf, min_det_f=math.nan,
+    )
     if out.returncode != 0 or not lines:
-        fail(f"legacy.py failed ({out.returncode}): {out.stderr[-2000:]}")
+        print(out.stderr[-2000:], file=sys.stderr)
+        return dict(failed, stopped=f"legacy.py failed (exit {out.returncode})")
     r = json.loads(lines[-1])
     if "skipped" in r:
         print(f"  skipped: {r['skipped']}", file=sys.stderr)
@@ -407,6 +415,13 @@ def run_legacy(start, ours, max_evals, max_seconds):
         f"final state {r['energy_at_our_state']:.14g} against {r['our_energy']:.14g}",
         file=sys.stderr,
     )
+    rel = abs(r["energy_at_our_state"] - r["our_energy"]) / abs(r["our_energy"])
+    if r["fixed_dofs"] != fixed or not rel <= 1e-10:
+        return dict(
+            failed,
+            stopped=f"another problem: {r['fixed_dofs']} fixed dofs against {fixed}, "
+            f"energy at our state off by {rel:.1e}",
+        )
     if r["min_det_f"] <= 0.0:
         r["energy"] = math.inf
     return r
@@ -454,11 +469,17 @@ def main():
     methods = [m for m in a.methods.split(",") if m]
     for m in methods:
         if m != LEGACY and m.removesuffix(":plain") not in ALL_METHODS:
-            fail(f"--methods: unknown {m!r}; allowed {', '.join(ALL_METHODS)}")
+            fail(f"--methods: unknown {m!r}; allowed {LEGACY}, {', '.join(ALL_METHODS)}, each of the latter optionally with ':plain'")
 
     s, nodes, cells, u_start, start_summary = read_case(a.start)
+    if start_summary.get("iterations") != 0:
+        fail(f"{a.start} is not a start state: it ran {start_summary.get('iterations')} iterations (run it with solver.max_iterations = 0)")
     t0 = time.perf_counter()
     p = Problem(s, nodes, cells, a.barrier)
+    if p.n != start_summary["dofs"]:
+        # The fixed outer dofs are found by distance to the circle: a straight P2 edge's
+        # midpoint is inside it and would stay free here.
+        fail(f"{p.n} free unknowns here against the project's {start_summary['dofs']}")
     setup = time.perf_counter() - t0
     tol = float(s["solver"]["gradient_tolerance"])
     print(
@@ -477,7 +498,7 @@ def main():
     rows = []
     for label, d in runs:
         s2, nodes2, cells2, u_final, summ = read_case(d)
-        if cells2.shape != cells.shape or np.abs(nodes2 - nodes).max() > 0:
+        if cells2.shape != cells.shape or nodes2.shape != nodes.shape or np.abs(nodes2 - nodes).max() > 0:
             fail(f"{d} is not on the start's mesh")
         xf = p.set_from_nodal(u_final)
         ff, gf = p.value_and_grad(xf)
@@ -499,16 +520,20 @@ def main():
             )
         )
     for label, ours_f, peer_f in [(c[0], c[2], c[1]) for c in checks]:
+        rel = abs(peer_f - ours_f) / abs(ours_f)
         print(
             f"functional check at the {label} state: project {ours_f:.14g}, peer {peer_f:.14g}, "
-            f"relative difference {abs(peer_f - ours_f) / abs(ours_f):.1e}",
+            f"relative difference {rel:.1e}",
             file=sys.stderr,
         )
+        if not rel <= 1e-10:
+            fail(f"the functionals differ at the {label} state ({rel:.1e}): not the same problem")
 
     for m in methods:
         print(f"running {m} ...", file=sys.stderr, flush=True)
         if m == LEGACY:
-            r = run_legacy(a.start, a.ours, a.max_evaluations, a.max_seconds)
+            fixed = p.full.size - p.n
+            r = run_legacy(a.start, a.ours, a.max_evaluations, a.max_seconds, fixed)
             if r is not None:
                 print(f"  {r['time_s']:.1f} s, {r['evaluations']} evaluations, {r['stopped']}", file=sys.stderr)
                 rows.append(r)

@@ -25,12 +25,16 @@ need=()
 /usr/bin/python3 -c "import h5py" 2>/dev/null || need+=(python3-h5py)
 if [ ${#need[@]} -gt 0 ]; then
     sudo=""
-    [ "$(id -u)" -eq 0 ] || sudo="sudo"
+    if [ "$(id -u)" -ne 0 ]; then
+        command -v sudo >/dev/null 2>&1 || { echo "run.sh: ${need[*]} missing, and neither root nor sudo to install them" >&2; exit 1; }
+        sudo="sudo"
+    fi
     echo "installing ${need[*]} (Debian packages)" >&2
     $sudo apt-get update -q
     DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -q "${need[@]}"
 fi
 bash scripts/install-deps.sh
+echo "building the project (release, a few minutes the first time)" >&2
 cargo build --release -q -p cli
 cli=target/release/cli
 
@@ -47,8 +51,9 @@ for c in "${cases[@]}"; do
     sed 's/^max_iterations = .*/max_iterations = 0/' "$toml" > "$dir/start.toml"
     echo "== $c: the project's start state and runs" >&2
     # The start state: 0 iterations, so not converged by design (its warning is expected).
-    $cli run "$dir/start.toml" --out "$dir/start" --quiet > /dev/null 2>&1
-    $cli run "$toml" --out "$dir/ours" --quiet > /dev/null
+    $cli run "$dir/start.toml" --out "$dir/start" --quiet > "$dir/start.log" 2>&1 ||
+        { cat "$dir/start.log" >&2; exit 1; }
+    $cli run "$toml" --out "$dir/ours" --threads 2 --quiet > /dev/null
     $cli run "$toml" --out "$dir/ours-1-thread" --threads 1 --quiet > /dev/null
     args=("$dir/start" "$dir/ours" "$dir/ours-1-thread" --json "$dir/peer.json" --max-seconds "$MAX_SECONDS")
     [ -z "${METHODS:-}" ] || args+=(--methods "$METHODS")

@@ -29,7 +29,8 @@ fn bytes_per_cell(degree: Degree, epsilon: f64) -> f64 {
 /// The peak with `factor_precision = "single-throughout"` against the f64 factorisation's
 /// (which `single` and `double` share: `single` rounds the factor after it is made):
 /// measured on the P2 tether pair with ε = 0.01 R, 509 MB against 798 MB at 43 748 cells.
-/// At 990 000 cells the run peaked at 16.5 GB, where 28 kB per cell predicted 25.8 GiB.
+/// At 990 000 cells the run peaked at 16.5 GB, where 28 kB per cell predicted 27.7 GB
+/// (25.8 GiB; 0.60 of it was used); with this ratio the estimate is 17.8 GB.
 const SINGLE_THROUGHOUT_PEAK: f64 = 0.64;
 
 /// What the process holds besides the mesh: the binary, thread stacks, the allocator.

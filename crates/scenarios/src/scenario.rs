@@ -357,8 +357,8 @@ pub struct Solver {
     pub preconditioner: PreconditionerName,
     /// Stop when max |∂Π/∂x_i| < this (the authors use 10⁻⁵).
     pub gradient_tolerance: f64,
-    /// Iterations allowed over the whole run. 0 minimises nothing: the run writes the state
-    /// its first load step starts from (the peer benchmark starts every minimiser there).
+    /// Iterations allowed in each load step. 0 minimises nothing: a one-step run writes the
+    /// state its load step starts from (the peer benchmark starts every minimiser there).
     pub max_iterations: usize,
     /// Start the first load step from the polyconvex solve of MODEL.md §5.
     pub polyconvex_initial_guess: bool,
