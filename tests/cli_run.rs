@@ -204,34 +204,52 @@ fn the_probes_show_fig_6_and_cli_probe_samples_the_same(dir: &Path) {
     assert_eq!(rows[2].split(',').nth(3), Some("1"), "{text}");
 }
 
-#[test]
-fn a_run_that_stops_early_says_so() {
-    let dir = scratch("early");
-    let file = std::env::temp_dir().join(format!("cli-run-{}-early.toml", std::process::id()));
-    let toml = String::from_utf8(cli(&["scenario", "show", "tether-pair"]).stdout)
-        .unwrap()
-        .replace("max_iterations = 200000", "max_iterations = 3");
+/// Runs `preset` as a scenario file with the text replacements `edits` and the extra `args`
+/// into the scratch directory `name`: (the run's output, its summary.json when it wrote one).
+fn run_edited_preset(
+    preset: &str,
+    name: &str,
+    edits: &[(&str, &str)],
+    args: &[&str],
+) -> (std::process::Output, Option<serde_json::Value>) {
+    let dir = scratch(name);
+    let file = std::env::temp_dir().join(format!("cli-run-{}-{name}.toml", std::process::id()));
+    let mut toml = String::from_utf8(cli(&["scenario", "show", preset]).stdout).unwrap();
+    for (from, to) in edits {
+        toml = toml.replace(from, to);
+    }
     std::fs::write(&file, toml).unwrap();
-    let out = cli(&[
+    let mut all = vec![
         "run",
         file.to_str().unwrap(),
-        "--mesh-scale",
-        "2.5",
-        "--steps",
-        "1",
         "--quiet",
         "--out",
         dir.to_str().unwrap(),
-    ]);
+    ];
+    all.extend_from_slice(args);
+    let out = cli(&all);
+    let _ = std::fs::remove_file(&file);
+    let summary = std::fs::read_to_string(dir.join("summary.json"))
+        .ok()
+        .map(|t| serde_json::from_str(&t).unwrap());
+    (out, summary)
+}
+
+#[test]
+fn a_run_that_stops_early_says_so() {
+    let (out, summary) = run_edited_preset(
+        "tether-pair",
+        "early",
+        &[("max_iterations = 200000", "max_iterations = 3")],
+        &["--mesh-scale", "2.5", "--steps", "1"],
+    );
     assert!(out.status.success());
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(
         stderr.contains("warning: load step 1 stopped by 'max iterations'"),
         "{stderr}"
     );
-    let summary: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
-    assert_eq!(summary["converged"], false);
+    assert_eq!(summary.unwrap()["converged"], false);
 }
 
 /// `max_iterations = 0` writes the state the load step starts from (where the peer benchmark
@@ -240,35 +258,25 @@ fn a_run_that_stops_early_says_so() {
 #[test]
 fn zero_iterations_write_the_start_state() {
     let run = |name: &str, max_iterations: usize, guess: bool| -> serde_json::Value {
-        let dir = scratch(name);
-        let file = std::env::temp_dir().join(format!("cli-run-{}-{name}.toml", std::process::id()));
-        let toml = String::from_utf8(cli(&["scenario", "show", "reference-pair"]).stdout)
-            .unwrap()
-            .replace(
-                "max_iterations = 200000",
-                &format!("max_iterations = {max_iterations}"),
-            )
-            .replace(
-                "polyconvex_initial_guess = true",
-                &format!("polyconvex_initial_guess = {guess}"),
-            );
-        std::fs::write(&file, toml).unwrap();
-        let out = cli(&[
-            "run",
-            file.to_str().unwrap(),
-            "--mesh-scale",
-            "3",
-            "--quiet",
-            "--out",
-            dir.to_str().unwrap(),
-        ]);
+        let (iterations, polyconvex) = (
+            format!("max_iterations = {max_iterations}"),
+            format!("polyconvex_initial_guess = {guess}"),
+        );
+        let (out, summary) = run_edited_preset(
+            "reference-pair",
+            name,
+            &[
+                ("max_iterations = 200000", &iterations),
+                ("polyconvex_initial_guess = true", &polyconvex),
+            ],
+            &["--mesh-scale", "3"],
+        );
         assert!(
             out.status.success(),
             "{}",
             String::from_utf8_lossy(&out.stderr)
         );
-        let _ = std::fs::remove_file(&file);
-        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
+        summary.unwrap()
     };
     let start = run("start", 0, false);
     let three = run("three", 3, false);

@@ -20,13 +20,12 @@ import sys
 import time
 
 import numpy as np
-import scipy.optimize
 import scipy.spatial
 
 import dolfin as df
 
 sys.path.insert(0, __file__.rsplit("/", 1)[0])
-from peer import Stop, check_supported, density, read_case  # noqa: E402
+from peer import check_supported, density, read_case, scipy_until_rule  # noqa: E402
 
 
 def main():
@@ -122,30 +121,17 @@ def main():
         full[comp[kk]] = u_ours[node_of[kk], kk]
     f_ours, _ = value_and_grad(full[free].copy())
     setup = time.perf_counter() - t_setup
-    t0 = time.perf_counter()
     counter["evaluations"] = 0
-    best = {"x": x0.copy(), "f": math.inf}
-
-    def fun(xf):
-        f, g = value_and_grad(xf)
-        if f < best["f"]:
-            best.update(x=xf.copy(), f=f)
-        if math.isfinite(f) and np.abs(g).max() < tol:
-            raise Stop("max|grad| < tolerance", xf, f)
-        if counter["evaluations"] >= max_evals:
-            raise Stop("evaluation budget", best["x"], best["f"])
-        if time.perf_counter() - t0 > max_seconds:
-            raise Stop("time budget", best["x"], best["f"])
-        return f, g
-
-    try:
-        r = scipy.optimize.minimize(
-            fun, x0, jac=True, method="CG", options={"gtol": tol, "norm": np.inf, "maxiter": 10**7}
-        )
-        xs, reason = r.x, f"scipy: {r.message}"
-    except Stop as e:
-        xs, reason = e.x, e.reason
-    wall = time.perf_counter() - t0
+    xs, reason, wall = scipy_until_rule(
+        value_and_grad,
+        lambda: counter["evaluations"],
+        x0,
+        "CG",
+        {"gtol": tol, "norm": np.inf, "maxiter": 10**7},
+        tol,
+        max_evals,
+        max_seconds,
+    )
     evaluations = counter["evaluations"]
     f, g = value_and_grad(xs)
     dets = df.assemble(cell_det).get_local()

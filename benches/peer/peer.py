@@ -223,10 +223,6 @@ class Problem:
         self.hessians = 0
         self.hessian_products = 0
 
-    def area(self):
-        one = dolfinx.fem.Constant(self.mesh, 1.0)
-        return dolfinx.fem.assemble_scalar(dolfinx.fem.form(one * ufl.dx(domain=self.mesh)))
-
     def set_free(self, xf):
         self.full[self.free] = xf
         self.u.x.array[:] = self.full
@@ -267,24 +263,36 @@ class Problem:
         return H[self.free][:, self.free].tocsr()
 
 
-def run_scipy(p, method, x0, tol, max_evals, max_seconds):
+def scipy_until_rule(value_and_grad, evaluations, x0, name, options, tol, max_evals, max_seconds, **kw):
+    """`scipy.optimize.minimize(method=name)` on `value_and_grad`, stopped at the first
+    evaluation that meets the rule (max|g| < tol, finite f) or past the budget (then at the
+    lowest value seen); `evaluations()` counts the calls. Returns (x, why it stopped, seconds).
+    The one driver of every SciPy row, legacy.py's too."""
     t0 = time.perf_counter()
-    p.evaluations = p.hessians = p.hessian_products = 0
-    best = {"x": x0.copy(), "f": math.inf, "g": math.inf}
+    best = {"x": x0.copy(), "f": math.inf}
 
     def fun(x):
-        f, g = p.value_and_grad(x)
-        gmax = float(np.abs(g).max()) if math.isfinite(f) else math.inf
+        f, g = value_and_grad(x)
         if f < best["f"]:
-            best.update(x=x.copy(), f=f, g=gmax)
-        if math.isfinite(f) and gmax < tol:
+            best.update(x=x.copy(), f=f)
+        if math.isfinite(f) and np.abs(g).max() < tol:
             raise Stop("max|grad| < tolerance", x, f)
-        if p.evaluations >= max_evals:
+        if evaluations() >= max_evals:
             raise Stop("evaluation budget", best["x"], best["f"])
         if time.perf_counter() - t0 > max_seconds:
             raise Stop("time budget", best["x"], best["f"])
         return f, g
 
+    try:
+        r = scipy.optimize.minimize(fun, x0, jac=True, method=name, options=options, **kw)
+        x, reason = r.x, f"scipy: {r.message}"
+    except Stop as e:
+        x, reason = e.x, e.reason
+    return x, reason, time.perf_counter() - t0
+
+
+def run_scipy(p, method, x0, tol, max_evals, max_seconds):
+    p.evaluations = p.hessians = p.hessian_products = 0
     hcache = {}
 
     def hessp(x, v):
@@ -306,12 +314,9 @@ def run_scipy(p, method, x0, tol, max_evals, max_seconds):
         name = "trust-krylov"
         opts.update(gtol=tol * 1e-3)
         kw["hessp"] = hessp
-    try:
-        r = scipy.optimize.minimize(fun, x0, jac=True, method=name, options=opts, **kw)
-        x, reason = r.x, f"scipy: {r.message}"
-    except Stop as e:
-        x, reason = e.x, e.reason
-    wall = time.perf_counter() - t0
+    x, reason, wall = scipy_until_rule(
+        p.value_and_grad, lambda: p.evaluations, x0, name, opts, tol, max_evals, max_seconds, **kw
+    )
     return finish(p, method, x, reason, wall)
 
 
@@ -322,6 +327,7 @@ def run_tao(p, method, x0, tol, max_evals, max_seconds):
     x = PETSc.Vec().createSeq(p.n)
     x.array[:] = x0
     g = x.duplicate()
+    scratch = x.duplicate()
     # The last evaluation: TAO's convergence test needs the gradient at its current iterate,
     # which is not always the gradient vector it holds (bncg keeps another).
     last = {"x": None, "f": math.inf, "g": None}
@@ -360,7 +366,7 @@ def run_tao(p, method, x0, tol, max_evals, max_seconds):
     def converged(tao):
         xs = tao.getSolution().array_r
         if last["x"] is None or not np.array_equal(xs, last["x"]):
-            objgrad(tao, tao.getSolution(), g.duplicate())
+            objgrad(tao, tao.getSolution(), scratch)
         f, gmax = last["f"], float(np.abs(last["g"]).max())
         if math.isfinite(f) and gmax < tol:
             tao.setConvergedReason(PETSc.TAO.Reason.CONVERGED_USER)
@@ -429,8 +435,7 @@ def run_legacy(start, ours, max_evals, max_seconds, fixed):
 
 def finish(p, method, x, reason, wall):
     evaluations, hessians, products = p.evaluations, p.hessians, p.hessian_products
-    f, g = p.value_and_grad(x)
-    p.set_free(x)
+    f, g = p.value_and_grad(x)  # also leaves x in p.u, for min_det
     return dict(
         method=method,
         time_s=wall,
