@@ -122,8 +122,8 @@ impl DofMap {
 }
 
 /// A dof as a kernel sees it: free unknown k (stored as k ≥ 0) or prescribed dof d (stored as
-/// −1 − d).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+/// −1 − d). Two free dofs order as their unknowns.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Default)]
 pub(crate) struct DofRef(i64);
 
 impl DofRef {

@@ -28,7 +28,8 @@ mod space;
 pub mod transfer;
 
 pub use assembly::{
-    EnergyFunctional, EnergyParts, FunctionalBuilder, Parallelism, Workspace, check_higher_gradient,
+    EnergyFunctional, EnergyParts, FunctionalBuilder, HessianPattern, Parallelism, Workspace,
+    check_higher_gradient,
 };
 pub use dofs::DofMap;
 pub use error::FemError;

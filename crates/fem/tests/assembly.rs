@@ -166,6 +166,121 @@ fn hessian_products_match_differences_of_the_gradient_and_the_sparse_hessian() {
                     "triplets, dof {k}"
                 );
             }
+            // The lower triangle on its pattern, applied as the symmetric matrix it stands for.
+            let lower = f.hessian_lower_matrix(&x, Parallelism::Rayon).unwrap();
+            let hv4 = symmetric_product(&lower, &v);
+            for k in 0..n {
+                assert!(
+                    (hv4[k] - hv[k]).abs() < 1e-12 * (1.0 + scale),
+                    "{degree:?} curved={curved} {model:?}: lower matrix, dof {k}: {} vs {}",
+                    hv4[k],
+                    hv[k]
+                );
+            }
+        }
+    }
+}
+
+/// L v + Lᵀ v − diag(L) v for the lower triangle L of a symmetric matrix.
+fn symmetric_product(lower: &faer::sparse::SparseColMat<usize, f64>, v: &[f64]) -> Vec<f64> {
+    let l = lower.as_ref();
+    let mut out = vec![0.0; v.len()];
+    for j in 0..v.len() {
+        let col = l.col_range(j);
+        for (k, &i) in l.row_idx()[col.clone()].iter().enumerate() {
+            assert!(i >= j, "entry ({i}, {j}) above the diagonal");
+            let a = l.val()[col.start + k];
+            out[i] += a * v[j];
+            if i != j {
+                out[j] += a * v[i];
+            }
+        }
+    }
+    out
+}
+
+/// A mesh of several of the assembly's blocks of cells (8 192 each), so that blocks and the
+/// parallel chunks within them are both exercised.
+#[test]
+fn the_lower_hessian_is_bitwise_the_same_on_any_thread_count_and_reuses_its_pattern() {
+    let mesh = mesh_geometry(
+        &Geometry::rectangle([0.0, 0.0], [10.0, 10.0]),
+        &MeshSizing::uniform(0.07),
+    )
+    .unwrap();
+    assert!(
+        mesh.triangles.len() > 2 * 8192,
+        "{} cells",
+        mesh.triangles.len()
+    );
+    // With G_ε too: its pairs join neighbouring cells and go into the pattern by columns.
+    for (degree, epsilon) in [(Degree::P1, 0.0), (Degree::P2, 0.0), (Degree::P2, 0.05)] {
+        let space = Space::new(&mesh, degree);
+        let mut dofs = DofMap::all_free(&space);
+        let left: Vec<usize> = (0..space.nodes.len())
+            .filter(|&k| space.nodes[k][0] < 1e-9)
+            .collect();
+        dofs.fix_nodes(&space, &left, |_| [0.0, 0.0]);
+        let mut builder = EnergyFunctional::builder(&mesh, &space, presets::bistable()).dofs(dofs);
+        if epsilon > 0.0 {
+            builder = builder.higher_gradient(epsilon, 60.0);
+        }
+        let f = builder.build().unwrap();
+        let degree = format!("{degree:?} eps={epsilon}");
+        let n = f.dim();
+        let at = |phase: f64| -> Vec<f64> {
+            (0..n)
+                .map(|i| 0.001 * (i as f64 * 0.1 + phase).sin())
+                .collect()
+        };
+        let (x, y) = (at(0.0), at(1.0));
+        let mut ws = f.workspace(Parallelism::Rayon);
+        for z in [&x, &y] {
+            let e = f.value_and_gradient(z, &mut vec![0.0; n], &mut ws);
+            assert!(
+                e.is_finite(),
+                "{degree:?}: a state beyond the barrier ({e})"
+            );
+        }
+        let parallel = f.hessian_lower_matrix(&x, Parallelism::Rayon).unwrap();
+        let serial = f.hessian_lower_matrix(&x, Parallelism::Serial).unwrap();
+        let bits = |m: &faer::sparse::SparseColMat<usize, f64>| -> Vec<u64> {
+            m.as_ref().val().iter().map(|v| v.to_bits()).collect()
+        };
+        assert_eq!(parallel.as_ref().row_idx(), serial.as_ref().row_idx());
+        assert_eq!(
+            bits(&parallel),
+            bits(&serial),
+            "{degree:?}: serial against parallel"
+        );
+        // Every held dof's row and column is absent; every diagonal is present.
+        let pattern = f.hessian_pattern(Parallelism::Rayon).unwrap();
+        assert_eq!(pattern.nnz(), parallel.as_ref().row_idx().len());
+        for j in 0..n {
+            assert_eq!(
+                parallel.as_ref().row_idx_of_col_raw(j)[0],
+                j,
+                "diagonal {j}"
+            );
+        }
+        let reused = f
+            .hessian_lower_matrix_with(&pattern, &y, Parallelism::Rayon)
+            .unwrap();
+        let fresh = f.hessian_lower_matrix(&y, Parallelism::Rayon).unwrap();
+        assert_eq!(bits(&reused), bits(&fresh), "{degree:?}: a reused pattern");
+        // And the same operator as the Hessian–vector product at y.
+        let v = at(2.0);
+        let mut hv = vec![0.0; n];
+        f.hessian_vector(&y, &v, &mut hv, &mut ws);
+        let lv = symmetric_product(&reused, &v);
+        let scale = hv.iter().fold(0.0f64, |m, a| m.max(a.abs()));
+        for k in 0..n {
+            assert!(
+                (lv[k] - hv[k]).abs() < 1e-12 * (1.0 + scale),
+                "{degree:?}: dof {k}: {} vs {} (scale {scale})",
+                lv[k],
+                hv[k]
+            );
         }
     }
 }

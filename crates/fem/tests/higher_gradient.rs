@@ -100,6 +100,25 @@ fn gradient_and_hessian_of_the_term_match_finite_differences() {
             .zip(&hv2)
             .all(|(a, b)| (a - b).abs() < 1e-12 * (1.0 + scale))
     );
+    // The lower triangle on its pattern, which holds G_ε's pairs across neighbouring cells.
+    let lower = f.hessian_lower_matrix(&x, Parallelism::Rayon).unwrap();
+    let l = lower.as_ref();
+    let mut hv3 = vec![0.0; n];
+    for j in 0..n {
+        let col = l.col_range(j);
+        for (k, &i) in l.row_idx()[col.clone()].iter().enumerate() {
+            let a = l.val()[col.start + k];
+            hv3[i] += a * d[j];
+            if i != j {
+                hv3[j] += a * d[i];
+            }
+        }
+    }
+    assert!(
+        hv.iter()
+            .zip(&hv3)
+            .all(|(a, b)| (a - b).abs() < 1e-12 * (1.0 + scale))
+    );
 }
 
 #[test]

@@ -307,6 +307,7 @@ pub fn functional(
 fn stiffness_at_rest<S: energy::StrainEnergy>(
     f: &mut EnergyFunctional<S>,
     precision: FactorPrecisionName,
+    parallelism: Parallelism,
 ) -> Result<SparseCholeskyPreconditioner, ScenarioError> {
     let load = f.load().cloned();
     let n_particles = f.particles().map_or(0, |p| p.particles.len());
@@ -316,7 +317,7 @@ fn stiffness_at_rest<S: energy::StrainEnergy>(
     }
     let rest = f.unknowns(&vec![0.0; f.dofs().free_index.len()]);
     let a = f
-        .hessian_lower_matrix(&rest)
+        .hessian_lower_matrix(&rest, parallelism)
         .map_err(ScenarioError::Discretisation)?;
     if let Some(load) = load {
         f.set_load(&load).map_err(ScenarioError::Discretisation)?;
@@ -377,7 +378,7 @@ pub fn initial_guess(
         .particles(prescribed.clone(), load.clone())
         .build()
         .map_err(ScenarioError::Discretisation)?;
-    let m = stiffness_at_rest(&mut guess, s.solver.factor_precision)?;
+    let m = stiffness_at_rest(&mut guess, s.solver.factor_precision, parallelism)?;
     let stop = Stopping {
         gradient_tolerance: 1e-6,
         max_iterations: 5_000,
@@ -447,11 +448,12 @@ fn scaled_load(load: &Load, t: f64) -> Load {
 pub fn preconditioner(
     s: &Scenario,
     f: &mut EnergyFunctional<FibreDensity>,
+    parallelism: Parallelism,
 ) -> Result<Option<SparseCholeskyPreconditioner>, ScenarioError> {
     match s.solver.preconditioner {
         PreconditionerName::None => Ok(None),
         PreconditionerName::ReferenceStiffness => {
-            stiffness_at_rest(f, s.solver.factor_precision).map(Some)
+            stiffness_at_rest(f, s.solver.factor_precision, parallelism).map(Some)
         }
     }
 }
@@ -828,7 +830,7 @@ fn solve_from(
     interrupted(&checkpointing, first)?;
     let initial_guess_evaluations = from.initial_guess_evaluations;
     let wall_time_before = from.wall_time_s;
-    let m = preconditioner(s, &mut functional)?;
+    let m = preconditioner(s, &mut functional, parallelism)?;
     interrupted(&checkpointing, first)?;
     let done = load_steps_from(
         s,

@@ -112,6 +112,48 @@ impl<S: StrainEnergy> EnergyFunctional<S> {
         energy
     }
 
+    /// The cell matrix of one cell with N nodes at x: the second derivatives of the cell's
+    /// energy by its 2N nodal displacements, row-major (2N × 2N) in `out`. One tangent per
+    /// quadrature point, where the Hessian–vector kernel would need one per column.
+    #[inline]
+    pub(super) fn bulk_matrix_kernel<const N: usize>(
+        &self,
+        x: &[f64],
+        cell: usize,
+        out: &mut [f64; 144],
+    ) {
+        let m = 2 * N;
+        let u = self.cell_values::<N>(x, cell);
+        let (jis, dets, stride) = self.cells.at_points(cell);
+        out[..m * m].fill(0.0);
+        for (q, grads) in self.quadrature.grads.iter().enumerate() {
+            let (ji, det) = (&jis[q * stride], dets[q * stride]);
+            let f = deformation_gradient::<N>(&u, grads, ji);
+            let (_, _, t) = self.density.energy_stress_tangent(&f);
+            let wq = self.quadrature.weights[q] * det;
+            // Physical shape gradients ∇N_a = J⁻ᵀ ∇̂N_a.
+            let mut d = [[0.0; 2]; 6];
+            for a in 0..N {
+                let (gx, gy) = (grads[a][0], grads[a][1]);
+                d[a] = [gx * ji[0] + gy * ji[2], gx * ji[1] + gy * ji[3]];
+            }
+            // Column (b, j): dF = e_j ⊗ ∇N_b, dP = T : dF, then row (a, i) is w dP_i · ∇N_a.
+            for b in 0..N {
+                for j in 0..2 {
+                    let col = 2 * b + j;
+                    let mut dp = [0.0; 4];
+                    for (r, p) in dp.iter_mut().enumerate() {
+                        *p = wq * (t[(r, 2 * j)] * d[b][0] + t[(r, 2 * j + 1)] * d[b][1]);
+                    }
+                    for a in 0..N {
+                        out[2 * a * m + col] += d[a][0] * dp[0] + d[a][1] * dp[1];
+                        out[(2 * a + 1) * m + col] += d[a][0] * dp[2] + d[a][1] * dp[3];
+                    }
+                }
+            }
+        }
+    }
+
     /// The local Hessian–vector product of one cell with N nodes at x applied to v, into
     /// `out` (2N entries).
     #[inline]

@@ -107,6 +107,23 @@ impl HigherGradient {
         2 * self.vals.len()
     }
 
+    /// The entries of K's row `node` (K is symmetric, so also its column), as indices for
+    /// [`Self::column_node`] and [`Self::scaled_value`].
+    pub(crate) fn node_entries(&self, node: usize) -> std::ops::Range<usize> {
+        self.row_start[node]..self.row_start[node + 1]
+    }
+
+    /// The column node of entry k.
+    pub(crate) fn column_node(&self, k: usize) -> usize {
+        self.cols[k] as usize
+    }
+
+    /// ε² K of entry k: the Hessian entry between the same component of its row and column
+    /// nodes.
+    pub(crate) fn scaled_value(&self, k: usize) -> f64 {
+        self.epsilon2 * self.vals[k]
+    }
+
     /// Calls `push(i, j, ε² K_ij)` for every free pair.
     pub(crate) fn hessian(&self, push: &mut dyn FnMut(usize, usize, f64)) {
         for r in 0..self.node_dofs.len() {

@@ -8,7 +8,7 @@
 //! | `bulk` | the cell kernels of ∫ W(F): energy + gradient, Hessian–vector product |
 //! | `springs` | the particle springs on Γ_i, with free or held centres |
 //! | `higher_gradient` | G_ε by symmetric interior penalty on P2 (a fixed sparse form) |
-//! | `hessian` | Hessian–vector products, triplets and the sparse Hessian of the sum |
+//! | `hessian` | Hessian–vector products, triplets, the sparse Hessian's pattern and its lower triangle |
 //!
 //! Only the terms a scene needs exist: no spring edges without springs, no centre unknowns
 //! when centres are held, no G_ε matrix when ε = 0. The load (contractions, held centres,
@@ -37,6 +37,7 @@ use bulk::{BulkQuadrature, deformation_gradient};
 use cells::CellGeometry;
 pub use driver::{Parallelism, Workspace};
 use driver::{element_pass, gather_pass};
+pub use hessian::HessianPattern;
 use higher_gradient::HigherGradient;
 pub use higher_gradient::check_higher_gradient;
 use springs::{Centres, Springs};

@@ -229,10 +229,9 @@ impl Springs {
                 for &(di, ni, ci) in &idx[..m] {
                     for &(dj, nj, cj) in &idx[..m] {
                         if let (Some(i), Some(j)) = (di, dj) {
-                            let v = wl * ni * nj * h[(ci, cj)];
-                            if v != 0.0 {
-                                push(i, j, v);
-                            }
+                            // Zeros too: the Hessian's pattern takes these pairs whatever
+                            // the state.
+                            push(i, j, wl * ni * nj * h[(ci, cj)]);
                         }
                     }
                 }
