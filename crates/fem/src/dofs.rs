@@ -127,6 +127,12 @@ impl DofMap {
 pub(crate) struct DofRef(i64);
 
 impl DofRef {
+    /// The stored value, for hashing a dof table.
+    #[inline]
+    pub(crate) fn key(self) -> u64 {
+        self.0 as u64
+    }
+
     /// The index of the free unknown, if it is one.
     #[inline]
     pub(crate) fn free(self) -> Option<usize> {

@@ -118,8 +118,11 @@ fn gradient_matches_a_directional_difference_of_the_energy() {
 #[test]
 fn hessian_products_match_differences_of_the_gradient_and_the_sparse_hessian() {
     for (degree, curved) in SPACES {
-        for model in SPRING_MODELS {
-            let (f, x) = setup_with(degree, curved, model, true, &load());
+        for (model, free) in SPRING_MODELS
+            .into_iter()
+            .flat_map(|m| [(m, true), (m, false)])
+        {
+            let (f, x) = setup_with(degree, curved, model, free, &load());
             let mut ws = f.workspace(Parallelism::Rayon);
             let n = f.dim();
             let v = direction(n, 1.1);
@@ -172,7 +175,7 @@ fn hessian_products_match_differences_of_the_gradient_and_the_sparse_hessian() {
             for k in 0..n {
                 assert!(
                     (hv4[k] - hv[k]).abs() < 1e-12 * (1.0 + scale),
-                    "{degree:?} curved={curved} {model:?}: lower matrix, dof {k}: {} vs {}",
+                    "{degree:?} curved={curved} {model:?} free={free}: lower matrix, dof {k}: {} vs {}",
                     hv4[k],
                     hv[k]
                 );
@@ -253,7 +256,31 @@ fn the_lower_hessian_is_bitwise_the_same_on_any_thread_count_and_reuses_its_patt
             bits(&serial),
             "{degree:?}: serial against parallel"
         );
-        // Every held dof's row and column is absent; every diagonal is present.
+        // Pools of other sizes split the column ranges and the scatter differently.
+        for threads in [1, 3] {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            let m = pool.install(|| f.hessian_lower_matrix(&x, Parallelism::Rayon).unwrap());
+            assert_eq!(m.as_ref().row_idx(), serial.as_ref().row_idx());
+            assert_eq!(bits(&m), bits(&serial), "{degree:?}: {threads} threads");
+        }
+        // The pattern is the lower half of the triplets' pairs, every diagonal included.
+        let mut expected: Vec<(usize, usize)> = f
+            .hessian_triplets(&x)
+            .into_iter()
+            .filter(|&(i, j, _)| i >= j)
+            .map(|(i, j, _)| (j, i))
+            .chain((0..n).map(|j| (j, j)))
+            .collect();
+        expected.sort_unstable();
+        expected.dedup();
+        let l = parallel.as_ref();
+        let stored: Vec<(usize, usize)> = (0..n)
+            .flat_map(|j| l.row_idx()[l.col_range(j)].iter().map(move |&i| (j, i)))
+            .collect();
+        assert_eq!(stored, expected, "{degree:?}: the pattern");
         let pattern = f.hessian_pattern(Parallelism::Rayon).unwrap();
         assert_eq!(pattern.nnz(), parallel.as_ref().row_idx().len());
         for j in 0..n {
@@ -444,5 +471,40 @@ fn a_load_of_the_wrong_length_or_range_is_refused() {
     assert!(
         e.to_string().contains("holds centres that are unknowns"),
         "{e}"
+    );
+}
+
+#[test]
+fn a_pattern_of_another_functional_is_refused() {
+    let mesh = mesh_geometry(
+        &Geometry::rectangle([0.0, 0.0], [4.0, 4.0]),
+        &MeshSizing::uniform(0.5),
+    )
+    .unwrap();
+    let space = Space::new(&mesh, Degree::P1);
+    let left: Vec<usize> = (0..space.nodes.len())
+        .filter(|&k| space.nodes[k][0] < 1e-9)
+        .collect();
+    // The same mesh and the same number of unknowns, other ones free.
+    let holding = |component: usize| {
+        let mut dofs = DofMap::all_free(&space);
+        dofs.fix_component(&space, &left, component, |_| 0.0);
+        EnergyFunctional::builder(&mesh, &space, presets::bistable())
+            .dofs(dofs)
+            .build()
+            .unwrap()
+    };
+    let (a, b) = (holding(0), holding(1));
+    assert_eq!(a.dim(), b.dim());
+    let pattern = a.hessian_pattern(Parallelism::Rayon).unwrap();
+    let x = vec![0.0; b.dim()];
+    let err = b
+        .hessian_lower_matrix_with(&pattern, &x, Parallelism::Rayon)
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("another functional's"), "{err}");
+    assert!(
+        a.hessian_lower_matrix_with(&pattern, &x, Parallelism::Rayon)
+            .is_ok()
     );
 }

@@ -95,11 +95,12 @@ fn gradient_and_hessian_of_the_term_match_finite_differences() {
         hv2[i] += a * d[j];
     }
     let scale = hv.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-    assert!(
-        hv.iter()
-            .zip(&hv2)
-            .all(|(a, b)| (a - b).abs() < 1e-12 * (1.0 + scale))
-    );
+    for (k, (a, b)) in hv.iter().zip(&hv2).enumerate() {
+        assert!(
+            (a - b).abs() < 1e-12 * (1.0 + scale),
+            "triplets, dof {k}: {a} vs {b}"
+        );
+    }
     // The lower triangle on its pattern, which holds G_ε's pairs across neighbouring cells.
     let lower = f.hessian_lower_matrix(&x, Parallelism::Rayon).unwrap();
     let l = lower.as_ref();
@@ -114,11 +115,12 @@ fn gradient_and_hessian_of_the_term_match_finite_differences() {
             }
         }
     }
-    assert!(
-        hv.iter()
-            .zip(&hv3)
-            .all(|(a, b)| (a - b).abs() < 1e-12 * (1.0 + scale))
-    );
+    for (k, (a, b)) in hv.iter().zip(&hv3).enumerate() {
+        assert!(
+            (a - b).abs() < 1e-12 * (1.0 + scale),
+            "lower matrix, dof {k}: {a} vs {b}"
+        );
+    }
 }
 
 #[test]

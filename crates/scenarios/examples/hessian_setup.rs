@@ -6,7 +6,7 @@
 //! cargo run --release -p scenarios --example hessian_setup -- 0.35   # about 1.7·10⁵ cells
 //! ```
 
-use scenarios::{functional, load_at, mesh, space, tether_pair};
+use scenarios::{functional, mesh, space, tether_pair};
 
 fn main() {
     let scale: f64 = match std::env::args().nth(1).map(|a| a.parse()) {
@@ -21,7 +21,9 @@ fn main() {
     s.mesh.scale(scale);
     let mesh = mesh(&s).unwrap();
     let space = space(&s, &mesh);
-    let f = functional(&s, &mesh, &space, load_at(&s, 0.0)).unwrap();
+    // As the run's preconditioner: no load, every displacement zero, centres at rest.
+    let n_particles = s.particles.contraction.len();
+    let f = functional(&s, &mesh, &space, fem::Load::none(n_particles)).unwrap();
     let rest = f.unknowns(&vec![0.0; f.dofs().free_index.len()]);
     let mut best = f64::INFINITY;
     let mut entries = 0;
@@ -38,7 +40,8 @@ fn main() {
     let a = f
         .hessian_lower_matrix(&rest, fem::Parallelism::Rayon)
         .unwrap();
-    let m = optim::SparseCholeskyPreconditioner::from_lower(a).unwrap();
+    let precision = s.solver.factor_precision.precision();
+    let m = optim::SparseCholeskyPreconditioner::from_lower_with(a, precision).unwrap();
     println!(
         "cells {} unknowns {} entries {entries} lower Hessian {best:.3} s; Hessian + factor {:.3} s, factor entries {}",
         mesh.triangles.len(),

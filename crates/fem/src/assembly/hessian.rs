@@ -1,8 +1,9 @@
 //! Second derivatives of the whole functional: Hessian–vector products (matrix-free, on the
 //! element driver), Hessian triplets (tests, benches), and the lower triangle of the sparse
-//! Hessian on a [`HessianPattern`]. The pattern comes from the cell dofs and the other terms'
-//! pairs, with no sort of triplets, and a caller that builds several matrices keeps it; the
-//! values are cell matrices computed in parallel and summed in cell order.
+//! Hessian on a [`HessianPattern`]. The pattern comes from the cell dofs, G_ε's node matrix
+//! and the springs' pairs, with no sort of the cells' or G_ε's pairs, and a caller that builds
+//! several matrices keeps it; the values are cell matrices computed in parallel and summed in
+//! cell order.
 
 use energy::StrainEnergy;
 use faer::sparse::{SparseColMat, SymbolicSparseColMat};
@@ -52,11 +53,15 @@ pub struct HessianPattern {
     /// Per cell, the position of each of its local pairs r ≤ s (see `pair_table`) among the
     /// stored values; `NO_ENTRY` where a dof of the pair is held.
     cell_positions: Vec<u32>,
+    pairs_per_cell: usize,
     /// Per entry k of G_ε's node matrix and component c (at 2k + c), the position of the
     /// entry it gives in the column of its row node; `NO_ENTRY` above the diagonal or where
     /// a dof is held. Empty without G_ε.
     gradient_positions: Vec<u32>,
-    pairs: usize,
+    /// How many lower-triangle entries the springs push.
+    spring_entries: usize,
+    /// [`EnergyFunctional::cell_dofs_key`] of the functional it was made for.
+    cell_dofs_key: u64,
 }
 
 impl HessianPattern {
@@ -115,8 +120,8 @@ impl<S: StrainEnergy> EnergyFunctional<S> {
         t
     }
 
-    /// About how many entries [`Self::push_hessian`] pushes (an upper bound but for the few of
-    /// the springs), so the triplet vector is allocated once and not doubled as it grows.
+    /// About how many entries [`Self::push_hessian`] pushes (the springs' guessed), so the
+    /// triplet vector is usually allocated once.
     fn hessian_entries(&self) -> usize {
         let s = self.cell_dofs.stride;
         let k = self.higher_gradient.as_ref().map_or(0, |h| h.entries());
@@ -166,6 +171,17 @@ impl<S: StrainEnergy> EnergyFunctional<S> {
         entries
     }
 
+    /// A hash of the cell dofs (which are free and their numbering): what tells this
+    /// functional's pattern from another's on a mesh of the same size.
+    fn cell_dofs_key(&self) -> u64 {
+        self.cell_dofs
+            .refs
+            .iter()
+            .fold(0xcbf2_9ce4_8422_2325, |h, d| {
+                (h ^ d.key()).wrapping_mul(0x0000_0100_0000_01b3)
+            })
+    }
+
     /// Where the lower triangle (row ≥ column) of the Hessian can be nonzero: every pair of
     /// free unknowns of a cell, the springs' and G_ε's pairs, and every diagonal entry; and
     /// where each cell's entries go in it. It depends on the mesh, the free set and which terms
@@ -174,7 +190,7 @@ impl<S: StrainEnergy> EnergyFunctional<S> {
     /// parallelism.
     pub fn hessian_pattern(&self, parallelism: Parallelism) -> Result<HessianPattern, FemError> {
         let n = self.dim();
-        if n >= NO_ENTRY as usize {
+        if n.max(self.dofs.free_index.len()) >= NO_ENTRY as usize {
             return Err(FemError::SparseMatrix(
                 "more unknowns than 32-bit indices address".into(),
             ));
@@ -186,6 +202,7 @@ impl<S: StrainEnergy> EnergyFunctional<S> {
             .into_iter()
             .map(|(i, j, _)| (j, i))
             .collect();
+        let spring_entries = springs.len();
         springs.sort_unstable();
         springs.dedup();
         // The dof (2 node + component) of each free unknown of the cells, for G_ε's columns.
@@ -212,9 +229,14 @@ impl<S: StrainEnergy> EnergyFunctional<S> {
             Parallelism::Rayon => ranges.par_iter().map(columns).collect(),
             Parallelism::Serial => ranges.iter().map(columns).collect(),
         };
+        let total: usize = built.iter().map(|b| b.rows.len()).sum();
+        if total >= NO_ENTRY as usize {
+            return Err(FemError::SparseMatrix(
+                "a Hessian of more entries than 32-bit positions address".into(),
+            ));
+        }
         let mut col_ptr = Vec::with_capacity(n + 1);
         col_ptr.push(0);
-        let total: usize = built.iter().map(|b| b.rows.len()).sum();
         let mut row_idx: Vec<usize> = Vec::new();
         let mut gradient_positions =
             vec![NO_ENTRY; self.higher_gradient.as_ref().map_or(0, |h| h.entries())];
@@ -233,27 +255,22 @@ impl<S: StrainEnergy> EnergyFunctional<S> {
                 row_idx.extend_from_slice(&part.rows);
             }
         }
-        if row_idx.len() >= NO_ENTRY as usize {
-            return Err(FemError::SparseMatrix(
-                "a Hessian of more entries than 32-bit positions address".into(),
-            ));
-        }
         let stride = self.cell_dofs.stride;
-        let pairs = stride * (stride + 1) / 2;
-        let mut cell_positions = vec![NO_ENTRY; self.cells.len() * pairs];
+        let pairs_per_cell = stride * (stride + 1) / 2;
+        let mut cell_positions = vec![NO_ENTRY; self.cells.len() * pairs_per_cell];
         let pair = pair_table(stride);
         let locate = |(c, chunk): (usize, &mut [u32])| {
-            for (m, out) in chunk.chunks_mut(pairs).enumerate() {
+            for (m, out) in chunk.chunks_mut(pairs_per_cell).enumerate() {
                 self.locate_cell_pairs(c * MATRIX_CHUNK + m, &col_ptr, &row_idx, &pair, out);
             }
         };
         match parallelism {
             Parallelism::Rayon => cell_positions
-                .par_chunks_mut(MATRIX_CHUNK * pairs)
+                .par_chunks_mut(MATRIX_CHUNK * pairs_per_cell)
                 .enumerate()
                 .for_each(locate),
             Parallelism::Serial => cell_positions
-                .chunks_mut(MATRIX_CHUNK * pairs)
+                .chunks_mut(MATRIX_CHUNK * pairs_per_cell)
                 .enumerate()
                 .for_each(locate),
         }
@@ -261,14 +278,18 @@ impl<S: StrainEnergy> EnergyFunctional<S> {
             symbolic: SymbolicSparseColMat::new_checked(n, n, col_ptr, None, row_idx),
             cell_positions,
             gradient_positions,
-            pairs,
+            pairs_per_cell,
+            spring_entries,
+            cell_dofs_key: self.cell_dofs_key(),
         })
     }
 
-    /// Columns from..to of the pattern: each column's rows, sorted (the diagonal, the free
-    /// unknowns below it in the cells holding it, G_ε's rows, `springs`: sorted (column, row)
+    /// Columns from..to of the pattern: each column's rows, sorted (the diagonal, the larger
+    /// free unknowns of the cells holding it, G_ε's rows, `springs`: sorted (column, row)
     /// pairs), and where G_ε's entries of these columns go. `dof_of` maps free unknowns to
-    /// dofs when there is a G_ε.
+    /// dofs when there is a G_ε. G_ε's entry (i, j) is K's entry in the row of j's node and
+    /// the column of i's: K is symmetric, in its pattern exactly (checked when it is built)
+    /// and in its values to round-off, where the Hessian–vector product reads the row of i's.
     fn pattern_columns(
         &self,
         from: usize,
@@ -276,7 +297,7 @@ impl<S: StrainEnergy> EnergyFunctional<S> {
         springs: &[(usize, usize)],
         dof_of: &[u32],
     ) -> PatternColumns {
-        let n_cell_unknowns = self.dofs.n_free;
+        let n_displacements = self.dofs.n_free;
         let stride = self.cell_dofs.stride;
         // mark[i - from] == j: row i is already in column j (rows of column j are ≥ j ≥ from);
         // slot[i - from]: its place among this range's rows. 32 bits, so that more of them stay
@@ -293,11 +314,11 @@ impl<S: StrainEnergy> EnergyFunctional<S> {
         let mut lengths = Vec::with_capacity(to - from);
         // About the rows a column range gets (a cell's pairs, shared by its neighbours, and as
         // many again for G_ε's), so that the vector is not copied as it grows.
-        let pairs = stride * (stride + 1) / 2;
+        let pairs_per_cell = stride * (stride + 1) / 2;
         let share = (to - from) as f64 / self.dim().max(1) as f64;
         let per_cell = if dof_of.is_empty() { 0.7 } else { 1.4 };
         let mut rows = Vec::with_capacity(
-            (share * (self.cells.len() * pairs) as f64 * per_cell) as usize + (to - from),
+            (share * (self.cells.len() * pairs_per_cell) as f64 * per_cell) as usize + (to - from),
         );
         let mut gradient_positions = Vec::new();
         let gradient = self.higher_gradient.as_ref().filter(|_| !dof_of.is_empty());
@@ -310,7 +331,7 @@ impl<S: StrainEnergy> EnergyFunctional<S> {
                 (row >= j).then_some((2 * k + c, row))
             })
         };
-        let mut e = springs.partition_point(|&(j, _)| j < from);
+        let mut next_spring = springs.partition_point(|&(j, _)| j < from);
         for j in from..to {
             let start = rows.len();
             let column = j as u32;
@@ -321,7 +342,7 @@ impl<S: StrainEnergy> EnergyFunctional<S> {
                 }
             };
             add(j);
-            if j < n_cell_unknowns {
+            if j < n_displacements {
                 for &pos in self.cell_dofs.occurrences(j) {
                     for d in self.cell_dofs.of(pos as usize / stride) {
                         match d.free() {
@@ -336,13 +357,13 @@ impl<S: StrainEnergy> EnergyFunctional<S> {
                     }
                 }
             }
-            while e < springs.len() && springs[e].0 == j {
-                add(springs[e].1);
-                e += 1;
+            while next_spring < springs.len() && springs[next_spring].0 == j {
+                add(springs[next_spring].1);
+                next_spring += 1;
             }
             rows[start..].sort_unstable();
             lengths.push(rows.len() - start);
-            if gradient.is_some() && j < n_cell_unknowns {
+            if gradient.is_some() && j < n_displacements {
                 for (k, &i) in rows[start..].iter().enumerate() {
                     slot[i - from] = (start + k) as u32;
                 }
@@ -359,7 +380,7 @@ impl<S: StrainEnergy> EnergyFunctional<S> {
     }
 
     /// The positions of one cell's local pairs in the pattern (see `HessianPattern`): the
-    /// cell's free unknowns sorted, then each column's rows merged with the unknowns above it.
+    /// cell's free unknowns sorted, then each column's rows merged with the larger unknowns.
     fn locate_cell_pairs(
         &self,
         cell: usize,
@@ -409,9 +430,12 @@ impl<S: StrainEnergy> EnergyFunctional<S> {
     /// The lower triangle (row ≥ column) of the Hessian at x on `pattern` (this functional's
     /// [`Self::hessian_pattern`]) as a faer column-compressed matrix: what a Cholesky
     /// factorisation reads. Cell matrices are computed in blocks of cells (in parallel with
-    /// rayon) and summed into the pattern's entries in cell order, then the springs' and G_ε's
-    /// entries: the result is bitwise the same whatever the thread count. Beyond the pattern
-    /// and the matrix it holds one block of cell entries.
+    /// rayon) and summed into the pattern's entries in cell order, then G_ε's entries, then the
+    /// springs': the result is bitwise the same whatever the thread count. Beyond the pattern
+    /// and the matrix it holds one block of cell entries, and it copies the pattern's
+    /// structure into the matrix. The order of those sums is behaviour: the preconditioner's
+    /// round-off has moved the P1, ε = 0 pair between metastable states before, so run the
+    /// scenario tests (`tether_forms_between_two_contracting_particles`) after changing it.
     pub fn hessian_lower_matrix_with(
         &self,
         pattern: &HessianPattern,
@@ -422,6 +446,7 @@ impl<S: StrainEnergy> EnergyFunctional<S> {
         Ok(SparseColMat::new(pattern.symbolic.clone(), values))
     }
 
+    /// The values of the lower triangle at x on `pattern`, in its order.
     fn lower_values(
         &self,
         pattern: &HessianPattern,
@@ -429,19 +454,43 @@ impl<S: StrainEnergy> EnergyFunctional<S> {
         parallelism: Parallelism,
     ) -> Result<Vec<f64>, FemError> {
         let n = self.dim();
-        let (stride, pairs, n_cells) = (self.cell_dofs.stride, pattern.pairs, self.cells.len());
+        let (stride, pairs, n_cells) = (
+            self.cell_dofs.stride,
+            pattern.pairs_per_cell,
+            self.cells.len(),
+        );
         let gradient_entries = self.higher_gradient.as_ref().map_or(0, |h| h.entries());
-        if pattern.symbolic.ncols() != n
-            || pattern.cell_positions.len() != n_cells * pairs
-            || pattern.gradient_positions.len() != gradient_entries
-        {
-            return Err(FemError::SparseMatrix(format!(
-                "a Hessian pattern of {} unknowns for a functional of {n}",
+        let springs = self.lower_spring_entries(x);
+        let mismatch = if pattern.symbolic.ncols() != n {
+            Some(format!(
+                "{} unknowns where the functional has {n}",
                 pattern.symbolic.ncols()
+            ))
+        } else if pattern.cell_positions.len() != n_cells * pairs
+            || pattern.cell_dofs_key != self.cell_dofs_key()
+        {
+            Some("other cells or another free set".to_string())
+        } else if pattern.gradient_positions.len() != gradient_entries {
+            Some(format!(
+                "{} G_ε entries where the functional has {gradient_entries}",
+                pattern.gradient_positions.len()
+            ))
+        } else if springs.len() != pattern.spring_entries {
+            Some(format!(
+                "{} spring entries where the functional has {}",
+                pattern.spring_entries,
+                springs.len()
+            ))
+        } else {
+            None
+        };
+        if let Some(what) = mismatch {
+            return Err(FemError::SparseMatrix(format!(
+                "the Hessian pattern is another functional's: {what}"
             )));
         }
-        // Zeroed by the threads that scatter into it: on this machine the page faults of
-        // first touch were most of a serial scatter's time.
+        // Zeroed in parallel: on this machine the page faults of first touch were most of a
+        // serial scatter's time into a fresh array.
         let nnz = pattern.nnz();
         let mut values = Vec::with_capacity(nnz);
         match parallelism {
@@ -469,7 +518,8 @@ impl<S: StrainEnergy> EnergyFunctional<S> {
                 Parallelism::Serial => buffer.chunks_mut(chunks).enumerate().for_each(fill),
             }
             // Each entry takes its cells' values in cell order; in parallel, each thread owns
-            // a range of entries and reads the whole block.
+            // a range of entries and reads the whole block (so the reads grow with the threads:
+            // a gather list per entry would scale further, at 4 bytes per cell pair).
             let positions = &pattern.cell_positions[first * pairs..(first + count) * pairs];
             let buffer = &*buffer;
             let add = |(t, part): (usize, &mut [f64]), len: usize| {
@@ -493,16 +543,16 @@ impl<S: StrainEnergy> EnergyFunctional<S> {
             }
         }
         if let Some(h) = &self.higher_gradient {
-            for (k, at) in pattern.gradient_positions.chunks(2).enumerate() {
+            for (k, positions) in pattern.gradient_positions.chunks(2).enumerate() {
                 let v = h.scaled_value(k);
-                for &pos in at {
+                for &pos in positions {
                     if pos != NO_ENTRY {
                         values[pos as usize] += v;
                     }
                 }
             }
         }
-        for (i, j, v) in self.lower_spring_entries(x) {
+        for (i, j, v) in springs {
             let pos = pattern.position(i, j).ok_or_else(|| {
                 FemError::SparseMatrix(format!(
                     "Hessian entry ({i}, {j}) outside the pattern: the pattern is another \

@@ -71,6 +71,13 @@ impl HigherGradient {
         let node_dofs = (0..n)
             .map(|v| [dofs.dof_ref(2 * v), dofs.dof_ref(2 * v + 1)])
             .collect();
+        // The sparse Hessian takes G_ε's lower entries from K's rows of the column nodes, so
+        // K's pattern must be symmetric. It is: every edge adds a full block over its two
+        // cells' nodes, and the block is bitwise symmetric, so its zero test is too.
+        debug_assert!(t.iter().all(|&(r, c, _)| {
+            let row = &t[row_start[c as usize]..row_start[c as usize + 1]];
+            row.binary_search_by_key(&r, |e| e.1).is_ok()
+        }));
         Ok(Self {
             epsilon2: epsilon * epsilon,
             row_start,

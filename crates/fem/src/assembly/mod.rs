@@ -5,7 +5,7 @@
 //! |---|---|
 //! | `cells` | J⁻¹ and det J per cell, computed once per mesh and shared by every term |
 //! | `driver` | the chunked, deterministic element loop, the gather pass, [`Workspace`] |
-//! | `bulk` | the cell kernels of ∫ W(F): energy + gradient, Hessian–vector product |
+//! | `bulk` | the cell kernels of ∫ W(F): energy + gradient, Hessian–vector product, cell matrix |
 //! | `springs` | the particle springs on Γ_i, with free or held centres |
 //! | `higher_gradient` | G_ε by symmetric interior penalty on P2 (a fixed sparse form) |
 //! | `hessian` | Hessian–vector products, triplets, the sparse Hessian's pattern and its lower triangle |

@@ -195,7 +195,9 @@ impl Springs {
         energy
     }
 
-    /// Calls `push(i, j, value)` for the spring Hessian entries over the unknowns.
+    /// Calls `push(i, j, value)` for the spring Hessian entries over the unknowns: every pair
+    /// of each point's unknowns, zeros included (the sparse Hessian's pattern takes the pairs
+    /// from here whatever the state).
     pub(crate) fn hessian(
         &self,
         x: &[f64],
