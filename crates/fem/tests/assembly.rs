@@ -8,6 +8,9 @@ use fem::{
 };
 use nalgebra::Matrix2;
 
+mod common;
+use common::symmetric_product;
+
 fn pair_geometry() -> Geometry {
     Geometry::disk_with_pair(8.0, 3.0, [1.0, 1.2])
 }
@@ -182,24 +185,6 @@ fn hessian_products_match_differences_of_the_gradient_and_the_sparse_hessian() {
             }
         }
     }
-}
-
-/// L v + Lᵀ v − diag(L) v for the lower triangle L of a symmetric matrix.
-fn symmetric_product(lower: &faer::sparse::SparseColMat<usize, f64>, v: &[f64]) -> Vec<f64> {
-    let l = lower.as_ref();
-    let mut out = vec![0.0; v.len()];
-    for j in 0..v.len() {
-        let col = l.col_range(j);
-        for (k, &i) in l.row_idx()[col.clone()].iter().enumerate() {
-            assert!(i >= j, "entry ({i}, {j}) above the diagonal");
-            let a = l.val()[col.start + k];
-            out[i] += a * v[j];
-            if i != j {
-                out[j] += a * v[i];
-            }
-        }
-    }
-    out
 }
 
 /// A mesh of several of the assembly's blocks of cells (8 192 each), so that blocks and the

@@ -2,6 +2,9 @@
 
 use fem::{Degree, EnergyFunctional, Geometry, MeshSizing, Parallelism, Space, mesh_geometry};
 
+mod common;
+use common::symmetric_product;
+
 fn rectangle() -> (fem::Mesh, Geometry) {
     let g = Geometry::rectangle([0.0, 0.0], [2.0, 1.0]);
     (mesh_geometry(&g, &MeshSizing::uniform(0.25)).unwrap(), g)
@@ -103,18 +106,7 @@ fn gradient_and_hessian_of_the_term_match_finite_differences() {
     }
     // The lower triangle on its pattern, which holds G_ε's pairs across neighbouring cells.
     let lower = f.hessian_lower_matrix(&x, Parallelism::Rayon).unwrap();
-    let l = lower.as_ref();
-    let mut hv3 = vec![0.0; n];
-    for j in 0..n {
-        let col = l.col_range(j);
-        for (k, &i) in l.row_idx()[col.clone()].iter().enumerate() {
-            let a = l.val()[col.start + k];
-            hv3[i] += a * d[j];
-            if i != j {
-                hv3[j] += a * d[i];
-            }
-        }
-    }
+    let hv3 = symmetric_product(&lower, &d);
     for (k, (a, b)) in hv.iter().zip(&hv3).enumerate() {
         assert!(
             (a - b).abs() < 1e-12 * (1.0 + scale),

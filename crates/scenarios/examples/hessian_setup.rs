@@ -6,7 +6,7 @@
 //! cargo run --release -p scenarios --example hessian_setup -- 0.35   # about 1.7·10⁵ cells
 //! ```
 
-use scenarios::{functional, mesh, space, tether_pair};
+use scenarios::{functional, mesh, preconditioner, space, tether_pair};
 
 fn main() {
     let scale: f64 = match std::env::args().nth(1).map(|a| a.parse()) {
@@ -23,7 +23,7 @@ fn main() {
     let space = space(&s, &mesh);
     // As the run's preconditioner: no load, every displacement zero, centres at rest.
     let n_particles = s.particles.contraction.len();
-    let f = functional(&s, &mesh, &space, fem::Load::none(n_particles)).unwrap();
+    let mut f = functional(&s, &mesh, &space, fem::Load::none(n_particles)).unwrap();
     let rest = f.unknowns(&vec![0.0; f.dofs().free_index.len()]);
     let mut best = f64::INFINITY;
     let mut entries = 0;
@@ -35,13 +35,11 @@ fn main() {
         best = best.min(t.elapsed().as_secs_f64());
         entries = a.val().len();
     }
-    // And what the run does with it: the sparse Cholesky factor (its fill follows the pattern).
+    // And what the run does with it: the run's own preconditioner set-up, Hessian and factor.
     let t = std::time::Instant::now();
-    let a = f
-        .hessian_lower_matrix(&rest, fem::Parallelism::Rayon)
-        .unwrap();
-    let precision = s.solver.factor_precision.precision();
-    let m = optim::SparseCholeskyPreconditioner::from_lower_with(a, precision).unwrap();
+    let m = preconditioner(&s, &mut f, fem::Parallelism::Rayon)
+        .unwrap()
+        .expect("the preset uses the reference stiffness");
     println!(
         "cells {} unknowns {} entries {entries} lower Hessian {best:.3} s; Hessian + factor {:.3} s, factor entries {}",
         mesh.triangles.len(),

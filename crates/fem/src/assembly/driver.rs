@@ -75,6 +75,23 @@ pub(crate) fn element_pass(
     partials.iter().sum()
 }
 
+/// Runs `f(index, chunk)` over the chunks of `len` items of `data`, on the rayon pool or on
+/// the calling thread.
+pub(crate) fn for_each_chunk<T: Send>(
+    parallelism: Parallelism,
+    data: &mut [T],
+    len: usize,
+    f: impl Fn(usize, &mut [T]) + Sync,
+) {
+    match parallelism {
+        Parallelism::Rayon => data
+            .par_chunks_mut(len)
+            .enumerate()
+            .for_each(|(k, c)| f(k, c)),
+        Parallelism::Serial => data.chunks_mut(len).enumerate().for_each(|(k, c)| f(k, c)),
+    }
+}
+
 /// out[k] = Σ of free unknown k's entries in the workspace, for every k < out.len().
 pub(crate) fn gather_pass(ws: &Workspace, dofs: &CellDofs, out: &mut [f64]) {
     let buffer = &ws.cells;

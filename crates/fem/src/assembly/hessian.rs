@@ -10,7 +10,7 @@ use faer::sparse::{SparseColMat, SymbolicSparseColMat};
 use rayon::prelude::*;
 
 use super::EnergyFunctional;
-use super::driver::{Parallelism, Workspace, element_pass, gather_pass};
+use super::driver::{Parallelism, Workspace, element_pass, for_each_chunk, gather_pass};
 use crate::error::FemError;
 use crate::space::Degree;
 
@@ -259,21 +259,16 @@ impl<S: StrainEnergy> EnergyFunctional<S> {
         let pairs_per_cell = stride * (stride + 1) / 2;
         let mut cell_positions = vec![NO_ENTRY; self.cells.len() * pairs_per_cell];
         let pair = pair_table(stride);
-        let locate = |(c, chunk): (usize, &mut [u32])| {
-            for (m, out) in chunk.chunks_mut(pairs_per_cell).enumerate() {
-                self.locate_cell_pairs(c * MATRIX_CHUNK + m, &col_ptr, &row_idx, &pair, out);
-            }
-        };
-        match parallelism {
-            Parallelism::Rayon => cell_positions
-                .par_chunks_mut(MATRIX_CHUNK * pairs_per_cell)
-                .enumerate()
-                .for_each(locate),
-            Parallelism::Serial => cell_positions
-                .chunks_mut(MATRIX_CHUNK * pairs_per_cell)
-                .enumerate()
-                .for_each(locate),
-        }
+        for_each_chunk(
+            parallelism,
+            &mut cell_positions,
+            MATRIX_CHUNK * pairs_per_cell,
+            |c, chunk| {
+                for (m, out) in chunk.chunks_mut(pairs_per_cell).enumerate() {
+                    self.locate_cell_pairs(c * MATRIX_CHUNK + m, &col_ptr, &row_idx, &pair, out);
+                }
+            },
+        );
         Ok(HessianPattern {
             symbolic: SymbolicSparseColMat::new_checked(n, n, col_ptr, None, row_idx),
             cell_positions,
@@ -299,16 +294,17 @@ impl<S: StrainEnergy> EnergyFunctional<S> {
     ) -> PatternColumns {
         let n_displacements = self.dofs.n_free;
         let stride = self.cell_dofs.stride;
+        let gradient = self.higher_gradient.as_ref();
         // mark[i - from] == j: row i is already in column j (rows of column j are ≥ j ≥ from);
         // slot[i - from]: its place among this range's rows. 32 bits, so that more of them stay
         // in cache (the dimension and the entries fit: checked by the caller).
         let mut mark = vec![u32::MAX; self.dim() - from];
         let mut slot = vec![
             0u32;
-            if dof_of.is_empty() {
-                0
-            } else {
+            if gradient.is_some() {
                 self.dim() - from
+            } else {
+                0
             }
         ];
         let mut lengths = Vec::with_capacity(to - from);
@@ -316,16 +312,15 @@ impl<S: StrainEnergy> EnergyFunctional<S> {
         // many again for G_ε's), so that the vector is not copied as it grows.
         let pairs_per_cell = stride * (stride + 1) / 2;
         let share = (to - from) as f64 / self.dim().max(1) as f64;
-        let per_cell = if dof_of.is_empty() { 0.7 } else { 1.4 };
+        let per_cell = if gradient.is_some() { 1.4 } else { 0.7 };
         let mut rows = Vec::with_capacity(
             (share * (self.cells.len() * pairs_per_cell) as f64 * per_cell) as usize + (to - from),
         );
         let mut gradient_positions = Vec::new();
-        let gradient = self.higher_gradient.as_ref().filter(|_| !dof_of.is_empty());
         // G_ε's entries of column j: (entry index 2k + component, row).
         let gradient_rows = |j: usize| {
             let (node, c) = ((dof_of[j] / 2) as usize, (dof_of[j] % 2) as usize);
-            let h = gradient.expect("dof_of is given with G_ε");
+            let h = gradient.expect("called only with G_ε");
             h.node_entries(node).filter_map(move |k| {
                 let row = self.dofs.dof_ref(2 * h.column_node(k) + c).free()?;
                 (row >= j).then_some((2 * k + c, row))
@@ -423,7 +418,8 @@ impl<S: StrainEnergy> EnergyFunctional<S> {
         parallelism: Parallelism,
     ) -> Result<SparseColMat<usize, f64>, FemError> {
         let pattern = self.hessian_pattern(parallelism)?;
-        let values = self.lower_values(&pattern, x, parallelism)?;
+        let springs = self.lower_spring_entries(x);
+        let values = self.lower_values(&pattern, x, springs, parallelism)?;
         Ok(SparseColMat::new(pattern.symbolic, values))
     }
 
@@ -442,53 +438,63 @@ impl<S: StrainEnergy> EnergyFunctional<S> {
         x: &[f64],
         parallelism: Parallelism,
     ) -> Result<SparseColMat<usize, f64>, FemError> {
-        let values = self.lower_values(pattern, x, parallelism)?;
+        let springs = self.lower_spring_entries(x);
+        self.check_pattern(pattern, springs.len())?;
+        let values = self.lower_values(pattern, x, springs, parallelism)?;
         Ok(SparseColMat::new(pattern.symbolic.clone(), values))
     }
 
-    /// The values of the lower triangle at x on `pattern`, in its order.
+    /// Refuses a pattern made for another functional (`spring_entries`: how many the springs
+    /// push now).
+    fn check_pattern(
+        &self,
+        pattern: &HessianPattern,
+        spring_entries: usize,
+    ) -> Result<(), FemError> {
+        let n = self.dim();
+        let pairs = pattern.pairs_per_cell;
+        let gradient_entries = self.higher_gradient.as_ref().map_or(0, |h| h.entries());
+        let mismatch = if pattern.symbolic.ncols() != n {
+            format!(
+                "{} unknowns where the functional has {n}",
+                pattern.symbolic.ncols()
+            )
+        } else if pattern.cell_positions.len() != self.cells.len() * pairs
+            || pattern.cell_dofs_key != self.cell_dofs_key()
+        {
+            "other cells or another free set".to_string()
+        } else if pattern.gradient_positions.len() != gradient_entries {
+            format!(
+                "{} G_ε entries where the functional has {gradient_entries}",
+                pattern.gradient_positions.len()
+            )
+        } else if spring_entries != pattern.spring_entries {
+            format!(
+                "{} spring entries where the functional has {spring_entries}",
+                pattern.spring_entries
+            )
+        } else {
+            return Ok(());
+        };
+        Err(FemError::SparseMatrix(format!(
+            "the Hessian pattern is another functional's: {mismatch}"
+        )))
+    }
+
+    /// The values of the lower triangle at x on `pattern` (this functional's), in its order;
+    /// `springs`: the springs' lower entries at x.
     fn lower_values(
         &self,
         pattern: &HessianPattern,
         x: &[f64],
+        springs: Vec<(usize, usize, f64)>,
         parallelism: Parallelism,
     ) -> Result<Vec<f64>, FemError> {
-        let n = self.dim();
         let (stride, pairs, n_cells) = (
             self.cell_dofs.stride,
             pattern.pairs_per_cell,
             self.cells.len(),
         );
-        let gradient_entries = self.higher_gradient.as_ref().map_or(0, |h| h.entries());
-        let springs = self.lower_spring_entries(x);
-        let mismatch = if pattern.symbolic.ncols() != n {
-            Some(format!(
-                "{} unknowns where the functional has {n}",
-                pattern.symbolic.ncols()
-            ))
-        } else if pattern.cell_positions.len() != n_cells * pairs
-            || pattern.cell_dofs_key != self.cell_dofs_key()
-        {
-            Some("other cells or another free set".to_string())
-        } else if pattern.gradient_positions.len() != gradient_entries {
-            Some(format!(
-                "{} G_ε entries where the functional has {gradient_entries}",
-                pattern.gradient_positions.len()
-            ))
-        } else if springs.len() != pattern.spring_entries {
-            Some(format!(
-                "{} spring entries where the functional has {}",
-                pattern.spring_entries,
-                springs.len()
-            ))
-        } else {
-            None
-        };
-        if let Some(what) = mismatch {
-            return Err(FemError::SparseMatrix(format!(
-                "the Hessian pattern is another functional's: {what}"
-            )));
-        }
         // Zeroed in parallel: on this machine the page faults of first touch were most of a
         // serial scatter's time into a fresh array.
         let nnz = pattern.nnz();
@@ -504,25 +510,25 @@ impl<S: StrainEnergy> EnergyFunctional<S> {
         for first in (0..n_cells).step_by(MATRIX_BLOCK) {
             let count = MATRIX_BLOCK.min(n_cells - first);
             let buffer = &mut block[..count * pairs];
-            let fill = |(c, chunk): (usize, &mut [f64])| {
+            for_each_chunk(parallelism, buffer, MATRIX_CHUNK * pairs, |c, chunk| {
                 let mut k = [0.0; 144];
                 for (m, out) in chunk.chunks_mut(pairs).enumerate() {
                     let cell = first + c * MATRIX_CHUNK + m;
                     self.bulk_matrix(x, cell, &mut k);
                     self.lower_cell_entries(cell, &k, stride, out);
                 }
-            };
-            let chunks = MATRIX_CHUNK * pairs;
-            match parallelism {
-                Parallelism::Rayon => buffer.par_chunks_mut(chunks).enumerate().for_each(fill),
-                Parallelism::Serial => buffer.chunks_mut(chunks).enumerate().for_each(fill),
-            }
+            });
             // Each entry takes its cells' values in cell order; in parallel, each thread owns
             // a range of entries and reads the whole block (so the reads grow with the threads:
             // a gather list per entry would scale further, at 4 bytes per cell pair).
             let positions = &pattern.cell_positions[first * pairs..(first + count) * pairs];
             let buffer = &*buffer;
-            let add = |(t, part): (usize, &mut [f64]), len: usize| {
+            let threads = match parallelism {
+                Parallelism::Rayon => rayon::current_num_threads(),
+                Parallelism::Serial => 1,
+            };
+            let len = values.len().div_ceil(threads).max(1);
+            for_each_chunk(parallelism, &mut values, len, |t, part| {
                 let lo = t * len;
                 for (&pos, &v) in positions.iter().zip(buffer) {
                     let k = (pos as usize).wrapping_sub(lo);
@@ -530,17 +536,7 @@ impl<S: StrainEnergy> EnergyFunctional<S> {
                         part[k] += v;
                     }
                 }
-            };
-            match parallelism {
-                Parallelism::Rayon => {
-                    let len = values.len().div_ceil(rayon::current_num_threads()).max(1);
-                    values
-                        .par_chunks_mut(len)
-                        .enumerate()
-                        .for_each(|p| add(p, len));
-                }
-                Parallelism::Serial => add((0, &mut values), 0),
-            }
+            });
         }
         if let Some(h) = &self.higher_gradient {
             for (k, positions) in pattern.gradient_positions.chunks(2).enumerate() {
