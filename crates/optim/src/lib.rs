@@ -74,6 +74,7 @@ mod ncg;
 mod objective;
 mod precond;
 mod stepper;
+mod tree_solve;
 mod trust_region;
 mod vecops;
 
@@ -86,7 +87,9 @@ pub use linesearch::{
 pub use minimizer::{Minimizer, Run};
 pub use ncg::{BetaRule, NonlinearCg};
 pub use objective::{IdentityPreconditioner, LinearOperator, Objective, Preconditioner};
-pub use precond::{DiagonalPreconditioner, FactorPrecision, SparseCholeskyPreconditioner};
+pub use precond::{
+    DiagonalPreconditioner, FactorPrecision, SolveSplit, SparseCholeskyPreconditioner,
+};
 pub use trust_region::TrustRegionNewtonCg;
 
 /// Any of the methods, for callers that pick one at run time.

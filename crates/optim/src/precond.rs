@@ -9,7 +9,7 @@
 
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::sparse::linalg::cholesky::{
-    CholeskySymbolicParams, LltRef, SymbolicCholesky, SymmetricOrdering,
+    CholeskySymbolicParams, LltRef, SymbolicCholesky, SymbolicCholeskyRaw, SymmetricOrdering,
     factorize_symbolic_cholesky,
 };
 use faer::sparse::{SparseColMat, Triplet};
@@ -17,6 +17,8 @@ use faer::{Conj, MatMut, Side, get_global_parallelism};
 
 use crate::error::{OptimError, check};
 use crate::objective::Preconditioner;
+pub use crate::tree_solve::SolveSplit;
+use crate::tree_solve::{Scalar, TreeSolve};
 
 /// M = diag(m_i), m_i > 0.
 #[derive(Debug, Clone, PartialEq)]
@@ -52,6 +54,8 @@ pub struct SparseCholeskyPreconditioner {
     symbolic: SymbolicCholesky<usize>,
     factor: Factor,
     shift: f64,
+    /// The parallel solve over the elimination tree, for a supernodal factor.
+    tree: Option<TreeSolve>,
 }
 
 /// The floating-point type a [`SparseCholeskyPreconditioner`] keeps its factor in. Every
@@ -202,11 +206,70 @@ impl SparseCholeskyPreconditioner {
                 (Factor::Single(l), shift)
             }
         };
+        let tree = match symbolic.raw() {
+            SymbolicCholeskyRaw::Supernodal(supernodal) => TreeSolve::new(supernodal),
+            SymbolicCholeskyRaw::Simplicial(_) => None,
+        };
         Ok(Self {
             symbolic,
             factor,
             shift,
+            tree,
         })
+    }
+
+    /// How the parallel solve shares the factor's work between its serial top and its
+    /// concurrent tasks; `None` where faer's serial solve is used (a simplicial factor).
+    pub fn solve_split(&self) -> Option<SolveSplit> {
+        self.tree.as_ref().map(TreeSolve::split)
+    }
+
+    /// z = M⁻¹ r by faer's serial solve, for comparison with [`Preconditioner::apply`].
+    pub fn apply_serial_faer(&self, r: &[f64], z: &mut [f64]) {
+        let par = get_global_parallelism();
+        let l = match &self.factor {
+            Factor::Double(l) => {
+                z.copy_from_slice(r);
+                solve(&self.symbolic, l, z, par);
+                return;
+            }
+            Factor::Rounded(l) => l.values(),
+            Factor::Single(l) => l.as_slice(),
+        };
+        let mut r32: Vec<f32> = r.iter().map(|&v| v as f32).collect();
+        solve(&self.symbolic, l, &mut r32, par);
+        for (zi, v) in z.iter_mut().zip(&r32) {
+            *zi = f64::from(*v);
+        }
+    }
+
+    fn apply_tree<T: Scalar>(
+        &self,
+        tree: &TreeSolve,
+        l: &[T],
+        r: &[f64],
+        z: &mut [f64],
+        to: impl Fn(f64) -> T,
+        from: impl Fn(T) -> f64,
+    ) {
+        let x: Vec<T> = match self.symbolic.perm() {
+            Some(perm) => perm.arrays().0.iter().map(|&i| to(r[i])).collect(),
+            None => r.iter().map(|&v| to(v)).collect(),
+        };
+        let mut x = x;
+        tree.solve(l, &mut x);
+        match self.symbolic.perm() {
+            Some(perm) => {
+                for (zi, &k) in z.iter_mut().zip(perm.arrays().1) {
+                    *zi = from(x[k]);
+                }
+            }
+            None => {
+                for (zi, &v) in z.iter_mut().zip(&x) {
+                    *zi = from(v);
+                }
+            }
+        }
     }
 
     /// Entries of the Cholesky factor: eight bytes each in f64, four in f32.
@@ -226,21 +289,17 @@ impl SparseCholeskyPreconditioner {
 
 impl Preconditioner for SparseCholeskyPreconditioner {
     fn apply(&self, r: &[f64], z: &mut [f64]) {
-        let par = get_global_parallelism();
-        let l = match &self.factor {
-            Factor::Double(l) => {
-                z.copy_from_slice(r);
-                solve(&self.symbolic, l, z, par);
-                return;
+        if let Some(tree) = &self.tree {
+            match &self.factor {
+                Factor::Double(l) => self.apply_tree(tree, l, r, z, |v| v, |v| v),
+                Factor::Rounded(l) => {
+                    self.apply_tree(tree, l.values(), r, z, |v| v as f32, f64::from)
+                }
+                Factor::Single(l) => self.apply_tree(tree, l, r, z, |v| v as f32, f64::from),
             }
-            Factor::Rounded(l) => l.values(),
-            Factor::Single(l) => l.as_slice(),
-        };
-        let mut r32: Vec<f32> = r.iter().map(|&v| v as f32).collect();
-        solve(&self.symbolic, l, &mut r32, par);
-        for (zi, v) in z.iter_mut().zip(&r32) {
-            *zi = f64::from(*v);
+            return;
         }
+        self.apply_serial_faer(r, z);
     }
 }
 

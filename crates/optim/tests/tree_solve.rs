@@ -1,0 +1,156 @@
+//! The sparse Cholesky preconditioner's parallel solve over the elimination tree: it solves
+//! A z = r as faer's serial solve does, to round-off, and gives the same bits on any pool.
+
+use faer::sparse::{SparseColMat, Triplet};
+use optim::{FactorPrecision, Preconditioner, SparseCholeskyPreconditioner};
+
+/// A 2-dof-per-node 9-point stencil on an m × m grid (the shape of a P1 elasticity
+/// stiffness: both dofs of a node coupled to each other and to all eight neighbours), SPD by
+/// diagonal dominance. m = 70 gives a root separator wider than one panel of the top solve.
+fn grid_lower(m: usize) -> SparseColMat<usize, f64> {
+    let node = |i: usize, j: usize| i * m + j;
+    let mut t = Vec::new();
+    for i in 0..m {
+        for j in 0..m {
+            let a = node(i, j);
+            for d in 0..2 {
+                t.push(Triplet::new(2 * a + d, 2 * a + d, 20.0 + d as f64));
+            }
+            t.push(Triplet::new(2 * a + 1, 2 * a, 0.3));
+            for (di, dj) in [(0usize, 1usize), (1, 0), (1, 1)] {
+                let (ii, jj) = (i + di, j + dj);
+                if ii < m && jj < m {
+                    let b = node(ii, jj);
+                    for d in 0..2 {
+                        for e in 0..2 {
+                            let v = if d == e { -1.0 } else { -0.2 };
+                            t.push(Triplet::new(2 * b + d, 2 * a + e, v));
+                        }
+                    }
+                }
+                if di == 1 && dj == 1 && i + 1 < m && j >= 1 {
+                    let b = node(i + 1, j - 1);
+                    for d in 0..2 {
+                        t.push(Triplet::new(2 * b + d, 2 * a + d, -0.7));
+                    }
+                }
+            }
+        }
+    }
+    let n = 2 * m * m;
+    SparseColMat::try_new_from_triplets(n, n, &t).unwrap()
+}
+
+/// y = A x from the lower triangle.
+fn product(a: &SparseColMat<usize, f64>, x: &[f64]) -> Vec<f64> {
+    let mut y = vec![0.0; x.len()];
+    let (col_ptr, row_idx, val) = (a.symbolic().col_ptr(), a.symbolic().row_idx(), a.val());
+    for j in 0..a.ncols() {
+        for k in col_ptr[j]..col_ptr[j + 1] {
+            let i = row_idx[k];
+            y[i] += val[k] * x[j];
+            if i != j {
+                y[j] += val[k] * x[i];
+            }
+        }
+    }
+    y
+}
+
+fn rhs(n: usize) -> Vec<f64> {
+    (0..n).map(|i| ((i as f64) * 0.37).sin() + 0.1).collect()
+}
+
+fn max_abs(v: &[f64]) -> f64 {
+    v.iter().fold(0.0, |a, x| a.max(x.abs()))
+}
+
+fn on_pool<R: Send>(threads: usize, f: impl FnOnce() -> R + Send) -> R {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap()
+        .install(f)
+}
+
+#[test]
+fn the_tree_solve_splits_the_factor_into_tasks_and_a_top() {
+    let m = SparseCholeskyPreconditioner::from_lower(grid_lower(70)).unwrap();
+    let split = m.solve_split().expect("a supernodal factor");
+    assert!(split.tasks >= 2, "{split:?}");
+    assert!(split.top_share > 0.0 && split.top_share < 1.0, "{split:?}");
+    assert!(split.largest_task_share < 0.5, "{split:?}");
+}
+
+#[test]
+fn the_tree_solve_solves_the_system_as_faer_does() {
+    let a = grid_lower(70);
+    let m = SparseCholeskyPreconditioner::from_lower(a.clone()).unwrap();
+    let r = rhs(a.nrows());
+    let (mut z, mut z_faer) = (vec![0.0; r.len()], vec![0.0; r.len()]);
+    on_pool(2, || m.apply(&r, &mut z));
+    m.apply_serial_faer(&r, &mut z_faer);
+    let residual: Vec<f64> = product(&a, &z).iter().zip(&r).map(|(x, y)| x - y).collect();
+    assert!(
+        max_abs(&residual) < 1e-12 * max_abs(&r),
+        "residual {:e}",
+        max_abs(&residual)
+    );
+    let difference: Vec<f64> = z.iter().zip(&z_faer).map(|(x, y)| x - y).collect();
+    assert!(max_abs(&difference) < 1e-13 * max_abs(&z));
+    // Not faer's solve under another name: the sums are ordered differently.
+    assert!(
+        z.iter()
+            .zip(&z_faer)
+            .any(|(x, y)| x.to_bits() != y.to_bits())
+    );
+}
+
+#[test]
+fn the_tree_solve_gives_the_same_bits_on_any_pool() {
+    let a = grid_lower(70);
+    let r = rhs(a.nrows());
+    for precision in [
+        FactorPrecision::Double,
+        FactorPrecision::Single,
+        FactorPrecision::SingleThroughout,
+    ] {
+        let m = SparseCholeskyPreconditioner::from_lower_with(a.clone(), precision).unwrap();
+        let solve = |threads| {
+            let mut z = vec![0.0; r.len()];
+            on_pool(threads, || m.apply(&r, &mut z));
+            z
+        };
+        let one = solve(1);
+        for threads in [2, 3, 5] {
+            let z = solve(threads);
+            assert!(
+                one.iter().zip(&z).all(|(x, y)| x.to_bits() == y.to_bits()),
+                "{precision:?}: {threads} threads differ from one"
+            );
+        }
+        if precision != FactorPrecision::Double {
+            // The f32 factor applied by the tree solve, against the same factor by faer.
+            let mut z_faer = vec![0.0; r.len()];
+            m.apply_serial_faer(&r, &mut z_faer);
+            let difference: Vec<f64> = one.iter().zip(&z_faer).map(|(x, y)| x - y).collect();
+            assert!(max_abs(&difference) < 1e-5 * max_abs(&one), "{precision:?}");
+        }
+    }
+}
+
+#[test]
+fn a_small_factor_is_solved_by_faer_alone() {
+    // Two unknowns: faer's simplicial factor, which the tree solve does not handle.
+    let t = [
+        Triplet::new(0, 0, 2.0),
+        Triplet::new(1, 0, 1.0),
+        Triplet::new(1, 1, 2.0),
+    ];
+    let a = SparseColMat::try_new_from_triplets(2, 2, &t).unwrap();
+    let m = SparseCholeskyPreconditioner::from_lower(a).unwrap();
+    assert!(m.solve_split().is_none());
+    let mut z = [0.0; 2];
+    m.apply(&[3.0, 3.0], &mut z);
+    assert!((z[0] - 1.0).abs() < 1e-15 && (z[1] - 1.0).abs() < 1e-15);
+}

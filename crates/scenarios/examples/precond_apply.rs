@@ -1,0 +1,98 @@
+//! The default tether pair's preconditioner (the reference stiffness, f32 factor) applied by
+//! faer's serial solve and by the tree-parallel solve on pools of one and two threads: the
+//! best of several alternating rounds, and the largest difference between them.
+//!
+//! ```sh
+//! cargo run --release -p scenarios --example precond_apply -- 1.0   # the default mesh
+//! ```
+
+use optim::Preconditioner;
+use scenarios::{functional, mesh, preconditioner, space, tether_pair};
+
+fn main() {
+    let scale: f64 = match std::env::args().nth(1).map(|a| a.parse()) {
+        None => 1.0,
+        Some(Ok(f)) if f > 0.0 => f,
+        Some(_) => {
+            eprintln!("the mesh scale must be a number > 0");
+            std::process::exit(2)
+        }
+    };
+    let mut s = tether_pair();
+    s.mesh.scale(scale);
+    let mesh = mesh(&s).unwrap();
+    let space = space(&s, &mesh);
+    let n_particles = s.particles.contraction.len();
+    let mut f = functional(&s, &mesh, &space, fem::Load::none(n_particles)).unwrap();
+    let m = preconditioner(&s, &mut f, fem::Parallelism::Rayon)
+        .unwrap()
+        .expect("the preset uses the reference stiffness");
+    let n = f.dim();
+    println!(
+        "cells {} unknowns {n} factor entries {} split {:?}",
+        mesh.triangles.len(),
+        m.factor_entries(),
+        m.solve_split()
+    );
+    let r: Vec<f64> = (0..n).map(|i| ((i as f64) * 0.37).sin()).collect();
+    let mut z_faer = vec![0.0; n];
+    let mut z_tree = vec![0.0; n];
+    let mut z_one = vec![0.0; n];
+    let one = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap();
+    let two = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .unwrap();
+    if std::env::var_os("ONLY_TREE").is_some() {
+        // For a profile of the tree solve alone.
+        one.install(|| {
+            for _ in 0..200 {
+                m.apply(&r, &mut z_one);
+            }
+        });
+        return;
+    }
+    let reps = 20;
+    let mut best = [f64::INFINITY; 3];
+    for _ in 0..4 {
+        let t = std::time::Instant::now();
+        for _ in 0..reps {
+            m.apply_serial_faer(&r, &mut z_faer);
+        }
+        best[0] = best[0].min(t.elapsed().as_secs_f64() / reps as f64);
+        let t = std::time::Instant::now();
+        one.install(|| {
+            for _ in 0..reps {
+                m.apply(&r, &mut z_one);
+            }
+        });
+        best[1] = best[1].min(t.elapsed().as_secs_f64() / reps as f64);
+        let t = std::time::Instant::now();
+        two.install(|| {
+            for _ in 0..reps {
+                m.apply(&r, &mut z_tree);
+            }
+        });
+        best[2] = best[2].min(t.elapsed().as_secs_f64() / reps as f64);
+    }
+    let scale_z = z_faer.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    let diff = z_faer
+        .iter()
+        .zip(&z_tree)
+        .fold(0.0f64, |a, (x, y)| a.max((x - y).abs()));
+    let same_bits = z_one
+        .iter()
+        .zip(&z_tree)
+        .all(|(a, b)| a.to_bits() == b.to_bits());
+    println!(
+        "apply ms: faer serial {:.2}, tree 1 thread {:.2}, tree 2 threads {:.2}; faer/tree2 {:.2}x; max|z_faer - z_tree| / max|z| = {:.2e}; 1 and 2 threads same bits: {same_bits}",
+        best[0] * 1e3,
+        best[1] * 1e3,
+        best[2] * 1e3,
+        best[0] / best[2],
+        diff / scale_z
+    );
+}
