@@ -88,7 +88,7 @@ pub use minimizer::{Minimizer, Run};
 pub use ncg::{BetaRule, NonlinearCg};
 pub use objective::{IdentityPreconditioner, LinearOperator, Objective, Preconditioner};
 pub use precond::{
-    DiagonalPreconditioner, FactorPrecision, SolveSplit, SparseCholeskyPreconditioner,
+    DiagonalPreconditioner, FactorPrecision, FillOrdering, SolveSplit, SparseCholeskyPreconditioner,
 };
 pub use trust_region::TrustRegionNewtonCg;
 

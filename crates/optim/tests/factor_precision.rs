@@ -3,7 +3,7 @@
 
 use faer::sparse::{SparseColMat, Triplet};
 use optim::{
-    FactorPrecision, Minimizer, NonlinearCg, Objective, Preconditioner,
+    FactorPrecision, FillOrdering, Minimizer, NonlinearCg, Objective, Preconditioner,
     SparseCholeskyPreconditioner, Stopping,
 };
 
@@ -65,8 +65,17 @@ impl Objective for Laplacian {
     }
 }
 
+/// In faer's minimum degree ordering, on which the bounds below were measured. In METIS's
+/// nested dissection (the default) the f32-factored preconditioner is a little further from A
+/// here: CG reaches 3·10⁻¹⁰ in 8 iterations rather than 10⁻¹⁰ in 6, and then the line search
+/// meets round-off (`nested_dissection_gives_a_sparser_factor_that_preconditions_as_well`).
 fn factor(q: &Laplacian, precision: FactorPrecision) -> SparseCholeskyPreconditioner {
-    SparseCholeskyPreconditioner::from_lower_with(q.lower(), precision).unwrap()
+    SparseCholeskyPreconditioner::from_lower_ordered(
+        q.lower(),
+        precision,
+        FillOrdering::MinimumDegree,
+    )
+    .unwrap()
 }
 
 #[test]
@@ -164,4 +173,51 @@ fn cg_with_a_single_precision_factor_converges_in_a_few_iterations() {
         );
         assert!((rounded.value - exact.value).abs() <= 1e-12 * exact.value.abs());
     }
+}
+
+#[test]
+fn nested_dissection_gives_a_sparser_factor_that_preconditions_as_well() {
+    // A grid large enough for dissection to pay (at 80 × 80 minimum degree still wins:
+    // 120 766 entries against 124 459).
+    let q = Laplacian { m: 200 };
+    let by = |ordering| {
+        SparseCholeskyPreconditioner::from_lower_ordered(
+            q.lower(),
+            FactorPrecision::Single,
+            ordering,
+        )
+        .unwrap()
+    };
+    let (amd, nd) = (
+        by(FillOrdering::MinimumDegree),
+        by(FillOrdering::NestedDissection),
+    );
+    assert!(
+        nd.factor_entries() < amd.factor_entries(),
+        "nested dissection {} entries, minimum degree {}",
+        nd.factor_entries(),
+        amd.factor_entries()
+    );
+    // The same factorisation, reordered: as good a preconditioner.
+    let stop = Stopping {
+        gradient_tolerance: 1e-9,
+        ..Default::default()
+    };
+    let mut cg = NonlinearCg::polak_ribiere_plus();
+    cg.initial_step = Some(1.0);
+    for (name, m) in [("minimum degree", &amd), ("nested dissection", &nd)] {
+        let run = cg
+            .minimize(&q, vec![0.0; q.dim()], &stop, Some(m), &mut [])
+            .unwrap();
+        assert!(run.grad_inf_norm < 1e-9, "{name}: {:?}", run.termination);
+        assert!(run.iterations <= 6, "{name}: {} iterations", run.iterations);
+    }
+    // One call at a time into METIS: the same ordering from threads at once.
+    let sizes: Vec<usize> = std::thread::scope(|scope| {
+        let handles: Vec<_> = (0..4)
+            .map(|_| scope.spawn(|| by(FillOrdering::NestedDissection).factor_entries()))
+            .collect();
+        handles.into_iter().map(|h| h.join().unwrap()).collect()
+    });
+    assert!(sizes.iter().all(|&e| e == nd.factor_entries()), "{sizes:?}");
 }

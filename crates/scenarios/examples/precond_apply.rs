@@ -1,13 +1,14 @@
-//! The default tether pair's preconditioner (the reference stiffness, f32 factor) applied by
-//! faer's serial solve and by the tree-parallel solve on pools of one and two threads: the
-//! best of several alternating rounds, and the largest difference between them.
+//! The default tether pair's preconditioner (the reference stiffness, f32 factor) in both
+//! fill-reducing orderings: factor entries, the time to factor, and an apply by faer's serial
+//! solve and by the tree-parallel solve on pools of one and two threads (the best of four
+//! alternating rounds), with the largest difference between them.
 //!
 //! ```sh
 //! cargo run --release -p scenarios --example precond_apply -- 1.0   # the default mesh
 //! ```
 
-use optim::Preconditioner;
-use scenarios::{functional, mesh, preconditioner, space, tether_pair};
+use optim::{FactorPrecision, FillOrdering, Preconditioner, SparseCholeskyPreconditioner};
+use scenarios::{functional, mesh, space, tether_pair};
 
 fn main() {
     let scale: f64 = match std::env::args().nth(1).map(|a| a.parse()) {
@@ -22,18 +23,34 @@ fn main() {
     s.mesh.scale(scale);
     let mesh = mesh(&s).unwrap();
     let space = space(&s, &mesh);
+    // As the run's preconditioner: no load, every displacement zero, centres at rest.
     let n_particles = s.particles.contraction.len();
-    let mut f = functional(&s, &mesh, &space, fem::Load::none(n_particles)).unwrap();
-    let m = preconditioner(&s, &mut f, fem::Parallelism::Rayon)
-        .unwrap()
-        .expect("the preset uses the reference stiffness");
+    let f = functional(&s, &mesh, &space, fem::Load::none(n_particles)).unwrap();
+    let rest = f.unknowns(&vec![0.0; f.dofs().free_index.len()]);
+    let a = f
+        .hessian_lower_matrix(&rest, fem::Parallelism::Rayon)
+        .unwrap();
     let n = f.dim();
-    println!(
-        "cells {} unknowns {n} factor entries {} split {:?}",
-        mesh.triangles.len(),
-        m.factor_entries(),
-        m.solve_split()
-    );
+    println!("cells {} unknowns {n}", mesh.triangles.len());
+    for ordering in [FillOrdering::MinimumDegree, FillOrdering::NestedDissection] {
+        let t = std::time::Instant::now();
+        let m = SparseCholeskyPreconditioner::from_lower_ordered(
+            a.clone(),
+            FactorPrecision::Single,
+            ordering,
+        )
+        .unwrap();
+        println!(
+            "{ordering:?}: factor entries {}, ordering and factorisation {:.2} s, split {:?}",
+            m.factor_entries(),
+            t.elapsed().as_secs_f64(),
+            m.solve_split()
+        );
+        applies(&m, n);
+    }
+}
+
+fn applies(m: &SparseCholeskyPreconditioner, n: usize) {
     let r: Vec<f64> = (0..n).map(|i| ((i as f64) * 0.37).sin()).collect();
     let mut z_faer = vec![0.0; n];
     let mut z_tree = vec![0.0; n];
@@ -46,16 +63,7 @@ fn main() {
         .num_threads(2)
         .build()
         .unwrap();
-    if std::env::var_os("ONLY_TREE").is_some() {
-        // For a profile of the tree solve alone.
-        one.install(|| {
-            for _ in 0..200 {
-                m.apply(&r, &mut z_one);
-            }
-        });
-        return;
-    }
-    let reps = 20;
+    let reps = 10;
     let mut best = [f64::INFINITY; 3];
     for _ in 0..4 {
         let t = std::time::Instant::now();
@@ -88,7 +96,7 @@ fn main() {
         .zip(&z_tree)
         .all(|(a, b)| a.to_bits() == b.to_bits());
     println!(
-        "apply ms: faer serial {:.2}, tree 1 thread {:.2}, tree 2 threads {:.2}; faer/tree2 {:.2}x; max|z_faer - z_tree| / max|z| = {:.2e}; 1 and 2 threads same bits: {same_bits}",
+        "  apply ms: faer serial {:.2}, tree 1 thread {:.2}, tree 2 threads {:.2}; faer/tree2 {:.2}x; max|z_faer - z_tree| / max|z| = {:.2e}; 1 and 2 threads same bits: {same_bits}",
         best[0] * 1e3,
         best[1] * 1e3,
         best[2] * 1e3,
