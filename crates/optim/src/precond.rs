@@ -327,10 +327,15 @@ impl Preconditioner for SparseCholeskyPreconditioner {
 /// Every apply reads the whole factor, so its size is an apply's cost.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum FillOrdering {
-    /// METIS's nested dissection (`METIS_NodeND`, default options): on the default tether
-    /// pair 22.0 M factor entries against 29.5 M for [`Self::MinimumDegree`], and 246 M
-    /// against 374 M at 1.7·10⁵ cells. Falls back to [`Self::MinimumDegree`] where METIS
-    /// cannot be used (no off-diagonal entries, more than 2³¹ of them, or a METIS error).
+    /// METIS's nested dissection (`METIS_NodeND`, default options), renumbered in a
+    /// postorder: on the default tether pair 22.6 M factor entries against 29.5 M for
+    /// [`Self::MinimumDegree`], and 251 M against 374 M at 1.7·10⁵ cells. Falls back to
+    /// [`Self::MinimumDegree`] where METIS cannot be used (no off-diagonal entries, more than
+    /// 2³⁰ of them, or a METIS error).
+    ///
+    /// While METIS runs (about 2 s on the default mesh, 10 s at 1.7·10⁵ cells) it has its own
+    /// handlers on SIGTERM and SIGABRT (GKlib's `gk_sigtrap`); the process's own are put back
+    /// exactly afterwards. A SIGTERM inside that window is not seen by them.
     #[default]
     NestedDissection,
     /// faer's approximate minimum degree.
@@ -380,29 +385,35 @@ fn nested_dissection(
     let mut nvtxs = n as metis_sys::idx_t;
     let mut perm = vec![0 as metis_sys::idx_t; n];
     let mut iperm = vec![0 as metis_sys::idx_t; n];
-    // METIS draws from the C library's global random number generator, seeded at each call:
-    // two calls at once would interleave their draws and give orderings that depend on
-    // timing. One call at a time keeps the ordering a function of the matrix.
-    static METIS: std::sync::Mutex<()> = std::sync::Mutex::new(());
-    let _one_at_a_time = METIS
-        .lock()
-        .unwrap_or_else(std::sync::PoisonError::into_inner);
-    // SAFETY: `options` has METIS_NOPTIONS entries; xadj has n + 1 entries, nondecreasing from
-    // 0 to adjncy.len(); adjncy holds vertices in 0..n; perm and iperm have n entries; no
-    // vertex weights (null, which METIS accepts). METIS only reads xadj, adjncy and options
-    // and writes perm and iperm, all of which outlive the calls.
-    let status = unsafe {
-        metis_sys::METIS_SetDefaultOptions(options.as_mut_ptr());
-        metis_sys::METIS_NodeND(
-            &mut nvtxs,
-            xadj.as_mut_ptr(),
-            adjncy.as_mut_ptr(),
-            std::ptr::null_mut(),
-            options.as_mut_ptr(),
-            perm.as_mut_ptr(),
-            iperm.as_mut_ptr(),
-        )
+    let status = {
+        // METIS draws from the C library's global random number generator, seeded at each
+        // call: two calls at once would interleave their draws and give orderings that
+        // depend on timing. One call at a time keeps the ordering a function of the matrix.
+        static METIS: std::sync::Mutex<()> = std::sync::Mutex::new(());
+        let _one_at_a_time = METIS
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
+        let handlers = SavedHandlers::save();
+        // SAFETY: `options` has METIS_NOPTIONS entries; xadj has n + 1 entries,
+        // nondecreasing from 0 to adjncy.len(); adjncy holds vertices in 0..n; perm and iperm
+        // have n entries; no vertex weights (null, which METIS accepts). METIS only reads
+        // xadj, adjncy and options and writes perm and iperm, all of which outlive the calls.
+        let status = unsafe {
+            metis_sys::METIS_SetDefaultOptions(options.as_mut_ptr());
+            metis_sys::METIS_NodeND(
+                &mut nvtxs,
+                xadj.as_mut_ptr(),
+                adjncy.as_mut_ptr(),
+                std::ptr::null_mut(),
+                options.as_mut_ptr(),
+                perm.as_mut_ptr(),
+                iperm.as_mut_ptr(),
+            )
+        };
+        handlers.restore();
+        status
     };
+    drop((xadj, adjncy));
     if status != metis_sys::rstatus_et_METIS_OK {
         return None;
     }
@@ -419,6 +430,43 @@ fn nested_dissection(
     Some(postordered(pattern, &forward, &inverse))
 }
 
+/// The process's actions for the two signals METIS's GKlib takes over during a call
+/// (`gk_sigtrap`: SIGABRT and SIGTERM, through `signal`, which also drops the flags, such as
+/// SA_SIGINFO, of the handlers it puts back).
+struct SavedHandlers {
+    #[cfg(unix)]
+    actions: Vec<(libc::c_int, libc::sigaction)>,
+}
+
+impl SavedHandlers {
+    fn save() -> Self {
+        #[cfg(unix)]
+        {
+            let actions = [libc::SIGABRT, libc::SIGTERM]
+                .into_iter()
+                .filter_map(|signal| {
+                    // SAFETY: a zeroed sigaction is a valid out-parameter; a null new action
+                    // only reads the current one.
+                    let mut action: libc::sigaction = unsafe { std::mem::zeroed() };
+                    let ok = unsafe { libc::sigaction(signal, std::ptr::null(), &mut action) } == 0;
+                    ok.then_some((signal, action))
+                })
+                .collect();
+            Self { actions }
+        }
+        #[cfg(not(unix))]
+        Self {}
+    }
+
+    fn restore(self) {
+        #[cfg(unix)]
+        for (signal, action) in &self.actions {
+            // SAFETY: the action was read by sigaction for this signal, so it is valid for it.
+            unsafe { libc::sigaction(*signal, action, std::ptr::null_mut()) };
+        }
+    }
+}
+
 /// The ordering (forward, inverse) renumbered in a postorder of its elimination tree: the
 /// same fill, and every subtree's columns contiguous, as the tree solve needs (faer postorders
 /// its own AMD ordering but takes a given one as it is).
@@ -433,11 +481,12 @@ fn postordered(
     // Row k of the permuted lower triangle: the columns j < k it holds.
     let mut count = vec![0usize; n + 1];
     for j in 0..n {
-        for &i in &row_idx[col_ptr[j]..col_ptr[j + 1]] {
+        for &i in row_idx[col_ptr[j]..col_ptr[j + 1]]
+            .iter()
+            .filter(|&&i| i > j)
+        {
             let (a, b) = (inverse[i], inverse[j]);
-            if a != b {
-                count[a.max(b) + 1] += 1;
-            }
+            count[a.max(b) + 1] += 1;
         }
     }
     for k in 0..n {
@@ -446,12 +495,13 @@ fn postordered(
     let mut next = count.clone();
     let mut columns = vec![0usize; count[n]];
     for j in 0..n {
-        for &i in &row_idx[col_ptr[j]..col_ptr[j + 1]] {
+        for &i in row_idx[col_ptr[j]..col_ptr[j + 1]]
+            .iter()
+            .filter(|&&i| i > j)
+        {
             let (a, b) = (inverse[i], inverse[j]);
-            if a != b {
-                columns[next[a.max(b)]] = a.min(b);
-                next[a.max(b)] += 1;
-            }
+            columns[next[a.max(b)]] = a.min(b);
+            next[a.max(b)] += 1;
         }
     }
     drop(next);
@@ -607,6 +657,49 @@ fn solve<T: faer::traits::ComplexField>(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[cfg(unix)]
+    #[test]
+    fn metis_leaves_the_signal_handlers_as_they_were() {
+        extern "C" fn handler(_: libc::c_int, _: *mut libc::siginfo_t, _: *mut libc::c_void) {}
+        // SAFETY: a zeroed sigaction with a handler and flags set is a valid action; the
+        // handler does nothing, and SIGTERM is not raised.
+        unsafe {
+            let mut action: libc::sigaction = std::mem::zeroed();
+            action.sa_sigaction = handler as *const () as usize;
+            action.sa_flags = libc::SA_SIGINFO | libc::SA_RESTART;
+            assert_eq!(
+                libc::sigaction(libc::SIGTERM, &action, std::ptr::null_mut()),
+                0
+            );
+        }
+        // A 30 × 30 five-point grid.
+        let m = 30;
+        let mut t = Vec::new();
+        for j in 0..m * m {
+            t.push(Triplet::new(j, j, 4.0));
+            if j % m + 1 < m {
+                t.push(Triplet::new(j + 1, j, -1.0));
+            }
+            if j + m < m * m {
+                t.push(Triplet::new(j + m, j, -1.0));
+            }
+        }
+        let a = SparseColMat::<usize, f64>::try_new_from_triplets(m * m, m * m, &t).unwrap();
+        assert!(nested_dissection(a.symbolic()).is_some());
+        // SAFETY: reads the current action only, then puts the default back.
+        let after = unsafe {
+            let mut after: libc::sigaction = std::mem::zeroed();
+            libc::sigaction(libc::SIGTERM, std::ptr::null(), &mut after);
+            let mut default: libc::sigaction = std::mem::zeroed();
+            default.sa_sigaction = libc::SIG_DFL;
+            libc::sigaction(libc::SIGTERM, &default, std::ptr::null_mut());
+            after
+        };
+        assert_eq!(after.sa_sigaction, handler as *const () as usize);
+        // METIS puts handlers back with signal(), which drops SA_SIGINFO.
+        assert_ne!(after.sa_flags & libc::SA_SIGINFO, 0);
+    }
 
     #[test]
     fn a_rounded_factor_holds_each_value_as_f32_in_half_the_slots() {

@@ -71,6 +71,16 @@ impl TreeSolve {
             rows.extend(symbolic.supernode(s).pattern().iter().map(|&r| r as u32));
             row_ptr.push(rows.len());
         }
+        // What the tasks' disjointness rests on: each supernode's rows below it increase and
+        // lie after its own columns (faer builds them so; checked, not assumed).
+        let rows_ordered = (0..ns).all(|s| {
+            let below = &rows[row_ptr[s]..row_ptr[s + 1]];
+            below.windows(2).all(|p| p[0] < p[1])
+                && below.first().is_none_or(|&r| r as usize >= begin[s + 1])
+        });
+        if !rows_ordered {
+            return None;
+        }
         let value_ptr: Vec<usize> = symbolic.col_ptr_for_val().to_vec();
         let mut supernode_of = vec![0usize; n];
         for s in 0..ns {
@@ -580,7 +590,7 @@ mod tests {
 
     #[test]
     fn every_supernode_is_in_one_task_or_the_top_and_tasks_hold_whole_subtrees() {
-        // Two unknowns per node of a 50 × 50 grid, each coupled to both of its own node's
+        // Two unknowns per node of a 70 × 70 grid, each coupled to both of its own node's
         // and its eight neighbours' (dense enough for a supernodal factor, with a root
         // separator wider than a panel).
         let m = 70;

@@ -66,9 +66,11 @@ impl Objective for Laplacian {
 }
 
 /// In faer's minimum degree ordering, on which the bounds below were measured. In METIS's
-/// nested dissection (the default) the f32-factored preconditioner is a little further from A
-/// here: CG reaches 3·10⁻¹⁰ in 8 iterations rather than 10⁻¹⁰ in 6, and then the line search
-/// meets round-off (`nested_dissection_gives_a_sparser_factor_that_preconditions_as_well`).
+/// nested dissection (the default) the f32-factored (`SingleThroughout`) preconditioner is a
+/// little further from A on this 40 × 40 grid: CG reached 3·10⁻¹⁰ in 8 iterations rather than
+/// 10⁻¹⁰ in 6, and then the line search met round-off (measured once, when the default
+/// changed; `nested_dissection_gives_a_sparser_factor_that_preconditions_as_well` tests the
+/// nested dissection factor on a larger grid).
 fn factor(q: &Laplacian, precision: FactorPrecision) -> SparseCholeskyPreconditioner {
     SparseCholeskyPreconditioner::from_lower_ordered(
         q.lower(),

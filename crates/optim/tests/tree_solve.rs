@@ -154,3 +154,39 @@ fn a_small_factor_is_solved_by_faer_alone() {
     m.apply(&[3.0, 3.0], &mut z);
     assert!((z[0] - 1.0).abs() < 1e-15 && (z[1] - 1.0).abs() < 1e-15);
 }
+
+#[test]
+fn a_forest_of_components_and_lone_unknowns_is_split_and_solved() {
+    // Two grids side by side and three unknowns coupled to nothing: an elimination forest.
+    let grid = grid_lower(60);
+    let g = grid.nrows();
+    let n = 2 * g + 3;
+    let mut t = Vec::new();
+    let (col_ptr, row_idx, val) = (
+        grid.symbolic().col_ptr(),
+        grid.symbolic().row_idx(),
+        grid.val(),
+    );
+    for offset in [0, g] {
+        for j in 0..g {
+            for k in col_ptr[j]..col_ptr[j + 1] {
+                t.push(Triplet::new(row_idx[k] + offset, j + offset, val[k]));
+            }
+        }
+    }
+    for i in 2 * g..n {
+        t.push(Triplet::new(i, i, 3.0));
+    }
+    let a = SparseColMat::try_new_from_triplets(n, n, &t).unwrap();
+    let m = SparseCholeskyPreconditioner::from_lower(a.clone()).unwrap();
+    let split = m.solve_split();
+    assert!(split.is_some_and(|s| s.tasks >= 2), "{split:?}");
+    let r = rhs(n);
+    let (mut z, mut z_faer) = (vec![0.0; n], vec![0.0; n]);
+    on_pool(2, || m.apply(&r, &mut z));
+    m.apply_serial_faer(&r, &mut z_faer);
+    let residual: Vec<f64> = product(&a, &z).iter().zip(&r).map(|(x, y)| x - y).collect();
+    assert!(max_abs(&residual) < 1e-12 * max_abs(&r));
+    let difference: Vec<f64> = z.iter().zip(&z_faer).map(|(x, y)| x - y).collect();
+    assert!(max_abs(&difference) < 1e-13 * max_abs(&z));
+}
