@@ -263,30 +263,22 @@ impl SparseCholeskyPreconditioner {
         }
     }
 
-    fn apply_tree<T: Scalar>(
-        &self,
-        tree: &TreeSolve,
-        l: &[T],
-        r: &[f64],
-        z: &mut [f64],
-        to: impl Fn(f64) -> T,
-        from: impl Fn(T) -> f64,
-    ) {
-        let x: Vec<T> = match self.symbolic.perm() {
-            Some(perm) => perm.arrays().0.iter().map(|&i| to(r[i])).collect(),
-            None => r.iter().map(|&v| to(v)).collect(),
+    /// z = M⁻¹ r by the tree solve, in the factor's type T and order.
+    fn apply_tree<T: Real>(&self, tree: &TreeSolve, l: &[T], r: &[f64], z: &mut [f64]) {
+        let mut x: Vec<T> = match self.symbolic.perm() {
+            Some(perm) => perm.arrays().0.iter().map(|&i| T::from_f64(r[i])).collect(),
+            None => r.iter().map(|&v| T::from_f64(v)).collect(),
         };
-        let mut x = x;
         tree.solve(l, &mut x);
         match self.symbolic.perm() {
             Some(perm) => {
                 for (zi, &k) in z.iter_mut().zip(perm.arrays().1) {
-                    *zi = from(x[k]);
+                    *zi = x[k].to_f64();
                 }
             }
             None => {
                 for (zi, &v) in z.iter_mut().zip(&x) {
-                    *zi = from(v);
+                    *zi = v.to_f64();
                 }
             }
         }
@@ -311,11 +303,9 @@ impl Preconditioner for SparseCholeskyPreconditioner {
     fn apply(&self, r: &[f64], z: &mut [f64]) {
         if let Some(tree) = &self.tree {
             match &self.factor {
-                Factor::Double(l) => self.apply_tree(tree, l, r, z, |v| v, |v| v),
-                Factor::Rounded(l) => {
-                    self.apply_tree(tree, l.values(), r, z, |v| v as f32, f64::from)
-                }
-                Factor::Single(l) => self.apply_tree(tree, l, r, z, |v| v as f32, f64::from),
+                Factor::Double(l) => self.apply_tree(tree, l, r, z),
+                Factor::Rounded(l) => self.apply_tree(tree, l.values(), r, z),
+                Factor::Single(l) => self.apply_tree(tree, l, r, z),
             }
             return;
         }
@@ -561,8 +551,8 @@ fn factorisation(e: &dyn std::fmt::Debug) -> OptimError {
     OptimError::Factorisation(format!("{e:?}"))
 }
 
-/// The two types a factor is computed in.
-trait Real: faer::traits::ComplexField + Copy {
+/// The two types a factor is computed in (by faer) and applied in (by the tree solve).
+trait Real: faer::traits::ComplexField + Scalar {
     fn from_f64(v: f64) -> Self;
     fn to_f64(self) -> f64;
 }

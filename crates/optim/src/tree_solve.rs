@@ -43,6 +43,7 @@ pub(crate) struct TreeSolve {
     top_slot: Vec<u32>,
     /// The longest row list of a supernode: the scratch each task needs.
     max_rows: usize,
+    split: SolveSplit,
 }
 
 /// What a split gives: shares of the factor's work in the top and in the largest task.
@@ -127,6 +128,7 @@ impl TreeSolve {
         let below: f64 = roots.iter().map(|&s| subtree_work[s]).sum();
         let target = below / TASKS as f64;
         let mut tasks: Vec<Vec<(Range<usize>, usize)>> = Vec::new();
+        let mut largest_task: f64 = 0.0;
         let mut current = Vec::new();
         let mut current_work = 0.0;
         for &s in &roots {
@@ -134,12 +136,19 @@ impl TreeSolve {
             current_work += subtree_work[s];
             if current_work >= target {
                 tasks.push(std::mem::take(&mut current));
+                largest_task = largest_task.max(current_work);
                 current_work = 0.0;
             }
         }
         if !current.is_empty() {
             tasks.push(current);
+            largest_task = largest_task.max(current_work);
         }
+        let split = SolveSplit {
+            tasks: tasks.len(),
+            top_share: top.iter().map(|&s| work[s]).sum::<f64>() / total,
+            largest_task_share: largest_task / total,
+        };
 
         let top_columns: Vec<usize> = top.iter().flat_map(|&s| begin[s]..begin[s + 1]).collect();
         let mut top_slot = vec![u32::MAX; n];
@@ -160,27 +169,13 @@ impl TreeSolve {
             top_columns,
             top_slot,
             max_rows,
+            split,
         })
     }
 
     /// How the work is shared between the top and the tasks.
     pub(crate) fn split(&self) -> SolveSplit {
-        let work = |s: usize| {
-            (self.value_ptr[s + 1] - self.value_ptr[s] + self.row_ptr[s + 1] - self.row_ptr[s])
-                as f64
-        };
-        let total: f64 = (0..self.begin.len() - 1).map(work).sum();
-        let top: f64 = self.top.iter().map(|&s| work(s)).sum();
-        let largest = self
-            .tasks
-            .iter()
-            .map(|t| t.iter().flat_map(|(r, _)| r.clone()).map(work).sum::<f64>())
-            .fold(0.0, f64::max);
-        SolveSplit {
-            tasks: self.tasks.len(),
-            top_share: top / total,
-            largest_task_share: largest / total,
-        }
+        self.split
     }
 
     /// x ← (LLᵀ)⁻¹ x for the factor `l` (faer's supernodal values) of the permuted matrix:
@@ -350,8 +345,7 @@ impl TreeSolve {
         y.clear();
         y.extend_from_slice(&x[c0..c0 + w]);
         y.extend(rows.iter().map(|&r| x[r as usize]));
-        let panels: Vec<usize> = (0..w).step_by(PANEL).collect();
-        for &j0 in panels.iter().rev() {
+        for j0 in (0..w).step_by(PANEL).rev() {
             let j1 = (j0 + PANEL).min(w);
             let (head, tail) = y.split_at_mut(j1);
             let tail = &*tail;
