@@ -497,6 +497,14 @@ fn mesh_pair(preset: (&str, &str), h: f64) -> Scenario {
 /// preset follows the table. The paper gives neither the contraction nor the cut's length.
 /// The tether pair's discretisation ([`regularised`]): with P1 and ε = 0 the bypassing
 /// strands are one cell wide.
+///
+/// The summary's `tether` is false, and by its rule (a densified path of a minimum width)
+/// rightly so: in the reference frame each strand crosses the line of the cut, so the cut
+/// splits it into a left and a right half, which touch only at the cut's tip. The material
+/// just beyond each tip is not densified: J = 0.69–0.99 in the cells past its end within 0.08
+/// of it, at the preset's mesh (h = 0.05 at the tips) and at `--mesh-scale 0.5`, against the
+/// threshold 0.58. Opened, the cut is a lens whose faces the two halves line; in the deformed
+/// picture they meet at its corners.
 fn crack_pair() -> Scenario {
     let mut geometry = Geometry::disk_with_pair(15.0, 4.0, [2.0, 2.0]);
     geometry.cuts.push(fem::Cut {
