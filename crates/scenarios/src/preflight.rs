@@ -15,22 +15,33 @@ pub struct RunEstimate {
     pub memory_bytes: u64,
 }
 
-/// Peak resident memory per cell, measured with `/usr/bin/time -v` on the reference pair
-/// (24 k cells) and the tether pair (69 k cells): P1 3.4–3.7 kB, P2 13 kB, P2 with the G_ε
-/// term 28 kB (its interior-penalty matrix and the Hessian the preconditioner factors).
-fn bytes_per_cell(degree: Degree, epsilon: f64) -> f64 {
+/// Peak resident memory of a run of `cells` cells besides [`BASE_BYTES`], measured with GNU
+/// time (2026-12-18, nested-dissection ordering, f32 factor):
+/// - P2 with the G_ε term: 336 MB at 21 757 cells (the default tether pair) and 2.82 GB at
+///   172 337, 14.1 and 16.2 kB per cell. The fill of a nested-dissection factor of a 2-D mesh
+///   grows as n log n, and most of the peak is the factor and its set-up, so the model is
+///   c · n · (ln n + d), fitted through both: d = 3.71, c = 1 027 bytes. It gives 279 MB for the
+///   crack pair (17 968 cells), which peaked at 290 MB, and 18 GB at 10⁶ cells.
+/// - P2 without it: 155 MB at 20 384 cells (`epsilon-pair-0`), 6.1 kB per cell; the same form,
+///   c = 449 bytes.
+/// - P1: 47 MB at 21 757 cells and 297 MB at 172 337 (`tether-pair-p1`): the factor is a small
+///   part, and the growth is linear, 1.66 kB per cell; 1.7 kB is used.
+fn run_bytes(degree: Degree, epsilon: f64, cells: f64) -> f64 {
+    const D: f64 = 3.71;
+    let n_log_n = cells * (cells.max(1.0).ln() + D);
     match degree {
-        Degree::P1 => 3.7e3,
-        Degree::P2 if epsilon > 0.0 => 28e3,
-        Degree::P2 => 13e3,
+        Degree::P1 => 1.7e3 * cells,
+        Degree::P2 if epsilon > 0.0 => 1027.0 * n_log_n,
+        Degree::P2 => 449.0 * n_log_n,
     }
 }
 
 /// The peak with `factor_precision = "single-throughout"` against the f64 factorisation's
 /// (which `single` and `double` share: `single` rounds the factor after it is made):
-/// measured on the P2 tether pair with ε = 0.01 R, 509 MB against 798 MB at 43 748 cells.
-/// At 990 000 cells the run peaked at 16.5 GB, where 28 kB per cell predicted 27.7 GB
-/// (25.8 GiB; 0.60 of it was used); with this ratio the estimate is 17.8 GB.
+/// measured on the P2 tether pair with ε = 0.01 R, 509 MB against 798 MB at 43 748 cells, with
+/// the minimum-degree ordering of the time (not remeasured since). At 990 000 cells that run
+/// peaked at 16.5 GB; [`run_bytes`] with this ratio gives 11.5 GB with today's smaller factor,
+/// which is not measured.
 const SINGLE_THROUGHOUT_PEAK: f64 = 0.64;
 
 /// What the process holds besides the mesh: the binary, thread stacks, the allocator.
@@ -55,7 +66,7 @@ pub fn estimate(s: &Scenario) -> Result<RunEstimate, ScenarioError> {
         cells,
         unknowns: (2.0 * nodes_per_cell * cells as f64).round() as usize,
         memory_bytes: (BASE_BYTES
-            + precision * bytes_per_cell(s.discretisation.degree, s.epsilon) * cells as f64)
+            + precision * run_bytes(s.discretisation.degree, s.epsilon, cells as f64))
             as u64,
     })
 }
@@ -63,6 +74,22 @@ pub fn estimate(s: &Scenario) -> Result<RunEstimate, ScenarioError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The P2 factor's fill grows faster than the cells, so the memory per cell does too; P1's
+    /// does not.
+    #[test]
+    fn memory_per_cell_grows_with_the_mesh_for_p2_only() {
+        let per_cell = |degree, epsilon, n: f64| run_bytes(degree, epsilon, n) / n;
+        for epsilon in [0.0, 0.02] {
+            assert!(per_cell(Degree::P2, epsilon, 1e6) > 1.2 * per_cell(Degree::P2, epsilon, 2e4));
+        }
+        assert_eq!(per_cell(Degree::P1, 0.0, 1e6), per_cell(Degree::P1, 0.0, 2e4));
+        // The fit reproduces the two runs it was made from, within 1 %.
+        for (cells, peak) in [(21_757.0, 336e6), (172_337.0, 2.82e9)] {
+            let estimate = BASE_BYTES + run_bytes(Degree::P2, 0.02, cells);
+            assert!((estimate / peak - 1.0).abs() < 0.01, "{cells}: {estimate:.3e}");
+        }
+    }
 
     /// The f32 factorisation's smaller peak reaches the estimate, and nothing else moves it.
     #[test]
