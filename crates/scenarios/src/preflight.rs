@@ -83,11 +83,17 @@ mod tests {
         for epsilon in [0.0, 0.02] {
             assert!(per_cell(Degree::P2, epsilon, 1e6) > 1.2 * per_cell(Degree::P2, epsilon, 2e4));
         }
-        assert_eq!(per_cell(Degree::P1, 0.0, 1e6), per_cell(Degree::P1, 0.0, 2e4));
+        assert_eq!(
+            per_cell(Degree::P1, 0.0, 1e6),
+            per_cell(Degree::P1, 0.0, 2e4)
+        );
         // The fit reproduces the two runs it was made from, within 1 %.
         for (cells, peak) in [(21_757.0, 336e6), (172_337.0, 2.82e9)] {
             let estimate = BASE_BYTES + run_bytes(Degree::P2, 0.02, cells);
-            assert!((estimate / peak - 1.0).abs() < 0.01, "{cells}: {estimate:.3e}");
+            assert!(
+                (estimate / peak - 1.0).abs() < 0.01,
+                "{cells}: {estimate:.3e}"
+            );
         }
     }
 
