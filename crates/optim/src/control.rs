@@ -4,7 +4,10 @@ use std::ops::ControlFlow;
 use std::time::{Duration, Instant};
 
 use crate::error::{OptimError, check};
-use crate::vecops::{max_abs, norm_inf};
+use crate::vecops::{max_abs, norm_inf, norm2};
+
+/// A step shorter than this fraction of |x| (in the 2-norm) is round-off, not a step.
+const NULL_STEP: f64 = 1e-12;
 
 /// When to stop. A run stops at the first rule that fires.
 #[derive(Debug, Clone, PartialEq)]
@@ -297,8 +300,18 @@ impl<'a, 'o> Progress<'a, 'o> {
             }
         }
         let measure = self.stopping.gradient_measure(g);
-        if measure < self.stopping.gradient_tolerance && self.confirmed(f_new, measure) {
-            return Some(TerminationReason::GradientTolerance);
+        if measure < self.stopping.gradient_tolerance {
+            // During the plateau check, a step that lowers nothing, or moves x by less than
+            // 10⁻¹² of its length, is a line search that met round-off: its conditions held
+            // only where x + αd rounds to about x. No descent is left to find, which is what
+            // the check waits for.
+            if self.confirming.is_some() && (!(f_new < f_old) || step_norm <= NULL_STEP * norm2(x))
+            {
+                return Some(TerminationReason::GradientTolerance);
+            }
+            if self.confirmed(f_new, measure) {
+                return Some(TerminationReason::GradientTolerance);
+            }
         }
         if let Some(r) = self.check_budget() {
             return Some(r);
@@ -388,6 +401,41 @@ impl<'a, 'o> Progress<'a, 'o> {
             grad_inf_norm,
             grad_measure,
             elapsed,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// While the plateau check waits, a step that lowers nothing or moves x by round-off ends
+    /// it; a real step that lowers f by less than the check's threshold does not.
+    #[test]
+    fn a_null_step_during_the_plateau_check_ends_it() {
+        let stopping = Stopping {
+            gradient_tolerance: 1e-6,
+            confirm_iterations: 20,
+            ..Default::default()
+        };
+        let x = [1.0, 2.0];
+        let g = [5e-7, 0.0];
+        for (f_new, step, ends) in [
+            (1.0, 1e-3, true),
+            (1.0 + 1e-15, 1e-3, true),
+            (1.0 - 1e-15, 1e-13, true),
+            (1.0 - 1e-15, 1e-3, false),
+        ] {
+            let mut observers: [&mut dyn Observer; 0] = [];
+            let mut p = Progress::new(&stopping, &mut observers);
+            // The first pass of the gradient test opens the check.
+            assert_eq!(p.after_iteration(1.1, 1.0, &x, &g, 1e-3), None);
+            let r = p.after_iteration(1.0, f_new, &x, &g, step);
+            assert_eq!(
+                r,
+                ends.then_some(TerminationReason::GradientTolerance),
+                "f_new {f_new}, step {step}"
+            );
         }
     }
 }

@@ -76,7 +76,11 @@ impl<'a> LineStepper<'a> {
             progress.line_search_failures += 1;
         }
         let p = out.point;
-        if !(p.alpha > 0.0 && p.value < it.f) {
+        // A point that met the search's conditions is a step, also one whose value is a
+        // round-off above φ(0) (Moré–Thuente's approximate Wolfe test); the best trial of a
+        // failed search is one only if it is lower.
+        let met = out.converged && p.value.is_finite();
+        if !(p.alpha > 0.0 && (met || p.value < it.f)) {
             return Step {
                 accepted: false,
                 alpha: 0.0,

@@ -460,3 +460,52 @@ fn the_plateau_check_goes_past_a_slow_stretch_the_gradient_test_stops_on() {
         );
     }
 }
+
+/// f(x) = 1 + x²/2 + a deterministic noise of up to 10⁻¹³, the gradient exact: like a large
+/// finite-element sum near its minimum, whose value is accurate only to round-off while its
+/// gradient is accurate. From x = 5·10⁻⁸ the gradient passes a tolerance of 10⁻⁷ but not a
+/// hundredth of it, so the plateau check opens; from 5·10⁻⁷ it does not pass. Either way the
+/// decrease left (10⁻¹⁵ and 10⁻¹³) is within the noise.
+struct RoundOffFloor;
+
+impl Objective for RoundOffFloor {
+    fn dim(&self) -> usize {
+        1
+    }
+    fn value_and_gradient(&self, x: &[f64], g: &mut [f64]) -> f64 {
+        g[0] = x[0];
+        let hash = ((x[0] * 1e12).sin() * 43_758.545_3).fract();
+        1.0 + 0.5 * x[0] * x[0] + 1e-13 * hash
+    }
+}
+
+/// Where the value's round-off hides its decrease, Moré–Thuente's approximate Wolfe test takes
+/// the step the slope asks for, and the run ends in one iteration. With the exact test PR+ CG
+/// spent 41 evaluations from 5·10⁻⁸ without taking a step.
+#[test]
+fn steps_are_taken_where_round_off_hides_the_decrease() {
+    let checked = Stopping {
+        confirm_iterations: 20,
+        ..tol(1e-7)
+    };
+    for (name, m, x0) in common::standard_methods()
+        .into_iter()
+        .filter(|(_, m)| !matches!(m, Method::TrustRegion(_)))
+        .flat_map(|(name, m)| [(name, m, 5e-8), (name, m, 5e-7)])
+    {
+        let r = m
+            .minimize(&RoundOffFloor, vec![x0], &checked, None, &mut [])
+            .unwrap();
+        assert_eq!(
+            r.termination,
+            TerminationReason::GradientTolerance,
+            "{name}"
+        );
+        assert!(
+            r.evaluations <= 40,
+            "{name}: {} evaluations in {} iterations chasing round-off",
+            r.evaluations,
+            r.iterations
+        );
+    }
+}

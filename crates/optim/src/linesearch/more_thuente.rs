@@ -4,7 +4,8 @@ use super::{Counted, LinePoint};
 
 /// Moré–Thuente search for the strong Wolfe conditions
 /// φ(α) ≤ φ(0) + c1 α φ'(0) and |φ'(α)| ≤ c2 |φ'(0)| (MINPACK-2 dcsrch/dcstep, the search the
-/// authors' SciPy CG uses with c2 = 0.4). Trials at +∞ halve the step toward the best point and
+/// authors' SciPy CG uses with c2 = 0.4), the first relaxed where φ's change is round-off
+/// (`value_noise`). Trials at +∞ halve the step toward the best point and
 /// cap later steps below them.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MoreThuente {
@@ -15,6 +16,10 @@ pub struct MoreThuente {
     pub alpha_min: f64,
     pub alpha_max: f64,
     pub max_evaluations: usize,
+    /// The relative round-off of φ: a trial within `value_noise` · |φ(0)| above φ(0) meets the
+    /// sufficient-decrease test when it meets the curvature test (approximate Wolfe). 0 gives
+    /// the exact strong Wolfe search.
+    pub value_noise: f64,
 }
 
 impl Default for MoreThuente {
@@ -26,6 +31,7 @@ impl Default for MoreThuente {
             alpha_min: 1e-20,
             alpha_max: 1e20,
             max_evaluations: 40,
+            value_noise: 1e-12,
         }
     }
 }
@@ -174,6 +180,13 @@ pub(super) fn more_thuente(
     const XTRAPU: f64 = 4.0;
     let (finit, ginit) = (p0.value, p0.slope);
     let gtest = m.c1 * ginit;
+    // Hager and Zhang's approximate Wolfe conditions (SIAM J. Optim. 16, 2005): where φ has
+    // changed by no more than its round-off, its own decrease cannot be seen, and the
+    // sufficient decrease is judged by the slope, which stays accurate. With the curvature
+    // condition |φ'(α)| ≤ c2 |φ'(0)| it holds: for a quadratic φ, the decrease is
+    // α (φ'(0) + φ'(α)) / 2 ≤ (1 − c2) α φ'(0) / 2. Near the minimum of a large finite-element
+    // sum, whose value is a sum of 10⁶ terms, the exact test can fail at every trial.
+    let noise = m.value_noise * finit.abs();
     let mut stpmax = m.alpha_max;
     let stpmin = m.alpha_min;
     let mut stp = alpha0.clamp(stpmin, stpmax);
@@ -202,7 +215,7 @@ pub(super) fn more_thuente(
         if stage == 1 && f <= ftest && g >= 0.0 {
             stage = 2;
         }
-        if f <= ftest && g.abs() <= m.c2 * (-ginit) {
+        if g.abs() <= m.c2 * (-ginit) && (f <= ftest || f - finit <= noise) {
             return (p, true);
         }
         let rounding = brackt && (stp <= stmin || stp >= stmax);
