@@ -301,10 +301,10 @@ impl<'a, 'o> Progress<'a, 'o> {
         }
         let measure = self.stopping.gradient_measure(g);
         if measure < self.stopping.gradient_tolerance {
-            // During the plateau check, a step that lowers nothing, or moves x by less than
-            // 10⁻¹² of its length, is a line search that met round-off: its conditions held
-            // only where x + αd rounds to about x. No descent is left to find, which is what
-            // the check waits for.
+            // During the plateau check, a step that lowers nothing (a point inside the line
+            // search's round-off band) or moves x by less than 10⁻¹² of its length is a line
+            // search that met round-off: the energy's descent can no longer be seen. That is
+            // what the check waits for.
             if self.confirming.is_some() && (!(f_new < f_old) || step_norm <= NULL_STEP * norm2(x))
             {
                 return Some(TerminationReason::GradientTolerance);
@@ -410,7 +410,8 @@ mod tests {
     use super::*;
 
     /// While the plateau check waits, a step that lowers nothing or moves x by round-off ends
-    /// it; a real step that lowers f by less than the check's threshold does not.
+    /// it; a real step that lowers f by less than the check's threshold does not, and neither
+    /// does a null step before the check has opened.
     #[test]
     fn a_null_step_during_the_plateau_check_ends_it() {
         let stopping = Stopping {
@@ -420,6 +421,10 @@ mod tests {
         };
         let x = [1.0, 2.0];
         let g = [5e-7, 0.0];
+        // Before the gradient test has passed, a null step ends nothing.
+        let mut observers: [&mut dyn Observer; 0] = [];
+        let mut p = Progress::new(&stopping, &mut observers);
+        assert_eq!(p.after_iteration(1.0, 1.0, &x, &[2e-6, 0.0], 0.0), None);
         for (f_new, step, ends) in [
             (1.0, 1e-3, true),
             (1.0 + 1e-15, 1e-3, true),

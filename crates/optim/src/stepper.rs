@@ -22,7 +22,7 @@ pub(crate) struct Iterate {
 }
 
 pub(crate) struct Step {
-    /// The iterate moved to a point with lower f.
+    /// The iterate moved to a point with lower f, or with f within the search's round-off band.
     pub accepted: bool,
     pub alpha: f64,
 }
@@ -76,11 +76,12 @@ impl<'a> LineStepper<'a> {
             progress.line_search_failures += 1;
         }
         let p = out.point;
-        // A point that met the search's conditions is a step, also one whose value is a
-        // round-off above φ(0) (Moré–Thuente's approximate Wolfe test); the best trial of a
-        // failed search is one only if it is lower.
-        let met = out.converged && p.value.is_finite();
-        if !(p.alpha > 0.0 && (met || p.value < it.f)) {
+        // A step lowers f, or met its search's conditions within the search's round-off band
+        // above f (Moré–Thuente's approximate Wolfe test; Hager–Zhang's own, wider band of
+        // 10⁻⁶ |f| is not taken as a step, as before).
+        let within_round_off =
+            out.converged && p.value.is_finite() && p.value - it.f <= ls.value_noise() * it.f.abs();
+        if !(p.alpha > 0.0 && (p.value < it.f || within_round_off)) {
             return Step {
                 accepted: false,
                 alpha: 0.0,

@@ -481,16 +481,27 @@ impl Objective for RoundOffFloor {
 
 /// Where the value's round-off hides its decrease, Moré–Thuente's approximate Wolfe test takes
 /// the step the slope asks for, and the run ends in one iteration. With the exact test PR+ CG
-/// spent 41 evaluations from 5·10⁻⁸ without taking a step.
+/// spent 41 evaluations from 5·10⁻⁸ without taking a step (a failed line search, which the
+/// plateau check then counted as converged).
 #[test]
 fn steps_are_taken_where_round_off_hides_the_decrease() {
     let checked = Stopping {
         confirm_iterations: 20,
         ..tol(1e-7)
     };
-    for (name, m, x0) in common::standard_methods()
+    // The methods whose line search is Moré–Thuente's (HZ CG's own search keeps its band).
+    let more_thuente = |m: &Method| match m {
+        Method::NonlinearCg(c) => matches!(c.line_search, LineSearch::MoreThuente(_)),
+        Method::Lbfgs(l) => matches!(l.line_search, LineSearch::MoreThuente(_)),
+        Method::TrustRegion(_) => false,
+    };
+    let methods: Vec<_> = common::standard_methods()
         .into_iter()
-        .filter(|(_, m)| !matches!(m, Method::TrustRegion(_)))
+        .filter(|(_, m)| more_thuente(m))
+        .collect();
+    assert_eq!(methods.len(), 2, "PR+ CG and L-BFGS");
+    for (name, m, x0) in methods
+        .into_iter()
         .flat_map(|(name, m)| [(name, m, 5e-8), (name, m, 5e-7)])
     {
         let r = m
@@ -502,10 +513,11 @@ fn steps_are_taken_where_round_off_hides_the_decrease() {
             "{name}"
         );
         assert!(
-            r.evaluations <= 40,
-            "{name}: {} evaluations in {} iterations chasing round-off",
+            r.iterations == 1 && r.line_search_failures == 0 && r.evaluations <= 5,
+            "{name} from {x0}: {} evaluations, {} iterations, {} failed line searches",
             r.evaluations,
-            r.iterations
+            r.iterations,
+            r.line_search_failures
         );
     }
 }

@@ -16,9 +16,9 @@ pub struct MoreThuente {
     pub alpha_min: f64,
     pub alpha_max: f64,
     pub max_evaluations: usize,
-    /// The relative round-off of φ: a trial within `value_noise` · |φ(0)| above φ(0) meets the
-    /// sufficient-decrease test when it meets the curvature test (approximate Wolfe). 0 gives
-    /// the exact strong Wolfe search.
+    /// The relative round-off of φ: a trial within `value_noise` · |φ(0)| of φ(0), above or
+    /// below, meets the sufficient-decrease test when it meets the curvature test (approximate
+    /// Wolfe). 0 gives the exact strong Wolfe search.
     pub value_noise: f64,
 }
 
@@ -183,9 +183,10 @@ pub(super) fn more_thuente(
     // Hager and Zhang's approximate Wolfe conditions (SIAM J. Optim. 16, 2005): where φ has
     // changed by no more than its round-off, its own decrease cannot be seen, and the
     // sufficient decrease is judged by the slope, which stays accurate. With the curvature
-    // condition |φ'(α)| ≤ c2 |φ'(0)| it holds: for a quadratic φ, the decrease is
-    // α (φ'(0) + φ'(α)) / 2 ≤ (1 − c2) α φ'(0) / 2. Near the minimum of a large finite-element
-    // sum, whose value is a sum of 10⁶ terms, the exact test can fail at every trial.
+    // condition |φ'(α)| ≤ c2 |φ'(0)| it holds: for a quadratic φ the change is
+    // α (φ'(0) + φ'(α)) / 2, a decrease of at least (1 − c2) α |φ'(0)| / 2. Near the minimum
+    // of a large finite-element sum, whose value is a sum of 10⁶ terms, the exact test can fail
+    // at every trial. The band is relative to |φ(0)|, so it is empty where φ(0) = 0.
     let noise = m.value_noise * finit.abs();
     let mut stpmax = m.alpha_max;
     let stpmin = m.alpha_min;
@@ -215,7 +216,7 @@ pub(super) fn more_thuente(
         if stage == 1 && f <= ftest && g >= 0.0 {
             stage = 2;
         }
-        if g.abs() <= m.c2 * (-ginit) && (f <= ftest || f - finit <= noise) {
+        if g.abs() <= m.c2 * (-ginit) && (f <= ftest || (f - finit).abs() <= noise) {
             return (p, true);
         }
         let rounding = brackt && (stp <= stmin || stp >= stmax);
