@@ -305,11 +305,8 @@ impl<'a, 'o> Progress<'a, 'o> {
             // search's round-off band) or moves x by less than 10⁻¹² of its length is a line
             // search that met round-off: the energy's descent can no longer be seen. That is
             // what the check waits for.
-            if self.confirming.is_some() && (!(f_new < f_old) || step_norm <= NULL_STEP * norm2(x))
-            {
-                return Some(TerminationReason::GradientTolerance);
-            }
-            if self.confirmed(f_new, measure) {
+            let null_step = || !(f_new < f_old) || step_norm <= NULL_STEP * norm2(x);
+            if (self.confirming.is_some() && null_step()) || self.confirmed(f_new, measure) {
                 return Some(TerminationReason::GradientTolerance);
             }
         }

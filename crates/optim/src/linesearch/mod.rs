@@ -72,7 +72,6 @@ impl LineSearch {
         }
     }
 
-    /// Searches from `phi0` = (0, φ(0), φ'(0)) with first trial `alpha0`. φ'(0) must be < 0.
     /// The band, relative to |φ(0)|, within which the search may accept a point whose value
     /// is not below φ(0) (Moré–Thuente's approximate Wolfe test); 0 for the others.
     pub fn value_noise(&self) -> f64 {
@@ -82,6 +81,7 @@ impl LineSearch {
         }
     }
 
+    /// Searches from `phi0` = (0, φ(0), φ'(0)) with first trial `alpha0`. φ'(0) must be < 0.
     pub fn search(
         &self,
         phi: &mut dyn FnMut(f64) -> LinePoint,
