@@ -96,8 +96,15 @@ fn coarse_tether_pair_writes_every_output_and_they_hold_what_they_claim() {
     assert!((min_j - summary["min_j"].as_f64().unwrap()).abs() < 1e-12);
     // The history has a header and rows with decreasing energy within a step.
     let history = std::fs::read_to_string(dir.join("history.csv")).unwrap();
-    assert!(history.starts_with("step,iteration,evaluations,energy,grad_inf_norm\n"));
+    assert!(
+        history.starts_with("step,iteration,evaluations,energy,grad_inf_norm,grad_dual_norm\n")
+    );
     assert!(history.lines().count() > 3);
+    // The default method, preconditioned CG, reports the gradient's dual norm on every row.
+    for row in history.lines().skip(1) {
+        let dual: f64 = row.rsplit(',').next().unwrap().parse().unwrap();
+        assert!(dual > 0.0 && dual.is_finite(), "{row}");
+    }
     // The scenario written beside the results runs again as a file.
     let again = cli(&[
         "run",

@@ -707,10 +707,16 @@ pub(crate) fn write_outputs(
         )
     })?;
     write_atomically(&dir.file("history.csv"), |p| {
-        let mut text = String::from("step,iteration,evaluations,energy,grad_inf_norm\n");
+        let mut text =
+            String::from("step,iteration,evaluations,energy,grad_inf_norm,grad_dual_norm\n");
         for h in &sol.history {
+            // An empty field where the method has no preconditioned gradient.
+            let dual = h
+                .grad_dual_norm
+                .map(|v| format!("{v:.6e}"))
+                .unwrap_or_default();
             text.push_str(&format!(
-                "{},{},{},{:.16e},{:.6e}\n",
+                "{},{},{},{:.16e},{:.6e},{dual}\n",
                 h.step, h.iteration, h.evaluations, h.energy, h.grad_inf_norm
             ));
         }

@@ -164,6 +164,8 @@ pub struct Minimum {
     pub grad_inf_norm: f64,
     /// The measure the gradient tolerance was applied to (weighted if weights were given).
     pub grad_measure: f64,
+    /// See [`IterationState::grad_dual_norm`].
+    pub grad_dual_norm: Option<f64>,
     pub elapsed: Duration,
 }
 
@@ -174,6 +176,13 @@ pub struct IterationState {
     pub evaluations: usize,
     pub value: f64,
     pub grad_inf_norm: f64,
+    /// (∇f · M⁻¹∇f)^½, the gradient in the preconditioner's dual norm, where the method applies
+    /// its preconditioner M to the gradient anyway (nonlinear CG); `None` for other methods and
+    /// for a run that ends at its start. Half its square is f − f* on a quadratic whose Hessian
+    /// is M. For M the rest stiffness it is an energy-error estimate that does not change with
+    /// the mesh, but only where the Hessian is close to M: on a two-phase energy's slow
+    /// stretches of descent it is too small by up to 10⁶ (docs/convergence).
+    pub grad_dual_norm: Option<f64>,
     /// Length of the last step.
     pub step_norm: f64,
     pub elapsed: Duration,
@@ -231,6 +240,8 @@ pub(crate) struct Progress<'a, 'o> {
     /// (iteration, f) where the gradient test passed and the plateau check began.
     confirming: Option<(usize, f64)>,
     plateaus: usize,
+    /// ∇f · M⁻¹∇f at the current iterate, where the method has it.
+    grad_dual_sq: Option<f64>,
 }
 
 impl<'a, 'o> Progress<'a, 'o> {
@@ -245,7 +256,17 @@ impl<'a, 'o> Progress<'a, 'o> {
             line_search_failures: 0,
             confirming: None,
             plateaus: 0,
+            grad_dual_sq: None,
         }
+    }
+
+    /// Records ∇f · M⁻¹∇f at the iterate the next `after_iteration` or `finish` reports.
+    pub fn record_grad_dual_sq(&mut self, value: f64) {
+        self.grad_dual_sq = Some(value);
+    }
+
+    fn grad_dual_norm(&self) -> Option<f64> {
+        self.grad_dual_sq.map(|v| v.max(0.0).sqrt())
     }
 
     /// The checks at the start point (value f, gradient g): the gradient test, which opens
@@ -290,6 +311,7 @@ impl<'a, 'o> Progress<'a, 'o> {
             evaluations: self.evaluations,
             value: f_new,
             grad_inf_norm: norm_inf(g),
+            grad_dual_norm: self.grad_dual_norm(),
             step_norm,
             elapsed: self.start.elapsed(),
         };
@@ -377,6 +399,7 @@ impl<'a, 'o> Progress<'a, 'o> {
             evaluations: self.evaluations,
             value,
             grad_inf_norm,
+            grad_dual_norm: self.grad_dual_norm(),
             step_norm: 0.0,
             elapsed,
         };
@@ -397,6 +420,7 @@ impl<'a, 'o> Progress<'a, 'o> {
             plateaus: self.plateaus,
             grad_inf_norm,
             grad_measure,
+            grad_dual_norm: self.grad_dual_norm(),
             elapsed,
         }
     }

@@ -61,6 +61,7 @@ impl NonlinearCg {
         let n = it.x.len();
         let mut z = vec![0.0; n];
         m.apply(&it.g, &mut z);
+        progress.record_grad_dual_sq(dot(&it.g, &z));
         let mut d: Vec<f64> = z.iter().map(|v| -v).collect();
         let mut g_old = vec![0.0; n];
         let mut z_old = vec![0.0; n];
@@ -113,6 +114,7 @@ impl NonlinearCg {
             let step_norm = step.alpha * norm2(&d);
             previous = Some((step.alpha, slope));
             m.apply(&it.g, &mut z);
+            progress.record_grad_dual_sq(dot(&it.g, &z));
             for ((yi, gi), goi) in y.iter_mut().zip(&it.g).zip(&g_old) {
                 *yi = gi - goi;
             }

@@ -521,3 +521,89 @@ fn steps_are_taken_where_round_off_hides_the_decrease() {
         );
     }
 }
+
+/// Nonlinear CG reports the gradient in its preconditioner's dual norm, (∇f · M⁻¹∇f)^½, at
+/// every observed iterate and at the end. On a quadratic with Hessian A and A ≤ M ≤ 3A, half
+/// its square lies between (f − f*)/3 and f − f*. Methods that never apply M to the gradient
+/// report nothing.
+#[test]
+fn nonlinear_cg_reports_the_gradient_in_the_preconditioners_dual_norm() {
+    struct DualCheck<'a> {
+        p: &'a Quadratic,
+        m: &'a [f64],
+        f_star: f64,
+        checked: usize,
+    }
+    impl Observer for DualCheck<'_> {
+        fn observe(&mut self, _: &IterationState) -> ControlFlow<()> {
+            ControlFlow::Continue(())
+        }
+        fn observe_at(&mut self, s: &IterationState, x: &[f64]) -> ControlFlow<()> {
+            let mut g = vec![0.0; x.len()];
+            let f = self.p.value_and_gradient(x, &mut g);
+            let expected = g.iter().zip(self.m).map(|(g, m)| g * g / m).sum::<f64>();
+            let got = s
+                .grad_dual_norm
+                .expect("CG applies its preconditioner")
+                .powi(2);
+            assert!(
+                (got - expected).abs() <= 1e-12 * expected,
+                "iteration {}: {got} against {expected}",
+                s.iteration
+            );
+            let gap = f - self.f_star;
+            if gap > 1e-12 {
+                let estimate = 0.5 * got;
+                assert!(
+                    estimate <= gap * (1.0 + 1e-9) && estimate >= gap / 3.0 * (1.0 - 1e-9),
+                    "iteration {}: ½|g|² {estimate} against f − f* {gap}",
+                    s.iteration
+                );
+            }
+            self.checked += 1;
+            ControlFlow::Continue(())
+        }
+    }
+    let p = Quadratic::new(200, 20, 1e3);
+    let mut g = vec![0.0; 200];
+    let f_star = p.value_and_gradient(&p.minimiser(), &mut g);
+    // Not the Hessian (every tenth entry 3x too large), so CG takes several iterations.
+    let m: Vec<f64> = p
+        .eigenvalues
+        .iter()
+        .enumerate()
+        .map(|(i, l)| if i % 10 == 0 { 3.0 * l } else { *l })
+        .collect();
+    let pre = optim::DiagonalPreconditioner::new(&m).unwrap();
+    let cg = Method::NonlinearCg(NonlinearCg::polak_ribiere_plus());
+    let mut check = DualCheck {
+        p: &p,
+        m: &m,
+        f_star,
+        checked: 0,
+    };
+    let r = cg
+        .minimize(
+            &p,
+            vec![0.0; 200],
+            &tol(1e-9),
+            Some(&pre),
+            &mut [&mut check],
+        )
+        .unwrap();
+    assert!(check.checked >= 2, "{} iterates checked", check.checked);
+    let expected = r
+        .gradient
+        .iter()
+        .zip(&m)
+        .map(|(g, m)| g * g / m)
+        .sum::<f64>();
+    let got = r.grad_dual_norm.unwrap().powi(2);
+    assert!((got - expected).abs() <= 1e-12 * expected.max(1e-300));
+
+    let lbfgs = Method::Lbfgs(Lbfgs::default());
+    let r = lbfgs
+        .minimize(&p, vec![0.0; 200], &tol(1e-9), Some(&pre), &mut [])
+        .unwrap();
+    assert_eq!(r.grad_dual_norm, None);
+}

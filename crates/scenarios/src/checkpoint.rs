@@ -195,6 +195,7 @@ impl Observer for StepObserver<'_, '_> {
                 evaluations,
                 energy: s.value,
                 grad_inf_norm: s.grad_inf_norm,
+                grad_dual_norm: s.grad_dual_norm,
             });
             let state = IterationState {
                 iteration,

@@ -133,6 +133,10 @@ pub struct HistoryRow {
     pub evaluations: usize,
     pub energy: f64,
     pub grad_inf_norm: f64,
+    /// The gradient in the preconditioner's dual norm (`optim::IterationState::grad_dual_norm`);
+    /// absent for methods that do not apply it, and in checkpoints written before it existed.
+    #[serde(default)]
+    pub grad_dual_norm: Option<f64>,
 }
 
 /// The state at the end of one load step (`loading.save_steps`).
@@ -632,6 +636,7 @@ pub fn load_steps_from(
                 evaluations,
                 energy: r.value,
                 grad_inf_norm: r.grad_inf_norm,
+                grad_dual_norm: r.grad_dual_norm,
             });
         }
         let wall_time_s = step_start.elapsed().as_secs_f64();
