@@ -177,11 +177,11 @@ pub struct IterationState {
     pub value: f64,
     pub grad_inf_norm: f64,
     /// (∇f · M⁻¹∇f)^½, the gradient in the preconditioner's dual norm, where the method applies
-    /// its preconditioner M to the gradient anyway (nonlinear CG); `None` for other methods and
-    /// for a run that ends at its start. Half its square is f − f* on a quadratic whose Hessian
-    /// is M. For M the rest stiffness it is an energy-error estimate that does not change with
-    /// the mesh, but only where the Hessian is close to M: on a two-phase energy's slow
-    /// stretches of descent it is too small by up to 10⁶ (docs/convergence).
+    /// its preconditioner M to the gradient anyway (nonlinear CG, L-BFGS); `None` for the trust
+    /// region and for a run that ends at its start. Half its square is f − f* on a quadratic
+    /// whose Hessian is M. For M the rest stiffness it is an energy-error estimate that does not
+    /// change with the mesh, but only where the Hessian is close to M: on a two-phase energy's
+    /// slow stretches of descent it is too small by up to 10⁶ (docs/convergence).
     pub grad_dual_norm: Option<f64>,
     /// Length of the last step.
     pub step_norm: f64,

@@ -4,13 +4,18 @@ use crate::control::{Minimum, TerminationReason};
 use crate::error::{OptimError, check};
 use crate::linesearch::{LineSearch, MoreThuente};
 use crate::minimizer::{Minimizer, Run};
-use crate::objective::Preconditioner;
 use crate::stepper::LineStepper;
 use crate::vecops::{axpy, dot, norm_inf, norm2};
 
 /// L-BFGS with `memory` pairs, the two-loop recursion and H₀ = γ M⁻¹,
 /// γ = sᵀy / yᵀM⁻¹y of the newest pair. Pairs with sᵀy ≤ 10⁻¹² ‖s‖‖y‖ (curvature the energy
 /// does not have where it is nonconvex) are skipped, so H stays positive definite.
+///
+/// M⁻¹ is applied once per iteration, to the new gradient: each pair keeps M⁻¹y as the
+/// difference of the preconditioned gradients at its ends, so M⁻¹q of the two-loop recursion
+/// is M⁻¹g − Σ αₖ M⁻¹yₖ and γ needs no solve of its own. Applying M⁻¹ to q and to y instead
+/// costs two solves, which on the tether pair made an iteration dearer than two of
+/// preconditioned CG's.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Lbfgs {
     pub memory: usize,
@@ -32,16 +37,17 @@ impl Default for Lbfgs {
     }
 }
 
-/// Reusable buffers of the two-loop recursion: the α of each pair, M⁻¹y and the running q.
+/// Reusable buffers of the two-loop recursion: the α of each pair and the running q.
 struct TwoLoop {
     alpha: Vec<f64>,
-    hy: Vec<f64>,
     q: Vec<f64>,
 }
 
 struct Pairs {
     s: Vec<Vec<f64>>,
     y: Vec<Vec<f64>>,
+    /// M⁻¹yₖ, the difference of the preconditioned gradients; `None` when M = I (it is y).
+    hy: Option<Vec<Vec<f64>>>,
     rho: Vec<f64>,
     /// Index of the newest pair; pairs are stored in a ring.
     newest: usize,
@@ -60,9 +66,11 @@ impl Lbfgs {
         let Run(obj, preconditioner, mut it, mut progress) = run;
         let n = it.x.len();
         let m = self.memory;
+        let identity = preconditioner.is_identity();
         let mut pairs = Pairs {
             s: vec![vec![0.0; n]; m],
             y: vec![vec![0.0; n]; m],
+            hy: (!identity).then(|| vec![vec![0.0; n]; m]),
             rho: vec![0.0; m],
             newest: m - 1,
             len: 0,
@@ -70,20 +78,24 @@ impl Lbfgs {
         let mut d = vec![0.0; n];
         let mut scratch = TwoLoop {
             alpha: vec![0.0; m],
-            hy: vec![0.0; n],
             q: vec![0.0; n],
         };
+        // z = M⁻¹g at the current iterate, and at the last one.
+        let mut z = vec![0.0; n];
+        preconditioner.apply(&it.g, &mut z);
+        progress.record_grad_dual_sq(dot(&it.g, &z));
+        let mut z_old = vec![0.0; n];
         let mut x_old = vec![0.0; n];
         let mut g_old = vec![0.0; n];
         let mut stepper = LineStepper::new(obj, &self.line_search, n);
         let mut first = true;
         let mut reset = false;
         loop {
-            self.direction(&pairs, &it.g, preconditioner, &mut scratch, &mut d);
+            self.direction(&pairs, &it.g, &z, &mut scratch, &mut d);
             let mut slope = dot(&it.g, &d);
             if !(slope < 0.0) {
                 pairs.len = 0;
-                self.direction(&pairs, &it.g, preconditioner, &mut scratch, &mut d);
+                self.direction(&pairs, &it.g, &z, &mut scratch, &mut d);
                 slope = dot(&it.g, &d);
                 reset = true;
             }
@@ -115,13 +127,30 @@ impl Lbfgs {
             }
             first = false;
             reset = false;
-            let k = (pairs.newest + 1) % m;
+            std::mem::swap(&mut z, &mut z_old);
+            preconditioner.apply(&it.g, &mut z);
+            progress.record_grad_dual_sq(dot(&it.g, &z));
+            // The new pair goes into the slot after the newest, which holds the oldest pair
+            // once the memory is full: it is tested before it is stored, so a skipped pair
+            // leaves the oldest one whole.
+            let (mut sy, mut ss, mut yy) = (0.0, 0.0, 0.0);
             for i in 0..n {
-                pairs.s[k][i] = it.x[i] - x_old[i];
-                pairs.y[k][i] = it.g[i] - g_old[i];
+                let (si, yi) = (it.x[i] - x_old[i], it.g[i] - g_old[i]);
+                sy += si * yi;
+                ss += si * si;
+                yy += yi * yi;
             }
-            let sy = dot(&pairs.s[k], &pairs.y[k]);
-            if sy > 1e-12 * norm2(&pairs.s[k]) * norm2(&pairs.y[k]) {
+            if sy > 1e-12 * (ss * yy).sqrt() {
+                let k = (pairs.newest + 1) % m;
+                for i in 0..n {
+                    pairs.s[k][i] = it.x[i] - x_old[i];
+                    pairs.y[k][i] = it.g[i] - g_old[i];
+                }
+                if let Some(hy) = &mut pairs.hy {
+                    for ((h, zi), zo) in hy[k].iter_mut().zip(&z).zip(&z_old) {
+                        *h = zi - zo;
+                    }
+                }
                 pairs.rho[k] = 1.0 / sy;
                 pairs.newest = k;
                 pairs.len = (pairs.len + 1).min(m);
@@ -133,32 +162,36 @@ impl Lbfgs {
         }
     }
 
-    /// d = −H g by the two-loop recursion.
-    fn direction(
-        &self,
-        pairs: &Pairs,
-        g: &[f64],
-        preconditioner: &dyn Preconditioner,
-        scratch: &mut TwoLoop,
-        d: &mut [f64],
-    ) {
-        let TwoLoop { alpha, hy, q } = scratch;
+    /// d = −H g by the two-loop recursion, from z = M⁻¹g.
+    fn direction(&self, pairs: &Pairs, g: &[f64], z: &[f64], scratch: &mut TwoLoop, d: &mut [f64]) {
+        let TwoLoop { alpha, q } = scratch;
         let m = self.memory;
+        let hy = |k: usize| pairs.hy.as_ref().map_or(&pairs.y[k], |h| &h[k]);
         q.copy_from_slice(g);
         for j in 0..pairs.len {
             let k = (pairs.newest + m - j) % m;
             alpha[k] = pairs.rho[k] * dot(&pairs.s[k], q);
             axpy(-alpha[k], &pairs.y[k], q);
         }
-        preconditioner.apply(q, d);
+        // d = M⁻¹q = M⁻¹g − Σ αₖ M⁻¹yₖ (with M = I, q itself).
+        if pairs.hy.is_some() {
+            d.copy_from_slice(z);
+            for j in 0..pairs.len {
+                let k = (pairs.newest + m - j) % m;
+                axpy(-alpha[k], hy(k), d);
+            }
+        } else {
+            d.copy_from_slice(q);
+        }
         if pairs.len > 0 {
             let k = pairs.newest;
-            let y = &pairs.y[k];
-            preconditioner.apply(y, hy);
-            let yhy = dot(y, hy);
-            let gamma = 1.0 / (pairs.rho[k] * yhy);
-            for v in d.iter_mut() {
-                *v *= gamma;
+            let yhy = dot(&pairs.y[k], hy(k));
+            // yᵀM⁻¹y > 0 for M positive definite; a round-off sign keeps H₀ = M⁻¹.
+            if yhy > 0.0 {
+                let gamma = 1.0 / (pairs.rho[k] * yhy);
+                for v in d.iter_mut() {
+                    *v *= gamma;
+                }
             }
         }
         for j in (0..pairs.len).rev() {

@@ -25,6 +25,11 @@ pub trait LinearOperator {
 /// An approximation M ≈ ∇²f, applied as z = M⁻¹ r. Must be symmetric positive definite.
 pub trait Preconditioner: Sync {
     fn apply(&self, r: &[f64], z: &mut [f64]);
+    /// Whether `apply` is the copy z = r, so that a method may skip the vectors it would keep
+    /// for M⁻¹ (L-BFGS's M⁻¹y).
+    fn is_identity(&self) -> bool {
+        false
+    }
 }
 
 /// M = I.
@@ -34,5 +39,8 @@ pub struct IdentityPreconditioner;
 impl Preconditioner for IdentityPreconditioner {
     fn apply(&self, r: &[f64], z: &mut [f64]) {
         z.copy_from_slice(r);
+    }
+    fn is_identity(&self) -> bool {
+        true
     }
 }

@@ -522,12 +522,12 @@ fn steps_are_taken_where_round_off_hides_the_decrease() {
     }
 }
 
-/// Nonlinear CG reports the gradient in its preconditioner's dual norm, (∇f · M⁻¹∇f)^½, at
-/// every observed iterate and at the end. On a quadratic with Hessian A and A ≤ M ≤ 3A, half
-/// its square lies between (f − f*)/3 and f − f*. Methods that never apply M to the gradient
-/// report nothing.
+/// Nonlinear CG and L-BFGS report the gradient in the preconditioner's dual norm,
+/// (∇f · M⁻¹∇f)^½, at every observed iterate and at the end. On a quadratic with Hessian A and
+/// A ≤ M ≤ 3A, half its square lies between (f − f*)/3 and f − f*. The trust region, which
+/// never applies M to the gradient, reports nothing.
 #[test]
-fn nonlinear_cg_reports_the_gradient_in_the_preconditioners_dual_norm() {
+fn cg_and_lbfgs_report_the_gradient_in_the_preconditioners_dual_norm() {
     struct DualCheck<'a> {
         p: &'a Quadratic,
         m: &'a [f64],
@@ -542,10 +542,7 @@ fn nonlinear_cg_reports_the_gradient_in_the_preconditioners_dual_norm() {
             let mut g = vec![0.0; x.len()];
             let f = self.p.value_and_gradient(x, &mut g);
             let expected = g.iter().zip(self.m).map(|(g, m)| g * g / m).sum::<f64>();
-            let got = s
-                .grad_dual_norm
-                .expect("CG applies its preconditioner")
-                .powi(2);
+            let got = s.grad_dual_norm.expect("the method applies M to g").powi(2);
             assert!(
                 (got - expected).abs() <= 1e-12 * expected,
                 "iteration {}: {got} against {expected}",
@@ -567,7 +564,7 @@ fn nonlinear_cg_reports_the_gradient_in_the_preconditioners_dual_norm() {
     let p = Quadratic::new(200, 20, 1e3);
     let mut g = vec![0.0; 200];
     let f_star = p.value_and_gradient(&p.minimiser(), &mut g);
-    // Not the Hessian (every tenth entry 3x too large), so CG takes several iterations.
+    // Not the Hessian (every tenth entry 3x too large), so each method takes several iterations.
     let m: Vec<f64> = p
         .eigenvalues
         .iter()
@@ -575,35 +572,73 @@ fn nonlinear_cg_reports_the_gradient_in_the_preconditioners_dual_norm() {
         .map(|(i, l)| if i % 10 == 0 { 3.0 * l } else { *l })
         .collect();
     let pre = optim::DiagonalPreconditioner::new(&m).unwrap();
-    let cg = Method::NonlinearCg(NonlinearCg::polak_ribiere_plus());
-    let mut check = DualCheck {
-        p: &p,
-        m: &m,
-        f_star,
-        checked: 0,
-    };
-    let r = cg
-        .minimize(
-            &p,
-            vec![0.0; 200],
-            &tol(1e-9),
-            Some(&pre),
-            &mut [&mut check],
-        )
-        .unwrap();
-    assert!(check.checked >= 2, "{} iterates checked", check.checked);
-    let expected = r
-        .gradient
-        .iter()
-        .zip(&m)
-        .map(|(g, m)| g * g / m)
-        .sum::<f64>();
-    let got = r.grad_dual_norm.unwrap().powi(2);
-    assert!((got - expected).abs() <= 1e-12 * expected.max(1e-300));
-
-    let lbfgs = Method::Lbfgs(Lbfgs::default());
-    let r = lbfgs
+    for method in [
+        Method::NonlinearCg(NonlinearCg::polak_ribiere_plus()),
+        Method::Lbfgs(Lbfgs::default()),
+    ] {
+        let mut check = DualCheck {
+            p: &p,
+            m: &m,
+            f_star,
+            checked: 0,
+        };
+        let r = method
+            .minimize(
+                &p,
+                vec![0.0; 200],
+                &tol(1e-9),
+                Some(&pre),
+                &mut [&mut check],
+            )
+            .unwrap();
+        assert!(
+            check.checked >= 2,
+            "{method:?}: {} iterates checked",
+            check.checked
+        );
+        let expected = r
+            .gradient
+            .iter()
+            .zip(&m)
+            .map(|(g, m)| g * g / m)
+            .sum::<f64>();
+        let got = r.grad_dual_norm.unwrap().powi(2);
+        assert!((got - expected).abs() <= 1e-12 * expected.max(1e-300));
+    }
+    let trust = Method::TrustRegion(TrustRegionNewtonCg::default());
+    let r = trust
         .minimize(&p, vec![0.0; 200], &tol(1e-9), Some(&pre), &mut [])
         .unwrap();
     assert_eq!(r.grad_dual_norm, None);
+}
+
+/// L-BFGS applies its preconditioner once per iteration (and once at the start): M⁻¹y comes
+/// from the preconditioned gradients, not from a solve of its own.
+#[test]
+fn lbfgs_applies_its_preconditioner_once_per_iteration() {
+    struct Counting<'a>(
+        &'a dyn optim::Preconditioner,
+        std::sync::atomic::AtomicUsize,
+    );
+    impl optim::Preconditioner for Counting<'_> {
+        fn apply(&self, r: &[f64], z: &mut [f64]) {
+            self.1.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            self.0.apply(r, z);
+        }
+    }
+    let p = Quadratic::new(300, 30, 1e4);
+    let m: Vec<f64> = p
+        .eigenvalues
+        .iter()
+        .enumerate()
+        .map(|(i, l)| l * (1.0 + (i % 7) as f64))
+        .collect();
+    let diagonal = optim::DiagonalPreconditioner::new(&m).unwrap();
+    let counting = Counting(&diagonal, 0.into());
+    let r = Method::Lbfgs(Lbfgs::default())
+        .minimize(&p, vec![0.0; 300], &tol(1e-8), Some(&counting), &mut [])
+        .unwrap();
+    assert_eq!(r.termination, TerminationReason::GradientTolerance);
+    assert!(r.iterations > 5, "{} iterations", r.iterations);
+    assert_eq!(counting.1.into_inner(), r.iterations + 1);
 }
