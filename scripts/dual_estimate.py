@@ -18,7 +18,8 @@ def main(dirs):
     print("| run | load step | rows | (Π − Π*) / estimate, min–max | largest Π − Π* at max|∇Π| < 10⁻⁵ (its estimate) | the same at < 10⁻⁶ |")
     print("|---|---|---|---|---|---|")
     for d in dirs:
-        rows = list(csv.DictReader(open(f"{d}/history.csv")))
+        with open(f"{d}/history.csv") as f:
+            rows = list(csv.DictReader(f))
         for step in sorted({int(r["step"]) for r in rows}):
             r = [x for x in rows if int(x["step"]) == step and x["grad_dual_norm"]]
             f_star = min(float(x["energy"]) for x in r)

@@ -100,10 +100,20 @@ fn coarse_tether_pair_writes_every_output_and_they_hold_what_they_claim() {
         history.starts_with("step,iteration,evaluations,energy,grad_inf_norm,grad_dual_norm\n")
     );
     assert!(history.lines().count() > 3);
-    // The default method, preconditioned CG, reports the gradient's dual norm on every row.
-    for row in history.lines().skip(1) {
-        let dual: f64 = row.rsplit(',').next().unwrap().parse().unwrap();
-        assert!(dual > 0.0 && dual.is_finite(), "{row}");
+    // The default method, preconditioned CG, reports the gradient's dual norm (empty only
+    // for a step that ends at its start, where the method never ran).
+    let duals: Vec<&str> = history
+        .lines()
+        .skip(1)
+        .map(|row| row.rsplit(',').next().unwrap())
+        .collect();
+    assert!(
+        duals.iter().filter(|d| !d.is_empty()).count() > 3,
+        "{history}"
+    );
+    for d in duals.iter().filter(|d| !d.is_empty()) {
+        let dual: f64 = d.parse().unwrap();
+        assert!(dual > 0.0 && dual.is_finite(), "{d}");
     }
     // The scenario written beside the results runs again as a file.
     let again = cli(&[

@@ -181,7 +181,7 @@ pub struct IterationState {
     /// region and for a run that ends at its start. Half its square is f − f* on a quadratic
     /// whose Hessian is M. For M the rest stiffness it is an energy-error estimate that does not
     /// change with the mesh, but only where the Hessian is close to M: on a two-phase energy's
-    /// slow stretches of descent it is too small by up to 10⁶ (docs/convergence).
+    /// slow stretches of descent it is too small by up to 6·10⁶ (docs/convergence).
     pub grad_dual_norm: Option<f64>,
     /// Length of the last step.
     pub step_norm: f64,

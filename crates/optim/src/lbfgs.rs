@@ -11,11 +11,14 @@ use crate::vecops::{axpy, dot, norm_inf, norm2};
 /// γ = sᵀy / yᵀM⁻¹y of the newest pair. Pairs with sᵀy ≤ 10⁻¹² ‖s‖‖y‖ (curvature the energy
 /// does not have where it is nonconvex) are skipped, so H stays positive definite.
 ///
-/// M⁻¹ is applied once per iteration, to the new gradient: each pair keeps M⁻¹y as the
+/// M⁻¹ is applied once per accepted step, to the new gradient: each pair keeps M⁻¹y as the
 /// difference of the preconditioned gradients at its ends, so M⁻¹q of the two-loop recursion
 /// is M⁻¹g − Σ αₖ M⁻¹yₖ and γ needs no solve of its own. Applying M⁻¹ to q and to y instead
 /// costs two solves, which on the tether pair made an iteration dearer than two of
-/// preconditioned CG's.
+/// preconditioned CG's. The identity holds for M⁻¹ applied exactly; a factor applied in f32
+/// leaves about 6·10⁻⁸ ‖M⁻¹g‖ of round-off in each M⁻¹y, which is large only against an M⁻¹y
+/// much shorter than M⁻¹g (a direction that loses descent that way is caught by the slope
+/// test, which drops the pairs). The runs measured (docs/peer) used that f32 factor.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Lbfgs {
     pub memory: usize,

@@ -25,8 +25,9 @@ pub trait LinearOperator {
 /// An approximation M ≈ ∇²f, applied as z = M⁻¹ r. Must be symmetric positive definite.
 pub trait Preconditioner: Sync {
     fn apply(&self, r: &[f64], z: &mut [f64]);
-    /// Whether `apply` is the copy z = r, so that a method may skip the vectors it would keep
-    /// for M⁻¹ (L-BFGS's M⁻¹y).
+    /// Whether `apply` is exactly the copy z = r, so that a method may skip the vectors it
+    /// would keep for M⁻¹ (L-BFGS's M⁻¹y) and use r in place of z. True for anything else
+    /// gives wrong directions.
     fn is_identity(&self) -> bool {
         false
     }

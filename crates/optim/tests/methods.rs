@@ -642,3 +642,69 @@ fn lbfgs_applies_its_preconditioner_once_per_iteration() {
     assert!(r.iterations > 5, "{} iterations", r.iterations);
     assert_eq!(counting.1.into_inner(), r.iterations + 1);
 }
+
+/// Preconditioned L-BFGS with a diagonal M on f(x) takes the steps of unpreconditioned L-BFGS on
+/// u ↦ f(M^{-1/2} u): sᵀy is the same in both variables, and y_uᵀy_u = yᵀM⁻¹y. So M⁻¹y taken
+/// from the wrong pair, or left out, breaks it.
+#[test]
+fn preconditioned_lbfgs_is_lbfgs_in_the_preconditioned_variables() {
+    struct Scaled<'a> {
+        p: &'a Quadratic,
+        /// M^{-1/2}, entry by entry.
+        r: Vec<f64>,
+    }
+    impl Objective for Scaled<'_> {
+        fn dim(&self) -> usize {
+            self.r.len()
+        }
+        fn value_and_gradient(&self, u: &[f64], g: &mut [f64]) -> f64 {
+            let x: Vec<f64> = u.iter().zip(&self.r).map(|(u, r)| u * r).collect();
+            let f = self.p.value_and_gradient(&x, g);
+            for (gi, r) in g.iter_mut().zip(&self.r) {
+                *gi *= r;
+            }
+            f
+        }
+    }
+    let p = Quadratic::new(120, 60, 1e3);
+    let m: Vec<f64> = p
+        .eigenvalues
+        .iter()
+        .enumerate()
+        .map(|(i, l)| l.sqrt() * (1.0 + (i % 7) as f64))
+        .collect();
+    let scaled = Scaled {
+        p: &p,
+        r: m.iter().map(|v| 1.0 / v.sqrt()).collect(),
+    };
+    let diagonal = optim::DiagonalPreconditioner::new(&m).unwrap();
+    // The first trial step 1/‖d‖∞ is not invariant: fix it.
+    let lbfgs = Method::Lbfgs(Lbfgs {
+        initial_step: Some(1.0),
+        ..Lbfgs::with_memory(5)
+    });
+    let fixed = Stopping {
+        gradient_tolerance: 0.0,
+        max_iterations: 25,
+        ..Default::default()
+    };
+    let x0 = vec![0.0; 120];
+    let pre = lbfgs
+        .minimize(&p, x0.clone(), &fixed, Some(&diagonal), &mut [])
+        .unwrap();
+    let plain = lbfgs.minimize(&scaled, x0, &fixed, None, &mut []).unwrap();
+    assert_eq!((pre.iterations, plain.iterations), (25, 25));
+    let x_plain: Vec<f64> = plain.x.iter().zip(&scaled.r).map(|(u, r)| u * r).collect();
+    let scale = pre.x.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    let diff = pre
+        .x
+        .iter()
+        .zip(&x_plain)
+        .fold(0.0f64, |a, (a1, b1)| a.max((a1 - b1).abs()));
+    assert!(
+        diff <= 1e-9 * scale,
+        "|x_pre − x_plain|∞ = {diff} of {scale}"
+    );
+    // Far from converged, so the steps mattered.
+    assert!(pre.grad_inf_norm > 1e-6, "{}", pre.grad_inf_norm);
+}
