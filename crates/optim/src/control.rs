@@ -9,6 +9,15 @@ use crate::vecops::{max_abs, norm_inf, norm2};
 /// A step shorter than this fraction of |x| (in the 2-norm) is round-off, not a step.
 const NULL_STEP: f64 = 1e-12;
 
+/// An iteration whose line search failed and that lowered f by at most this fraction of |f|
+/// is futile; this many in a row end the run as a failed line search. Past about 10⁵ cells
+/// the energy's round-off hides the last decreases a max-norm tolerance asks for: at 10⁶ P2
+/// cells the tether pair's last 14 iterations took 607 evaluations (13 minutes) to lower Π by
+/// 2·10⁻¹¹ relative without moving max|∇Π|. Slow stretches of real descent lower f by 10⁻⁸
+/// or more per iteration.
+const FUTILE_DECREASE: f64 = 1e-10;
+const FUTILE_ITERATIONS: usize = 3;
+
 /// When to stop. A run stops at the first rule that fires.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Stopping {
@@ -242,6 +251,10 @@ pub(crate) struct Progress<'a, 'o> {
     plateaus: usize,
     /// ∇f · M⁻¹∇f at the current iterate, where the method has it.
     grad_dual_sq: Option<f64>,
+    /// Failed line searches counted at the end of the last iteration, and the futile
+    /// iterations in a row ([`FUTILE_DECREASE`]).
+    failures_before: usize,
+    futile: usize,
 }
 
 impl<'a, 'o> Progress<'a, 'o> {
@@ -257,6 +270,8 @@ impl<'a, 'o> Progress<'a, 'o> {
             confirming: None,
             plateaus: 0,
             grad_dual_sq: None,
+            failures_before: 0,
+            futile: 0,
         }
     }
 
@@ -334,6 +349,17 @@ impl<'a, 'o> Progress<'a, 'o> {
         }
         if let Some(r) = self.check_budget() {
             return Some(r);
+        }
+        let scale = f_new.abs().max(f_old.abs()).max(1.0);
+        let failed = self.line_search_failures > self.failures_before;
+        self.failures_before = self.line_search_failures;
+        self.futile = if failed && f_old - f_new <= FUTILE_DECREASE * scale {
+            self.futile + 1
+        } else {
+            0
+        };
+        if self.futile >= FUTILE_ITERATIONS {
+            return Some(TerminationReason::LineSearchFailed);
         }
         let rd = self.stopping.relative_decrease;
         if rd > 0.0 && f_old - f_new <= rd * f_new.abs().max(f_old.abs()).max(1.0) {
@@ -429,6 +455,44 @@ impl<'a, 'o> Progress<'a, 'o> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Three iterations in a row whose line searches failed and that lowered f by at most
+    /// 10⁻¹⁰ |f| end the run as a failed line search; a real decrease, or a search that did
+    /// not fail, resets the count.
+    #[test]
+    fn futile_iterations_end_the_run() {
+        let stopping = Stopping {
+            gradient_tolerance: 1e-9,
+            ..Default::default()
+        };
+        let x = [1.0, 2.0];
+        let g = [1e-6, 0.0];
+        let run = |steps: &[(f64, bool)]| {
+            let mut observers: [&mut dyn Observer; 0] = [];
+            let mut p = Progress::new(&stopping, &mut observers);
+            let mut f = 1.0;
+            for (k, &(decrease, failed)) in steps.iter().enumerate() {
+                if failed {
+                    p.line_search_failures += 1;
+                }
+                if let Some(r) = p.after_iteration(f, f - decrease, &x, &g, 1e-3) {
+                    return Some((k, r));
+                }
+                f -= decrease;
+            }
+            None
+        };
+        let futile = (1e-12, true);
+        assert_eq!(
+            run(&[futile, futile, futile, futile]),
+            Some((2, TerminationReason::LineSearchFailed))
+        );
+        // A decrease above the threshold, or a search that succeeded, starts the count again.
+        assert_eq!(run(&[futile, futile, (1e-9, true), futile, futile]), None);
+        assert_eq!(run(&[futile, futile, (1e-12, false), futile, futile]), None);
+        // Tiny decreases from searches that met their conditions are not futile.
+        assert_eq!(run(&[(1e-12, false); 6]), None);
+    }
 
     /// While the plateau check waits, a step that lowers nothing or moves x by round-off ends
     /// it; a real step that lowers f by less than the check's threshold does not, and neither
