@@ -362,7 +362,7 @@ impl<'a, 'o> Progress<'a, 'o> {
             return Some(TerminationReason::LineSearchFailed);
         }
         let rd = self.stopping.relative_decrease;
-        if rd > 0.0 && f_old - f_new <= rd * f_new.abs().max(f_old.abs()).max(1.0) {
+        if rd > 0.0 && f_old - f_new <= rd * scale {
             return Some(TerminationReason::EnergyDecrease);
         }
         stop.then_some(TerminationReason::StoppedByObserver)
