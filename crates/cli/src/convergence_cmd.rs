@@ -9,12 +9,11 @@ use std::time::Instant;
 
 use clap::{Args, ValueEnum};
 use fem::{Degree, Parallelism};
-use scenarios::adaptive::{AdaptiveRun, AdaptiveSpec, Marker, run_adaptive};
-use scenarios::convergence::{
-    Ladder, LadderEvent, LadderSpec, Level, LevelStart, QUANTITIES, QUANTITY_NAMES, run_ladder,
-};
-use scenarios::{MethodName, Scenario};
+use scenarios::adaptive::{AdaptiveEvent, AdaptiveRun, AdaptiveSpec, Marker, run_adaptive};
+use scenarios::convergence::{Ladder, LadderEvent, LadderSpec, Level, LevelStart, run_ladder};
+use scenarios::{MethodName, QUANTITIES, QUANTITY_NAMES, Scenario};
 
+use crate::files;
 use crate::input::input_error;
 use crate::output::{probe_writable, write_atomically};
 use crate::run_cmd::{DegreeArg, MethodArg, RunArgs, check_budget, scenario_error};
@@ -270,19 +269,18 @@ pub fn run(a: &ConvergenceArgs) -> anyhow::Result<()> {
                                 if l.converged { "" } else { " (not converged)" }
                             );
                         }
-                        LadderEvent::CycleFinished(_) | LadderEvent::CycleSolved(_) => {}
                     }
                 })
             })
             .map_err(scenario_error)?;
         ladders.push(ladder);
     }
-    let csv = out.join("convergence.csv");
+    let csv = out.join(files::CONVERGENCE_CSV);
     write_atomically(&csv, |tmp| {
         std::fs::write(tmp, csv_text(&ladders)).map_err(anyhow::Error::from)
     })?;
     let _ = std::fs::remove_file(&partial);
-    let json = out.join("convergence.json");
+    let json = out.join(files::CONVERGENCE_JSON);
     write_atomically(&json, |tmp| {
         let text = serde_json::to_string_pretty(&ladders)?;
         std::fs::write(tmp, text).map_err(anyhow::Error::from)
@@ -331,7 +329,7 @@ pub fn run(a: &ConvergenceArgs) -> anyhow::Result<()> {
             let mut run = pool
                 .install(|| {
                     run_adaptive(&s, &spec, Parallelism::Rayon, &mut |e| {
-                        if let LadderEvent::CycleSolved(sol) = &e {
+                        if let AdaptiveEvent::CycleSolved(sol) = &e {
                             // Redrawn every cycle: the file shows the last one solved.
                             let (fields, _) = scenarios::cell_fields(sol);
                             let _ = write_atomically(&picture, |tmp| {
@@ -350,14 +348,14 @@ pub fn run(a: &ConvergenceArgs) -> anyhow::Result<()> {
                         let t = started.elapsed().as_secs_f64();
                         let mut err = std::io::stderr().lock();
                         match e {
-                            LadderEvent::LevelStarted { level, cells, .. } => {
+                            AdaptiveEvent::CycleStarted { cycle, cells, .. } => {
                                 let _ = writeln!(
                                     err,
-                                    "[{t:7.1}s] {label} cycle {level}: {cells} cells"
+                                    "[{t:7.1}s] {label} cycle {cycle}: {cells} cells"
                                 );
                             }
-                            LadderEvent::Solve(e) => solve_progress(e),
-                            LadderEvent::CycleFinished(c) => {
+                            AdaptiveEvent::Solve(e) => solve_progress(e),
+                            AdaptiveEvent::CycleFinished(c) => {
                                 let _ = writeln!(
                                     err,
                                     "[{t:7.1}s] {label} cycle {} done: {} unknowns, {:.2} s, {} evaluations, energy {:.12e}, {} cells marked{}",
@@ -370,7 +368,7 @@ pub fn run(a: &ConvergenceArgs) -> anyhow::Result<()> {
                                     if c.converged { "" } else { " (not converged)" }
                                 );
                             }
-                            LadderEvent::LevelFinished(_) | LadderEvent::CycleSolved(_) => {}
+                            AdaptiveEvent::CycleSolved(_) => {}
                         }
                     })
                 })
@@ -409,7 +407,7 @@ pub fn run(a: &ConvergenceArgs) -> anyhow::Result<()> {
             }
             runs.push((run, reference));
         }
-        let csv = out.join("adaptive.csv");
+        let csv = out.join(files::ADAPTIVE_CSV);
         write_atomically(&csv, |tmp| {
             std::fs::write(
                 tmp,
@@ -417,7 +415,7 @@ pub fn run(a: &ConvergenceArgs) -> anyhow::Result<()> {
             )
             .map_err(anyhow::Error::from)
         })?;
-        let json = out.join("adaptive.json");
+        let json = out.join(files::ADAPTIVE_JSON);
         write_atomically(&json, |tmp| {
             let body: Vec<serde_json::Value> = runs
                 .iter()
@@ -573,7 +571,7 @@ pub fn label(degree: Degree, method: MethodName, start: LevelStart) -> String {
 
 /// The table of the levels finished so far, rewritten after each level and removed once
 /// `convergence.csv` is written.
-const PARTIAL_CSV: &str = "levels_so_far.csv";
+const PARTIAL_CSV: &str = files::LEVELS_SO_FAR_CSV;
 
 /// The leading columns of [`csv_text`] and each quantity's value, without errors.
 fn partial_text(levels: &[Level]) -> String {

@@ -10,6 +10,7 @@ use scenarios::adaptive::AdaptiveRun;
 use scenarios::convergence::{Ladder, LevelStart};
 
 use crate::convergence_cmd::{Reference, degree_name, label, method_name};
+use crate::files;
 use crate::output::write_atomically;
 
 const FONT: &str = "sans-serif";
@@ -211,7 +212,7 @@ fn sheet(
 
 /// Writes `error_vs_h.png` and `work_precision.png` into `dir`.
 pub fn write_plots(dir: &Path, ladders: &[Ladder]) -> anyhow::Result<Vec<PathBuf>> {
-    let h = dir.join("error_vs_h.png");
+    let h = dir.join(files::ERROR_VS_H_PNG);
     sheet(
         &h,
         ladders,
@@ -219,7 +220,7 @@ pub fn write_plots(dir: &Path, ladders: &[Ladder]) -> anyhow::Result<Vec<PathBuf
         |l, i| l.levels[i].h,
         true,
     )?;
-    let w = dir.join("work_precision.png");
+    let w = dir.join(files::WORK_PRECISION_PNG);
     sheet(
         &w,
         ladders,
@@ -312,7 +313,7 @@ pub fn write_adaptive_plot(
         }
         out
     };
-    let path = dir.join("adaptive.png");
+    let path = dir.join(files::ADAPTIVE_PNG);
     let y_desc = "error against the reference";
     write_atomically(&path, |tmp| {
         let root = BitMapBackend::new(tmp, (1400, 1100)).into_drawing_area();

@@ -10,6 +10,7 @@ mod convergence_cmd;
 mod convergence_plot;
 mod density_plot;
 mod energy_cmd;
+mod files;
 mod input;
 mod output;
 mod plot;

@@ -11,6 +11,7 @@ use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use plotters::style::colors::colormaps::{ColorMap, ViridisRGB};
 
+use crate::files;
 use crate::output::write_atomically;
 
 const SIZE: (u32, u32) = (900, 700);
@@ -33,20 +34,20 @@ pub fn landscape_plots(
     type Job<'a> = Box<dyn Fn(&Path) -> anyhow::Result<()> + 'a>;
     let mut jobs: Vec<(&str, Job)> = vec![
         (
-            "uniaxial_stress.png",
+            files::UNIAXIAL_STRESS_PNG,
             Box::new(|p| uniaxial_stress(p, s, l)),
         ),
         (
-            "uniaxial_energy.png",
+            files::UNIAXIAL_ENERGY_PNG,
             Box::new(|p| uniaxial_energy(p, s, l)),
         ),
-        ("level_sets.png", Box::new(|p| level_sets(p, s, l))),
-        ("ellipticity.png", Box::new(|p| ellipticity(p, s, l))),
+        (files::LEVEL_SETS_PNG, Box::new(|p| level_sets(p, s, l))),
+        (files::ELLIPTICITY_PNG, Box::new(|p| ellipticity(p, s, l))),
     ];
     // Supplementary Fig. S2c, where a Maxwell stress exists (the monostable density).
     if let Some(m) = l.uniaxial.maxwell {
         jobs.push((
-            "gibbs_level_sets.png",
+            files::GIBBS_LEVEL_SETS_PNG,
             Box::new(move |p| gibbs_level_sets(p, s, m.stress)),
         ));
     }

@@ -12,6 +12,7 @@ use fem::{Frame, Point};
 use plotters::prelude::*;
 use scenarios::{PointState, ProbeLine, Solution, line_points, probe, probe_with};
 
+use crate::files;
 use crate::input::InputError;
 use crate::output::write_atomically;
 use crate::run_dir::RunDir;
@@ -114,7 +115,7 @@ pub fn run(a: &ProbeArgs) -> anyhow::Result<()> {
         }
     }
     let h5 = if a.results.is_dir() {
-        a.results.join("fields.h5")
+        a.results.join(files::FIELDS_H5)
     } else {
         a.results.clone()
     };
@@ -188,21 +189,21 @@ pub fn write_scenario_probes(dir: &RunDir, sol: &Solution) -> anyhow::Result<Pro
         if rows.iter().all(|r| r.2.is_none()) {
             outside.lines += 1;
         }
-        write_atomically(&dir.file(&format!("profile_{i}.csv")), |p| {
+        write_atomically(&dir.file(&files::profile_file(i, "csv")), |p| {
             std::fs::write(p, profile_csv(&rows)).map_err(Into::into)
         })?;
         let title = line_title(line, probes.frame);
-        write_atomically(&dir.file(&format!("profile_{i}.png")), |p| {
+        write_atomically(&dir.file(&files::profile_file(i, "png")), |p| {
             profile_png(p, &title, &rows)
         })?;
     }
     if !probes.points.is_empty() {
         let states = probe_with(&sampler, &probes.points);
         outside.points = states.iter().filter(|s| s.is_none()).count();
-        write_atomically(&dir.file("points.csv"), |p| {
+        write_atomically(&dir.file(files::POINTS_CSV), |p| {
             std::fs::write(p, points_csv(&probes.points, &states)).map_err(Into::into)
         })?;
-        write_atomically(&dir.file("orientation.png"), |p| {
+        write_atomically(&dir.file(files::ORIENTATION_PNG), |p| {
             orientation_png(p, probes.frame, &probes.points, &states)
         })?;
     }
@@ -218,20 +219,6 @@ fn profile_rows(sampler: &fem::Sampler, line: &ProbeLine) -> Vec<Row> {
         .zip(probe_with(sampler, &xs))
         .map(|(&(s, x), st)| (s, x, st))
         .collect()
-}
-
-/// Whether `name` is one of the files [`write_scenario_probes`] writes.
-pub fn is_probe_file(name: &str) -> bool {
-    if name == "points.csv" || name == "orientation.png" {
-        return true;
-    }
-    let Some(rest) = name.strip_prefix("profile_") else {
-        return false;
-    };
-    let Some((index, ext)) = rest.split_once('.') else {
-        return false;
-    };
-    !index.is_empty() && index.chars().all(|c| c.is_ascii_digit()) && (ext == "csv" || ext == "png")
 }
 
 fn frame_name(frame: Frame) -> &'static str {

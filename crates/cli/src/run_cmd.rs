@@ -9,13 +9,11 @@ use std::time::{Duration, Instant};
 use anyhow::Context;
 use clap::{Args, ValueEnum};
 use fem::Parallelism;
-use scenarios::{
-    Checkpointing, Event, RunEstimate, Scenario, ScenarioError, Solution, analyse_fields,
-    cell_fields, preset,
-};
+use scenarios::{Checkpointing, Event, Run, RunEstimate, Scenario, ScenarioError, preset};
 use serde::Serialize;
 
 use crate::energy_cmd::PresetArg;
+use crate::files;
 use crate::input::{Interrupted, input_error};
 use crate::output::write_atomically;
 use crate::run_dir::RunDir;
@@ -178,7 +176,8 @@ struct Summary<'a> {
     evaluations: usize,
     wall_time_s: f64,
     grad_inf_norm: f64,
-    termination: &'a str,
+    #[serde(serialize_with = "as_name")]
+    termination: scenarios::TerminationReason,
     converged: bool,
     min_j: f64,
     max_density_ratio: f64,
@@ -207,8 +206,15 @@ struct Summary<'a> {
     #[serde(skip_serializing_if = "<[_]>::is_empty")]
     adaptive_cycles: &'a [scenarios::adaptive::Cycle],
     /// Why the cycles ended: "cycles" (as many as asked), "cell budget" or "nothing to mark".
-    #[serde(skip_serializing_if = "str::is_empty")]
-    adaptive_stopped_by: &'a str,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    adaptive_stopped_by: Option<scenarios::adaptive::AdaptiveStop>,
+}
+
+fn as_name<S: serde::Serializer>(
+    t: &scenarios::TerminationReason,
+    s: S,
+) -> Result<S::Ok, S::Error> {
+    s.serialize_str(t.name())
 }
 
 pub(crate) fn progress_printer(quiet: bool) -> impl FnMut(Event) {
@@ -461,14 +467,14 @@ pub fn resume_run(dir: &Path, a: &RunArgs) -> anyhow::Result<PathBuf> {
         .check(scenarios::load_path(&s).len())
         .map_err(|e| input_error(format!("--resume {}: {}", dir.display(), e.chain())))?;
     // The scenario the run was started with: an edit of either file would mix two runs.
-    let started = std::fs::read_to_string(run_dir.file("scenario.toml"))
+    let started = std::fs::read_to_string(run_dir.file(files::SCENARIO_TOML))
         .ok()
         .and_then(|t| Scenario::parse_toml(&t).ok());
     if started.as_ref() != Some(&s) {
         return Err(input_error(format!(
             "--resume {}: the checkpoint's scenario differs from {}, the one the run started with: the files were edited, so they cannot be continued as one run",
             dir.display(),
-            run_dir.file("scenario.toml").display()
+            run_dir.file(files::SCENARIO_TOML).display()
         )));
     }
     let budget = check_budget(&s, a)?;
@@ -494,7 +500,7 @@ fn run_in(
     match solve_and_write(&dir, &s, a, resume, options, budget) {
         Ok(()) => {
             let out = dir.commit()?;
-            println!("{}", out.join("summary.json").display());
+            println!("{}", out.join(files::SUMMARY_JSON).display());
             Ok(out)
         }
         Err(e) => {
@@ -515,7 +521,7 @@ fn run_in(
                     "checkpoint": crate::run_dir::CHECKPOINT,
                     "resume": format!("cli run --resume {}", target.display()),
                 });
-                let _ = write_atomically(&dir.file("summary.json"), |p| {
+                let _ = write_atomically(&dir.file(files::SUMMARY_JSON), |p| {
                     std::fs::write(p, serde_json::to_string_pretty(&stopped)? + "\n")
                         .map_err(Into::into)
                 });
@@ -576,7 +582,7 @@ fn solve_and_write(
     if resume.is_none() {
         // A resumed run keeps the file it was started with (its checkpoint was checked
         // against it).
-        write_atomically(&dir.file("scenario.toml"), |p| {
+        write_atomically(&dir.file(files::SCENARIO_TOML), |p| {
             std::fs::write(p, s.to_toml()).map_err(Into::into)
         })?;
     }
@@ -591,7 +597,7 @@ fn solve_and_write(
     };
     let mut printer = progress_printer(a.quiet);
     let mut solve = |parallelism| {
-        scenarios::solve_with(
+        scenarios::run(
             s,
             parallelism,
             &mut printer,
@@ -599,7 +605,7 @@ fn solve_and_write(
             Some(&mut checkpointing),
         )
     };
-    let sol: Solution = match a.threads {
+    let run: Run = match a.threads {
         Some(1) => solve(Parallelism::Serial),
         Some(n) => rayon::ThreadPoolBuilder::new()
             .num_threads(n)
@@ -609,8 +615,7 @@ fn solve_and_write(
         None => solve(Parallelism::Rayon),
     }
     .map_err(scenario_error)?;
-    let (fields, analysis) = admissible_analysis(&sol)?;
-    write_outputs(dir, s, a, &sol, &fields, &analysis)?;
+    write_outputs(dir, s, a, &run)?;
     if stop.load(Ordering::Relaxed) {
         // The solve was done: finishing the files took less than saving a checkpoint would.
         eprintln!("interrupt received while writing the outputs: they were finished first");
@@ -618,34 +623,14 @@ fn solve_and_write(
     Ok(())
 }
 
-/// The cell fields and analysis of a finished solve, refused when the state is not
-/// admissible (never written as a result: the line searches reject +∞, so this is a bug to
-/// report).
-pub(crate) fn admissible_analysis(
-    sol: &Solution,
-) -> anyhow::Result<(fem::io::CellFields, scenarios::Analysis)> {
-    let (fields, wells) = cell_fields(sol);
-    let analysis = analyse_fields(sol, &fields, wells);
-    if analysis.min_j.is_nan() || analysis.min_j <= 0.0 || !analysis.energy.total.is_finite() {
-        return Err(anyhow::anyhow!(
-            "the final state is not admissible (min det F = {}, energy {}): nothing written",
-            energy::number(analysis.min_j),
-            energy::number(analysis.energy.total)
-        ));
-    }
-    Ok((fields, analysis))
-}
-
-/// Writes every output of a finished solve, analysed by [`admissible_analysis`], into the
-/// staging directory.
+/// Writes every output of a finished run into the staging directory.
 pub(crate) fn write_outputs(
     dir: &RunDir,
     s: &Scenario,
     a: &RunArgs,
-    sol: &Solution,
-    fields: &fem::io::CellFields,
-    analysis: &scenarios::Analysis,
+    run: &Run,
 ) -> anyhow::Result<()> {
+    let (sol, fields, analysis) = (&run.solution, &run.fields, &run.analysis);
     let last = sol.steps.last().expect("at least one step");
     let degree = match sol.space.degree {
         fem::Degree::P1 => "p1",
@@ -656,17 +641,17 @@ pub(crate) fn write_outputs(
         energy: analysis.energy.total,
         energy_parts: analysis.energy,
         iterations: sol.iterations(),
-        evaluations: sol.evaluations(),
+        evaluations: run.evaluations(),
         wall_time_s: sol.wall_time_s,
-        grad_inf_norm: sol
+        grad_inf_norm: run
             .cycles
             .last()
             .map_or(last.grad_inf_norm, |c| c.grad_inf_norm),
-        termination: sol
+        termination: run
             .cycles
             .last()
             .map_or(last.termination, |c| c.termination),
-        converged: sol.converged(),
+        converged: run.converged(),
         min_j: analysis.min_j,
         max_density_ratio: analysis.max_density_ratio,
         densified_below_j: analysis.densified_below_j,
@@ -687,26 +672,26 @@ pub(crate) fn write_outputs(
         tether_contact: &analysis.tether_contact,
         shapes: &analysis.shapes,
         steps: &sol.steps,
-        adaptive_cycles: &sol.cycles,
-        adaptive_stopped_by: sol.adaptive_stopped_by,
+        adaptive_cycles: &run.cycles,
+        adaptive_stopped_by: run.adaptive_stopped_by,
     };
     fem::io::write_fields(
         &dir.staging,
-        "fields",
+        files::FIELDS,
         &sol.mesh,
         &sol.space,
         &sol.u,
         fields,
     )?;
-    write_atomically(&dir.file("density.png"), |p| {
+    write_atomically(&dir.file(files::DENSITY_PNG), |p| {
         crate::density_plot::write_density_png(
             p,
             sol,
             &fields.density_ratio,
-            !sol.cycles.is_empty(),
+            !run.cycles.is_empty(),
         )
     })?;
-    write_atomically(&dir.file("history.csv"), |p| {
+    write_atomically(&dir.file(files::HISTORY_CSV), |p| {
         let mut text =
             String::from("step,iteration,evaluations,energy,grad_inf_norm,grad_dual_norm\n");
         for h in &sol.history {
@@ -724,7 +709,7 @@ pub(crate) fn write_outputs(
     })?;
     crate::steps_out::write_step_outputs(dir, sol)?;
     let probes_outside = crate::probe_cmd::write_scenario_probes(dir, sol)?;
-    write_atomically(&dir.file("summary.json"), |p| {
+    write_atomically(&dir.file(files::SUMMARY_JSON), |p| {
         std::fs::write(p, serde_json::to_string_pretty(&summary)? + "\n").map_err(Into::into)
     })?;
     for r in sol.steps.iter().filter(|r| !r.converged) {
@@ -747,15 +732,15 @@ pub(crate) fn write_outputs(
         );
     }
     let asked = s.discretisation.adaptive_cycles;
-    if asked > 0 && sol.cycles.len() < asked {
+    if asked > 0 && run.cycles.len() < asked {
         eprintln!(
             "warning: adaptive refinement ran {} of {asked} cycles, stopped by '{}' (discretisation.adaptive_max_cells = {})",
-            sol.cycles.len(),
-            sol.adaptive_stopped_by,
+            run.cycles.len(),
+            run.adaptive_stopped_by.map_or("", |r| r.name()),
             s.discretisation.adaptive_max_cells
         );
     }
-    for c in sol.cycles.iter().filter(|c| !c.converged) {
+    for c in run.cycles.iter().filter(|c| !c.converged) {
         eprintln!(
             "warning: adaptive cycle {} stopped by '{}' at max|grad| {:.2e} (tolerance {:.1e}); summary.json has converged = false",
             c.cycle, c.termination, c.grad_inf_norm, s.solver.gradient_tolerance

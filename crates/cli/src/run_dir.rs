@@ -12,6 +12,7 @@ use std::path::{Path, PathBuf};
 use anyhow::Context;
 use scenarios::Checkpoint;
 
+use crate::files;
 use crate::input::input_error;
 
 /// A staging directory this process owns.
@@ -70,8 +71,8 @@ fn parent_dir(path: &Path) -> &Path {
 /// Why a directory that is not a run's is refused as `--out`.
 const NOT_A_RUN: &str = "a run replaces its directory as a whole, so give an empty or new directory, or an earlier run's";
 
-const LOCK: &str = "run.lock";
-pub const CHECKPOINT: &str = "checkpoint.json";
+const LOCK: &str = files::RUN_LOCK;
+pub const CHECKPOINT: &str = files::CHECKPOINT_JSON;
 
 /// The process id in `staging/run.lock` if that process is alive.
 fn live_writer(staging: &Path) -> Option<u32> {
@@ -137,27 +138,7 @@ fn check_target(target: &Path) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// The mark of a run's directory: only a directory that holds it (and only a run's files) is
-/// ever replaced, so a directory of the user's that happens to hold a `summary.json` is not.
-pub const RUN_MARKER: &str = ".ecm-remodel-run";
-
-/// The files a run writes; a directory holding anything else is not a run's and is never
-/// replaced.
-pub const RUN_FILES: [&str; 10] = [
-    RUN_MARKER,
-    "fields.h5",
-    "fields.xdmf",
-    "density.png",
-    "history.csv",
-    "scenario.toml",
-    "summary.json",
-    "steps.csv",
-    "centres.csv",
-    "centres.png",
-];
-
-/// The directory of every step's fields (`loading.save_steps`): `steps/NNN/fields.{h5,xdmf}`.
-pub const RUN_STEPS_DIR: &str = "steps";
+pub use crate::files::{RUN_FILES, RUN_MARKER, RUN_STEPS_DIR};
 
 /// Whether `dir` holds only what a run writes under [`RUN_STEPS_DIR`].
 fn is_run_steps_dir(dir: &Path) -> bool {
@@ -173,7 +154,9 @@ fn is_run_steps_dir(dir: &Path) -> bool {
                 files.flatten().all(|f| {
                     let n = f.file_name().to_string_lossy().into_owned();
                     f.file_type().is_ok_and(|t| t.is_file())
-                        && (n == "fields.h5" || n == "fields.xdmf" || n.starts_with(".tmp-"))
+                        && (n == files::FIELDS_H5
+                            || n == files::FIELDS_XDMF
+                            || n.starts_with(".tmp-"))
                 })
             })
     })
@@ -190,7 +173,7 @@ fn foreign_entry(dir: &Path) -> Option<String> {
         let is_file = e.file_type().is_ok_and(|t| t.is_file());
         let run_file = is_file
             && (RUN_FILES.contains(&name.as_str())
-                || crate::probe_cmd::is_probe_file(&name)
+                || files::is_probe_file(&name)
                 || name.starts_with(".tmp-"));
         let run_steps = name == RUN_STEPS_DIR
             && e.file_type().is_ok_and(|t| t.is_dir())

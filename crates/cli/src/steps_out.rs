@@ -8,6 +8,7 @@ use std::path::Path;
 use plotters::prelude::*;
 use scenarios::{Solution, StepRecord};
 
+use crate::files;
 use crate::output::write_atomically;
 use crate::run_dir::RunDir;
 
@@ -20,7 +21,7 @@ fn plot_err<E: std::fmt::Display>(e: E) -> anyhow::Error {
 /// Writes steps.csv, centres.csv, centres.png (two or more particles) and the saved steps'
 /// fields.
 pub fn write_step_outputs(dir: &RunDir, sol: &Solution) -> anyhow::Result<()> {
-    write_atomically(&dir.file("steps.csv"), |p| {
+    write_atomically(&dir.file(files::STEPS_CSV), |p| {
         std::fs::write(p, steps_csv(&sol.steps)).map_err(Into::into)
     })?;
     let reference: Vec<[f64; 2]> = sol
@@ -30,11 +31,11 @@ pub fn write_step_outputs(dir: &RunDir, sol: &Solution) -> anyhow::Result<()> {
         .iter()
         .map(|h| h.centre)
         .collect();
-    write_atomically(&dir.file("centres.csv"), |p| {
+    write_atomically(&dir.file(files::CENTRES_CSV), |p| {
         std::fs::write(p, centres_csv(&sol.steps, &reference)).map_err(Into::into)
     })?;
     if reference.len() >= 2 && sol.steps.len() >= 2 {
-        write_atomically(&dir.file("centres.png"), |p| {
+        write_atomically(&dir.file(files::CENTRES_PNG), |p| {
             centres_png(p, &sol.steps, &reference)
         })?;
     }
@@ -45,7 +46,7 @@ pub fn write_step_outputs(dir: &RunDir, sol: &Solution) -> anyhow::Result<()> {
             std::fs::create_dir_all(&step_dir)?;
             fem::io::write_fields(
                 &step_dir,
-                "fields",
+                files::FIELDS,
                 &sol.mesh,
                 &sol.space,
                 &saved.u,

@@ -17,6 +17,7 @@ use scenarios::Scenario;
 use scenarios::sweep::{Point, PointMeasures, SweepSpec};
 use serde::{Deserialize, Serialize};
 
+use crate::files;
 use crate::input::input_error;
 use crate::output::write_atomically;
 use crate::run_cmd::{self, RunArgs, scenario_error};
@@ -273,8 +274,8 @@ impl Context {
         let start = Instant::now();
         let solve = || -> anyhow::Result<PointMeasures> {
             let s = self.check(p)?;
-            let sol = scenarios::solve(&s, parallelism, &mut |_| {}).map_err(scenario_error)?;
-            let (fields, analysis) = run_cmd::admissible_analysis(&sol)?;
+            let run =
+                scenarios::run(&s, parallelism, &mut |_| {}, None, None).map_err(scenario_error)?;
             if self.spec.keep_fields {
                 let target = self
                     .out
@@ -289,11 +290,11 @@ impl Context {
                     quiet: true,
                     ..RunArgs::default()
                 };
-                std::fs::write(dir.file("scenario.toml"), s.to_toml())?;
-                run_cmd::write_outputs(&dir, &s, &args, &sol, &fields, &analysis)?;
+                std::fs::write(dir.file(files::SCENARIO_TOML), s.to_toml())?;
+                run_cmd::write_outputs(&dir, &s, &args, &run)?;
                 dir.commit()?;
             }
-            Ok(PointMeasures::of(&sol, &analysis))
+            Ok(PointMeasures::of(&run))
         };
         // A panic is a bug, but it ends one point, not the sweep: the row says what happened.
         let outcome =
@@ -357,7 +358,7 @@ struct Lock(PathBuf);
 
 impl Lock {
     fn take(out: &Path) -> anyhow::Result<Self> {
-        let path = out.join("sweep.lock");
+        let path = out.join(files::SWEEP_LOCK);
         if let Ok(text) = std::fs::read_to_string(&path) {
             let pid: u32 = text.trim().parse().unwrap_or(0);
             if pid != 0 && pid != std::process::id() && Path::new(&format!("/proc/{pid}")).exists()
@@ -381,9 +382,9 @@ impl Drop for Lock {
     }
 }
 
-pub const SPEC_COPY: &str = "sweep.toml";
+pub const SPEC_COPY: &str = files::SWEEP_TOML;
 /// The base scenario as resolved when the rows were solved: a sweep goes on only on the same.
-pub const BASE_COPY: &str = "base.toml";
+pub const BASE_COPY: &str = files::SWEEP_BASE_TOML;
 
 impl Store {
     /// Opens `ctx.out`: a new directory, or one holding the same spec's sweep, whose finished
@@ -391,7 +392,7 @@ impl Store {
     pub fn open(ctx: &Context, spec_text: &str, quiet: bool) -> anyhow::Result<Self> {
         let out = &ctx.out;
         let copy = out.join(SPEC_COPY);
-        let csv = out.join("sweep.csv");
+        let csv = out.join(files::SWEEP_CSV);
         let header = header(&ctx.spec);
         let base_text = ctx.base.to_toml();
         let mut rows = HashMap::new();
@@ -848,7 +849,7 @@ pub fn drive(
             rows.len()
         );
     }
-    println!("{}", ctx.out.join("sweep.csv").display());
+    println!("{}", ctx.out.join(files::SWEEP_CSV).display());
     if failed > 0 {
         eprintln!(
             "warning: {failed} points failed; their rows in sweep.csv say why (they are rerun when the sweep is started again only if their rows are deleted)"

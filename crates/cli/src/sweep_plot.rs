@@ -12,6 +12,7 @@ use plotters::prelude::*;
 use scenarios::sweep::{Point, Transition, transitions};
 use serde::Serialize;
 
+use crate::files;
 use crate::output::write_atomically;
 use crate::sweep_cmd::{Context, Row, Store};
 
@@ -158,7 +159,7 @@ pub fn finish(ctx: &Context, rows: &[&Row], store: &Store, quiet: bool) -> anyho
         lines_with_several_changes: several,
         flips,
     };
-    write_atomically(&ctx.out.join("summary.json"), |p| {
+    write_atomically(&ctx.out.join(files::SUMMARY_JSON), |p| {
         std::fs::write(p, serde_json::to_string_pretty(&summary)? + "\n").map_err(Into::into)
     })?;
     if k.is_some() {
@@ -186,12 +187,12 @@ pub fn finish(ctx: &Context, rows: &[&Row], store: &Store, quiet: bool) -> anyho
                 s.x.map(energy::number).unwrap_or_default()
             ));
         }
-        write_atomically(&ctx.out.join("separatrix.csv"), |p| {
+        write_atomically(&ctx.out.join(files::SEPARATRIX_CSV), |p| {
             std::fs::write(p, &text).map_err(Into::into)
         })?;
     }
     if let Some(l) = &layout {
-        write_atomically(&ctx.out.join("map.png"), |p| {
+        write_atomically(&ctx.out.join(files::MAP_PNG), |p| {
             map_png(p, ctx, l, &solved, &solved_rows, &summary.separatrix)
         })?;
     }

@@ -18,6 +18,7 @@ pub mod estimate;
 mod geometry;
 pub mod gmsh;
 pub mod io;
+mod locate;
 mod mesh;
 mod meshing;
 mod particles;
@@ -34,6 +35,7 @@ pub use assembly::{
 pub use dofs::DofMap;
 pub use error::FemError;
 pub use geometry::{Circle, Cut, Geometry, Outer, Point, centroid, segment_distance};
+pub use locate::CellLocator;
 pub use mesh::{BoundaryEdge, BoundaryTag, Edges, Mesh, QualityReport};
 pub use meshing::{LocalSize, MeshSizing, mesh_geometry};
 pub use particles::{Load, Particle, ParticleModel, ParticleSet, starting_displacement};

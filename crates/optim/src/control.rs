@@ -151,6 +151,19 @@ impl TerminationReason {
     }
 }
 
+impl std::fmt::Display for TerminationReason {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl std::str::FromStr for TerminationReason {
+    type Err = String;
+    fn from_str(name: &str) -> Result<Self, String> {
+        Self::from_name(name).ok_or_else(|| format!("unknown termination '{name}'"))
+    }
+}
+
 /// The outcome of a run: the final point with its value and gradient (never recomputed), the
 /// reason, and the counters.
 #[derive(Debug, Clone, PartialEq)]

@@ -1,4 +1,4 @@
-//! Adaptive refinement (issue 8, item 5): solve, estimate where the error is, mark, refine the
+//! Adaptive refinement: solve, estimate where the error is, mark, refine the
 //! marked cells by longest-edge bisection (new boundary vertices on the true circles), move the
 //! solution onto the refined mesh, minimise again; repeat to a cycle or cell budget.
 //!
@@ -23,11 +23,13 @@ use fem::estimate::{dorfler_marking, gradient_jumps, interface_cells};
 use fem::{Degree, Parallelism};
 use serde::Serialize;
 
-use crate::analysis::{analyse_fields, cell_fields, densified_threshold};
-use crate::convergence::{LadderEvent, QUANTITIES, Quantities, with_discretisation};
+use optim::TerminationReason;
+
+use crate::analysis::densified_threshold;
 use crate::error::ScenarioError;
+use crate::record::{Event, QUANTITIES, Quantities, termination_name};
 use crate::scenario::{MethodName, Scenario};
-use crate::solve::{Event, Solution, StartState, mesh, solve_on_mesh, space};
+use crate::solve::{Solution, StartState, analyse_fields, cell_fields, mesh, solve_on_mesh, space};
 
 /// Which cells a cycle refines.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -76,7 +78,8 @@ pub struct Cycle {
     pub evaluations: usize,
     pub converged: bool,
     /// Why the cycle's minimisation stopped, and max|∇Π| there.
-    pub termination: &'static str,
+    #[serde(with = "termination_name")]
+    pub termination: TerminationReason,
     pub grad_inf_norm: f64,
     pub quantities: Quantities,
     /// (Σ_T η_T²)^½ of the gradient-jump indicator on this cycle's solution.
@@ -94,7 +97,59 @@ pub struct AdaptiveRun {
     pub marker: Marker,
     pub cycles: Vec<Cycle>,
     /// Why the run stopped: the cycle count, the cell budget, or nothing left to mark.
-    pub stopped_by: &'static str,
+    pub stopped_by: AdaptiveStop,
+}
+
+/// Why an adaptive run stopped.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum AdaptiveStop {
+    /// As many cycles as asked.
+    Cycles,
+    /// The next mesh would exceed the cell budget.
+    CellBudget,
+    /// The marker marked no cell.
+    NothingToMark,
+}
+
+impl AdaptiveStop {
+    pub const ALL: [AdaptiveStop; 3] = [Self::Cycles, Self::CellBudget, Self::NothingToMark];
+
+    /// The name in files and messages.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Cycles => "cycles",
+            Self::CellBudget => "cell budget",
+            Self::NothingToMark => "nothing to mark",
+        }
+    }
+}
+
+impl std::fmt::Display for AdaptiveStop {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl Serialize for AdaptiveStop {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(self.name())
+    }
+}
+
+/// What an adaptive run reports while it works.
+pub enum AdaptiveEvent<'a> {
+    /// Cycle `cycle` of `cycles` (counting cycle 0, the scenario's own mesh) starts on a mesh
+    /// of `cells` cells.
+    CycleStarted {
+        cycle: usize,
+        cycles: usize,
+        cells: usize,
+    },
+    Solve(Event),
+    /// The solution of a cycle, before it is refined (to draw it, say).
+    CycleSolved(&'a Solution),
+    /// A cycle is done.
+    CycleFinished(&'a Cycle),
 }
 
 impl AdaptiveRun {
@@ -122,7 +177,7 @@ fn prepare(s: &Scenario, spec: &AdaptiveSpec) -> Result<(Scenario, Scenario), Sc
             )));
         }
     }
-    let mut s = with_discretisation(s, spec.degree, spec.method)?;
+    let mut s = s.with_discretisation(spec.degree, spec.method)?;
     if s.loading.reverse {
         return Err(ScenarioError::Invalid(
             "adaptive refinement needs a loading without reverse: later cycles restart from the final state"
@@ -143,18 +198,18 @@ pub fn run_adaptive(
     s: &Scenario,
     spec: &AdaptiveSpec,
     parallelism: Parallelism,
-    progress: &mut dyn FnMut(LadderEvent),
+    progress: &mut dyn FnMut(AdaptiveEvent),
 ) -> Result<AdaptiveRun, ScenarioError> {
     let (s, one_step) = prepare(s, spec)?;
     let began = Instant::now();
     let first_mesh = mesh(&s)?;
-    progress(LadderEvent::LevelStarted {
-        level: 0,
-        levels: spec.cycles,
+    progress(AdaptiveEvent::CycleStarted {
+        cycle: 0,
+        cycles: spec.cycles,
         cells: first_mesh.triangles.len(),
     });
     let first = solve_on_mesh(&s, first_mesh, None, parallelism, &mut |e| {
-        progress(LadderEvent::Solve(e))
+        progress(AdaptiveEvent::Solve(e))
     })?;
     let first_time = began.elapsed().as_secs_f64();
     let (_, cycles, stopped_by) = cycles_from(
@@ -178,11 +233,12 @@ pub fn run_adaptive(
 }
 
 /// Refines the solution of a scenario whose `discretisation.adaptive_cycles` > 0 (what
-/// [`crate::solve_with`] does after the load steps): that many cycles with the gradient-jump
+/// [`crate::run`] does after the load steps): that many cycles with the gradient-jump
 /// marker at its `marking_fraction`, no mesh above `max_cells`. `stop` is asked between
 /// cycles; when it says so the run ends with [`ScenarioError::InterruptedInCycle`] (the load
-/// steps' last checkpoint resumes it, cycles and all). The returned solution is the last cycle's,
-/// with the scenario, load steps and history of `first` and the cycles in `cycles`.
+/// steps' last checkpoint resumes it, cycles and all). The returned solution is the last
+/// cycle's, with the scenario, load steps and history of `first`; with it come the cycles
+/// after cycle 0 and why they stopped.
 pub(crate) fn refine_solution(
     s: &Scenario,
     first: Solution,
@@ -190,7 +246,7 @@ pub(crate) fn refine_solution(
     parallelism: Parallelism,
     progress: &mut dyn FnMut(Event),
     stop: &dyn Fn() -> bool,
-) -> Result<Solution, ScenarioError> {
+) -> Result<(Solution, Vec<Cycle>, AdaptiveStop), ScenarioError> {
     let spec = AdaptiveSpec {
         cycles: s.discretisation.adaptive_cycles + 1,
         max_cells,
@@ -216,14 +272,14 @@ pub(crate) fn refine_solution(
         began,
         parallelism,
         &mut |e| match e {
-            LadderEvent::Solve(e) => progress(e),
-            LadderEvent::LevelStarted {
-                level,
-                levels,
+            AdaptiveEvent::Solve(e) => progress(e),
+            AdaptiveEvent::CycleStarted {
+                cycle,
+                cycles,
                 cells,
-            } if level > 0 => progress(Event::Refined {
-                cycle: level,
-                cycles: levels - 1,
+            } if cycle > 0 => progress(Event::Refined {
+                cycle,
+                cycles: cycles - 1,
                 cells,
             }),
             _ => {}
@@ -247,14 +303,12 @@ pub(crate) fn refine_solution(
             c
         })
         .collect();
-    last.adaptive_stopped_by = stopped_by;
     last.scenario = s.clone();
     last.steps = steps;
     last.history = history;
     last.initial_guess_evaluations = initial_guess_evaluations;
     last.wall_time_s = before + began.elapsed().as_secs_f64();
-    last.cycles = cycles;
-    Ok(last)
+    Ok((last, cycles, stopped_by))
 }
 
 /// The cycles from `first`, the solution on the scenario's own mesh that took `first_time`
@@ -268,16 +322,16 @@ fn cycles_from(
     first_time: f64,
     began: Instant,
     parallelism: Parallelism,
-    progress: &mut dyn FnMut(LadderEvent),
+    progress: &mut dyn FnMut(AdaptiveEvent),
     stop: &dyn Fn() -> bool,
-) -> Result<(Solution, Vec<Cycle>, &'static str), ScenarioError> {
+) -> Result<(Solution, Vec<Cycle>, AdaptiveStop), ScenarioError> {
     let area = s.geometry.area();
     let mut sol = first;
     let mut wall_time_s = first_time;
     let mut cycles: Vec<Cycle> = Vec::new();
     let mut cycle = 0;
     let stopped_by = loop {
-        progress(LadderEvent::CycleSolved(&sol));
+        progress(AdaptiveEvent::CycleSolved(&sol));
         let (fields, wells) = cell_fields(&sol);
         let analysis = analyse_fields(&sol, &fields, wells);
         let eta2 = gradient_jumps(&sol.mesh, &sol.space, &sol.u);
@@ -296,7 +350,10 @@ fn cycles_from(
             }
         };
         let n_marked = marked.iter().filter(|&&m| m).count();
-        let final_step = sol.steps.last();
+        let final_step = sol
+            .steps
+            .last()
+            .expect("a solve has at least one load step");
         let mut record = Cycle {
             cycle,
             cells: sol.mesh.triangles.len(),
@@ -309,8 +366,8 @@ fn cycles_from(
             cumulative_time_s: 0.0,
             evaluations: sol.evaluations(),
             converged: sol.steps.iter().all(|r| r.converged),
-            termination: final_step.map_or("", |r| r.termination),
-            grad_inf_norm: final_step.map_or(f64::NAN, |r| r.grad_inf_norm),
+            termination: final_step.termination,
+            grad_inf_norm: final_step.grad_inf_norm,
             quantities: Quantities::of(&analysis, area),
             jump_estimate: eta2.iter().sum::<f64>().sqrt(),
             marked: n_marked,
@@ -318,21 +375,21 @@ fn cycles_from(
         };
         let mut finish = |record: &mut Cycle, cycles: &mut Vec<Cycle>| {
             record.cumulative_time_s = began.elapsed().as_secs_f64();
-            progress(LadderEvent::CycleFinished(record));
+            progress(AdaptiveEvent::CycleFinished(record));
             cycles.push(record.clone());
         };
         if last {
             finish(&mut record, &mut cycles);
-            break "cycles";
+            break AdaptiveStop::Cycles;
         }
         if n_marked == 0 {
             finish(&mut record, &mut cycles);
-            break "nothing to mark";
+            break AdaptiveStop::NothingToMark;
         }
         let (fine, parents) = sol.mesh.refine_with_parents(&marked, Some(&s.geometry));
         if fine.triangles.len() > spec.max_cells {
             finish(&mut record, &mut cycles);
-            break "cell budget";
+            break AdaptiveStop::CellBudget;
         }
         if stop() {
             return Err(ScenarioError::InterruptedInCycle {
@@ -349,14 +406,14 @@ fn cycles_from(
         };
         finish(&mut record, &mut cycles);
         cycle += 1;
-        progress(LadderEvent::LevelStarted {
-            level: cycle,
-            levels: spec.cycles,
+        progress(AdaptiveEvent::CycleStarted {
+            cycle,
+            cycles: spec.cycles,
             cells: fine.triangles.len(),
         });
         let solve_began = Instant::now();
         let next = solve_on_mesh(one_step, fine, Some(start), parallelism, &mut |e| {
-            progress(LadderEvent::Solve(e))
+            progress(AdaptiveEvent::Solve(e))
         })?;
         wall_time_s = solve_began.elapsed().as_secs_f64();
         sol = next;

@@ -17,7 +17,7 @@ use optim::{IterationState, Observer};
 use serde::{Deserialize, Serialize};
 
 use crate::error::ScenarioError;
-use crate::solve::{Event, HistoryRow, StepRecord};
+use crate::record::{Event, HistoryRow, StepRecord};
 
 /// Format version of [`Checkpoint`]; a checkpoint of another version is refused. 2: meshes
 /// come in a Hilbert order, so the unknowns of a format-1 checkpoint, regenerated on today's

@@ -1,4 +1,4 @@
-//! Refinement ladders (issue 8): a scenario solved on a nested sequence of meshes, level 0 its
+//! Refinement ladders: a scenario solved on a nested sequence of meshes, level 0 its
 //! own mesh and level l + 1 the uniform refinement of level l (every cell split in four, new
 //! boundary vertices on the true circles), with the quantities of each level and their errors.
 //!
@@ -19,10 +19,10 @@ use std::time::Instant;
 use fem::{Degree, Mesh, Parallelism, Space};
 use serde::Serialize;
 
-use crate::analysis::{Analysis, analyse};
 use crate::error::ScenarioError;
+use crate::record::{Event, QUANTITIES, QUANTITY_NAMES, Quantities};
 use crate::scenario::{MethodName, Scenario};
-use crate::solve::{Event, StartState, mesh, solve_on_mesh, space};
+use crate::solve::{StartState, analyse, mesh, solve_on_mesh, space};
 
 /// How close two consecutive observed orders must be for the Richardson estimate to be used.
 pub const STABLE_ORDER: f64 = 0.3;
@@ -54,64 +54,6 @@ pub struct LadderSpec {
     pub degree: Degree,
     pub method: MethodName,
     pub start: LevelStart,
-}
-
-/// The scalar quantities compared between levels.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct Quantities {
-    pub energy: f64,
-    /// Area of the densified cells (reference configuration).
-    pub densified_area: f64,
-    /// Width of the tether between particles 0 and 1 on the perpendicular bisector of their
-    /// centres (0 when there is none).
-    pub tether_width: f64,
-    /// |z₀ − Z₀|: how far particle 0's centre moved (0 with fixed centres).
-    pub centre_displacement: f64,
-    pub max_density_ratio: f64,
-    /// Radial bands around particle 0 (a count: with ε = 0 it need not converge, Fig. 1f).
-    pub radial_bands: f64,
-}
-
-/// How many quantities a level has.
-pub const QUANTITIES: usize = 6;
-
-/// Names of the [`Quantities`] fields, in order, as the CSV writes them.
-pub const QUANTITY_NAMES: [&str; QUANTITIES] = [
-    "energy",
-    "densified_area",
-    "tether_width",
-    "centre_displacement",
-    "max_density_ratio",
-    "radial_bands",
-];
-
-impl Quantities {
-    pub(crate) fn of(a: &Analysis, area: f64) -> Self {
-        let d = a
-            .centre_displacements
-            .first()
-            .copied()
-            .unwrap_or([0.0, 0.0]);
-        Self {
-            energy: a.energy.total,
-            densified_area: a.densified_area_fraction * area,
-            tether_width: a.tether_width.unwrap_or(0.0),
-            centre_displacement: d[0].hypot(d[1]),
-            max_density_ratio: a.max_density_ratio,
-            radial_bands: a.radial_bands.first().copied().unwrap_or(0) as f64,
-        }
-    }
-
-    pub fn values(&self) -> [f64; QUANTITIES] {
-        [
-            self.energy,
-            self.densified_area,
-            self.tether_width,
-            self.centre_displacement,
-            self.max_density_ratio,
-            self.radial_bands,
-        ]
-    }
 }
 
 /// What one level gave.
@@ -189,29 +131,6 @@ pub enum LadderEvent<'a> {
     },
     Solve(Event),
     LevelFinished(&'a Level),
-    /// A cycle of an adaptive run ([`crate::adaptive`]) is done (its `level` was announced by
-    /// `LevelStarted`).
-    CycleFinished(&'a crate::adaptive::Cycle),
-    /// The solution of an adaptive cycle, before it is refined (to draw it, say).
-    CycleSolved(&'a crate::solve::Solution),
-}
-
-/// `s` solved with `degree` and `method`, as a ladder or an adaptive run asks; P1 with ε > 0
-/// is refused (the higher-gradient term needs P2). The caller validates the result.
-pub(crate) fn with_discretisation(
-    s: &Scenario,
-    degree: Degree,
-    method: MethodName,
-) -> Result<Scenario, ScenarioError> {
-    if degree == Degree::P1 && s.epsilon > 0.0 {
-        return Err(ScenarioError::Invalid(
-            "degree p1 with epsilon > 0: the higher-gradient term needs P2".into(),
-        ));
-    }
-    let mut s = s.clone();
-    s.discretisation.degree = degree;
-    s.solver.method = method;
-    Ok(s)
 }
 
 fn order(coarse: f64, fine: f64) -> Option<f64> {
@@ -232,7 +151,7 @@ pub fn run_ladder(
             spec.levels
         )));
     }
-    let s = with_discretisation(s, spec.degree, spec.method)?;
+    let s = s.with_discretisation(spec.degree, spec.method)?;
     if spec.start == LevelStart::Prolonged && s.loading.reverse {
         return Err(ScenarioError::Invalid(
             "start = prolonged needs a loading without reverse: the prolonged state is the final one"

@@ -62,6 +62,14 @@ pub enum ScenarioError {
         "interrupted before adaptive cycle {cycle}, after load step {step}; a resume starts from the load steps' last checkpoint, where one was saved, and runs the cycles again"
     )]
     InterruptedInCycle { cycle: usize, step: usize },
+    /// The final state has an inverted cell or a non-finite energy (a bug to report: the line
+    /// searches reject +∞); no output is written from it.
+    #[error(
+        "the final state is not admissible (min det F = {}, energy {}): nothing written",
+        energy::number(*.min_j),
+        energy::number(*.energy)
+    )]
+    Inadmissible { min_j: f64, energy: f64 },
 }
 
 impl ScenarioError {

@@ -22,6 +22,8 @@ mod objective;
 mod preflight;
 mod presets;
 mod probe;
+mod record;
+mod run;
 mod scenario;
 mod solve;
 pub mod sweep;
@@ -29,9 +31,9 @@ pub mod sweep;
 pub use analysis::{
     Analysis, BACKGROUND_QUANTILE, BAND_CIRCLE, BAND_HYSTERESIS, BAND_MIN_DEPTH,
     CONTACT_HALF_ANGLE_DEG, Contact, PROFILE_SAMPLES, PROFILE_WINDOW_DEG, ParticleShape,
-    RING_CIRCLE, StepMeasures, TETHER_MIN_WIDTH_CELLS, TETHER_MIN_WIDTH_FRACTION,
-    TETHER_REACH_FRACTION, analyse, analyse_fields, analyse_state, cell_fields,
-    densified_threshold, radial_bands, state_fields, tether_width, tethers, wells_of,
+    RING_CIRCLE, TETHER_MIN_WIDTH_CELLS, TETHER_MIN_WIDTH_FRACTION, TETHER_REACH_FRACTION,
+    analyse_state, densified_threshold, radial_bands, state_fields, tether_width, tethers,
+    wells_of,
 };
 pub use checkpoint::{CHECKPOINT_FORMAT, Checkpoint, Checkpointing};
 pub use error::ScenarioError;
@@ -39,18 +41,24 @@ pub use error::ScenarioError;
 /// loops run is `fem`'s too.
 pub use fem::{Parallelism, ParticleModel};
 pub use objective::FeObjective;
+/// Why a minimisation stopped: the enum of `optim`, kept as it is in every record.
+pub use optim::TerminationReason;
 pub use preflight::{RunEstimate, estimate};
 pub use presets::{
     ErrorEstimate, PRESETS, error_estimate, preset, reference_pair, tether_pair, tether_pair_p1,
 };
 pub use probe::{PointState, line_points, probe, probe_with};
+pub use record::{
+    Event, HistoryRow, QUANTITIES, QUANTITY_NAMES, Quantities, SavedStep, StepMeasures, StepRecord,
+};
+pub use run::{Run, admissible_analysis, run};
 pub use scenario::{
     Discretisation, FactorPrecisionName, Loading, MAX_LINE_SAMPLES, Material, MethodName,
     OuterBoundary, Particles, PreconditionerName, ProbeLine, Probes, RectangleSides, Scenario,
     SideCondition, Solver,
 };
 pub use solve::{
-    Event, HistoryRow, InitialGuess, LoadSteps, SavedStep, Solution, StartState, StepRecord,
+    InitialGuess, LoadSteps, Solution, StartState, analyse, analyse_fields, cell_fields,
     first_step, functional, initial_guess, load_at, load_path, load_steps, load_steps_from, mesh,
     outer_dofs, particle_set, preconditioner, solve, solve_on_mesh, solve_with, space,
 };

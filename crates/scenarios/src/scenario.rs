@@ -443,6 +443,25 @@ fn range(field: &str, value: f64, ok: bool, allowed: &'static str) -> Result<(),
 }
 
 impl Scenario {
+    /// This scenario solved with `degree` and `method`, as a ladder or an adaptive run asks;
+    /// P1 with ε > 0 is refused (the higher-gradient term needs P2). The caller validates the
+    /// result.
+    pub(crate) fn with_discretisation(
+        &self,
+        degree: Degree,
+        method: MethodName,
+    ) -> Result<Scenario, ScenarioError> {
+        if degree == Degree::P1 && self.epsilon > 0.0 {
+            return Err(ScenarioError::Invalid(
+                "degree p1 with epsilon > 0: the higher-gradient term needs P2".into(),
+            ));
+        }
+        let mut s = self.clone();
+        s.discretisation.degree = degree;
+        s.solver.method = method;
+        Ok(s)
+    }
+
     /// Parses and validates a TOML scenario.
     pub fn from_toml(text: &str) -> Result<Self, ScenarioError> {
         let s = Self::parse_toml(text)?;

@@ -8,145 +8,26 @@
 use std::time::Instant;
 
 use energy::{FibreDensity, InvariantDensity, PolyconvexGuess};
+use fem::io::CellFields;
 use fem::{
     BoundaryTag, DofMap, EnergyFunctional, Load, Mesh, Parallelism, ParticleModel, ParticleSet,
     Space, mesh_geometry, starting_displacement,
 };
 use optim::{
-    IterationState, Lbfgs, Method, Minimizer, NonlinearCg, Preconditioner,
-    SparseCholeskyPreconditioner, Stopping, TerminationReason, TrustRegionNewtonCg,
+    Lbfgs, Method, Minimizer, NonlinearCg, Preconditioner, SparseCholeskyPreconditioner, Stopping,
+    TrustRegionNewtonCg,
 };
-use serde::{Deserialize, Serialize};
 
-use crate::analysis::{StepMeasures, analyse_state, state_fields, wells_of};
+use crate::analysis::{Analysis, analyse_state, state_fields, wells_of};
 use crate::checkpoint::{
     CHECKPOINT_FORMAT, Checkpoint, Checkpointing, RunRecord, StepObserver, StopCause,
 };
 use crate::error::ScenarioError;
 use crate::objective::FeObjective;
+use crate::record::{Event, HistoryRow, SavedStep, StepMeasures, StepRecord};
 use crate::scenario::{
     FactorPrecisionName, MethodName, OuterBoundary, PreconditionerName, Scenario,
 };
-
-/// What a long run reports while it works.
-#[derive(Debug, Clone)]
-pub enum Event {
-    Meshed {
-        cells: usize,
-        vertices: usize,
-        unknowns: usize,
-        min_angle_deg: f64,
-    },
-    InitialGuess {
-        iterations: usize,
-        evaluations: usize,
-    },
-    StepStarted {
-        step: usize,
-        steps: usize,
-        contraction_percent: f64,
-    },
-    Iteration {
-        step: usize,
-        state: IterationState,
-    },
-    StepFinished {
-        step: usize,
-        record: StepRecord,
-    },
-    /// Adaptive refinement (`discretisation.adaptive_cycles`): cycle `cycle` of `cycles` starts
-    /// on a mesh of `cells` cells.
-    Refined {
-        cycle: usize,
-        cycles: usize,
-        cells: usize,
-    },
-}
-
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct StepRecord {
-    pub step: usize,
-    pub contraction_percent: f64,
-    pub energy: f64,
-    pub iterations: usize,
-    pub evaluations: usize,
-    pub grad_inf_norm: f64,
-    /// [`optim::TerminationReason::name`] of the step's minimisation.
-    pub termination: &'static str,
-    pub converged: bool,
-    pub wall_time_s: f64,
-    /// The state at the end of the step, measured as [`crate::analyse`] measures the last.
-    pub measures: StepMeasures,
-}
-
-/// A [`StepRecord`] as a checkpoint stores it: the termination by name.
-#[derive(Deserialize)]
-struct SavedStepRecord {
-    step: usize,
-    contraction_percent: f64,
-    energy: f64,
-    iterations: usize,
-    evaluations: usize,
-    grad_inf_norm: f64,
-    termination: String,
-    converged: bool,
-    wall_time_s: f64,
-    /// Absent from checkpoints written before steps were measured.
-    #[serde(default)]
-    measures: StepMeasures,
-}
-
-impl<'de> Deserialize<'de> for StepRecord {
-    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        SavedStepRecord::deserialize(d)?
-            .try_into()
-            .map_err(serde::de::Error::custom)
-    }
-}
-
-impl TryFrom<SavedStepRecord> for StepRecord {
-    type Error = String;
-    fn try_from(r: SavedStepRecord) -> Result<Self, String> {
-        let termination = TerminationReason::from_name(&r.termination)
-            .ok_or_else(|| format!("unknown termination '{}'", r.termination))?
-            .name();
-        Ok(StepRecord {
-            step: r.step,
-            contraction_percent: r.contraction_percent,
-            energy: r.energy,
-            iterations: r.iterations,
-            evaluations: r.evaluations,
-            grad_inf_norm: r.grad_inf_norm,
-            termination,
-            converged: r.converged,
-            wall_time_s: r.wall_time_s,
-            measures: r.measures,
-        })
-    }
-}
-
-/// One row of the energy/gradient history.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct HistoryRow {
-    pub step: usize,
-    pub iteration: usize,
-    pub evaluations: usize,
-    pub energy: f64,
-    pub grad_inf_norm: f64,
-    /// The gradient in the preconditioner's dual norm (`optim::IterationState::grad_dual_norm`);
-    /// absent for methods that do not apply it, and in checkpoints written before it existed.
-    #[serde(default)]
-    pub grad_dual_norm: Option<f64>,
-}
-
-/// The state at the end of one load step (`loading.save_steps`).
-pub struct SavedStep {
-    pub step: usize,
-    /// Full displacement, two entries per node.
-    pub u: Vec<f64>,
-    /// Cell fields, phases against the material's wells.
-    pub fields: fem::io::CellFields,
-}
 
 /// The state after the last load step, with what produced it.
 pub struct Solution {
@@ -168,13 +49,6 @@ pub struct Solution {
     pub saved_steps: Vec<SavedStep>,
     pub initial_guess_evaluations: usize,
     pub wall_time_s: f64,
-    /// The adaptive cycles after the load steps (`discretisation.adaptive_cycles`), each with
-    /// its mesh, cost and quantities; empty without. The fields above are then the last
-    /// cycle's, but for `steps` and `history`, which are the load steps' on the first mesh.
-    pub cycles: Vec<crate::adaptive::Cycle>,
-    /// Why the adaptive cycles ended ([`crate::adaptive::AdaptiveRun::stopped_by`]: "cycles",
-    /// "cell budget" or "nothing to mark"); empty without cycles.
-    pub adaptive_stopped_by: &'static str,
 }
 
 impl Solution {
@@ -182,15 +56,38 @@ impl Solution {
     pub fn iterations(&self) -> usize {
         self.steps.iter().map(|s| s.iterations).sum()
     }
+    /// Evaluations of the initial guess and the load steps.
     pub fn evaluations(&self) -> usize {
-        self.initial_guess_evaluations
-            + self.steps.iter().map(|s| s.evaluations).sum::<usize>()
-            + self.cycles.iter().map(|c| c.evaluations).sum::<usize>()
+        self.initial_guess_evaluations + self.steps.iter().map(|s| s.evaluations).sum::<usize>()
     }
-    /// Whether every load step and every adaptive cycle met the tolerance.
+    /// Whether every load step met the tolerance.
     pub fn converged(&self) -> bool {
-        self.steps.iter().all(|s| s.converged) && self.cycles.iter().all(|c| c.converged)
+        self.steps.iter().all(|s| s.converged)
     }
+}
+
+/// Cell fields of the solution with phases against the material's wells.
+pub fn cell_fields(sol: &Solution) -> (CellFields, Vec<(f64, f64)>) {
+    let wells = wells_of(sol.functional.density());
+    (state_fields(&sol.functional, &sol.x, &wells), wells)
+}
+
+/// The measures of MODEL.md §7 of the solution's state.
+pub fn analyse(sol: &Solution) -> Analysis {
+    let (fields, wells) = cell_fields(sol);
+    analyse_fields(sol, &fields, wells)
+}
+
+/// [`analyse`] with the cell fields (and the wells their phases refer to) already computed.
+pub fn analyse_fields(sol: &Solution, fields: &CellFields, wells: Vec<(f64, f64)>) -> Analysis {
+    analyse_state(
+        &sol.scenario.geometry.holes,
+        &sol.mesh,
+        &sol.functional,
+        &sol.x,
+        fields,
+        wells,
+    )
 }
 
 fn method(name: MethodName) -> Method {
@@ -656,7 +553,7 @@ pub fn load_steps_from(
             iterations,
             evaluations,
             grad_inf_norm: r.grad_inf_norm,
-            termination: r.termination.name(),
+            termination: r.termination,
             converged: r.termination.converged(),
             wall_time_s,
             measures,
@@ -708,7 +605,8 @@ pub fn solve(
 
 /// [`solve`], continued from `resume` when given (its scenario must be `s`: the initial guess
 /// is skipped, the load steps go on from the checkpoint's), saving checkpoints as
-/// `checkpointing` says.
+/// `checkpointing` says. The scenario's adaptive cycles are not run here: [`crate::run`]
+/// runs them after this.
 pub fn solve_with(
     s: &Scenario,
     parallelism: Parallelism,
@@ -723,14 +621,7 @@ pub fn solve_with(
         Some(c) => Start::Resume(c),
         None => Start::Fresh,
     };
-    if s.discretisation.adaptive_cycles == 0 {
-        return solve_from(s, mesh, from, start, parallelism, progress, checkpointing);
-    }
-    let stop = checkpointing.as_ref().and_then(|c| c.stop);
-    let first = solve_from(s, mesh, from, start, parallelism, progress, checkpointing)?;
-    let stop_requested = || stop.is_some_and(|f| f.load(std::sync::atomic::Ordering::Relaxed));
-    let max_cells = s.discretisation.adaptive_max_cells;
-    crate::adaptive::refine_solution(s, first, max_cells, parallelism, progress, &stop_requested)
+    solve_from(s, mesh, from, start, parallelism, progress, checkpointing)
 }
 
 /// A state to start from on another mesh: the full displacement (two entries per node of the
@@ -862,7 +753,5 @@ fn solve_from(
         saved_steps: done.saved,
         initial_guess_evaluations,
         wall_time_s: wall_time_before + start.elapsed().as_secs_f64(),
-        cycles: Vec::new(),
-        adaptive_stopped_by: "",
     })
 }

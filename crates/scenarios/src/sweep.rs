@@ -15,10 +15,9 @@ use std::collections::BTreeMap;
 
 use serde::{Deserialize, Serialize};
 
-use crate::analysis::Analysis;
 use crate::error::ScenarioError;
+use crate::run::Run;
 use crate::scenario::Scenario;
-use crate::solve::Solution;
 
 /// Fields that are not TOML paths: what a user sweeps over, in the paper's terms.
 pub const DERIVED_FIELDS: [(&str, &str); 3] = [
@@ -638,7 +637,8 @@ pub struct PointMeasures {
 }
 
 impl PointMeasures {
-    pub fn of(sol: &Solution, a: &Analysis) -> Self {
+    pub fn of(run: &Run) -> Self {
+        let (sol, a) = (&run.solution, &run.analysis);
         let holes = &sol.scenario.geometry.holes;
         // Each particle's contraction at the last load step (a reverse leg ends below the
         // full one): its deformed radius is R_i − u_i.
@@ -657,8 +657,8 @@ impl PointMeasures {
             densified_area_fraction: a.densified_area_fraction,
             max_density_ratio: a.max_density_ratio,
             energy: a.energy.total,
-            converged: sol.converged(),
-            evaluations: sol.evaluations(),
+            converged: run.converged(),
+            evaluations: run.evaluations(),
             cells: a.cells,
         }
     }

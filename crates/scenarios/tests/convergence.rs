@@ -124,35 +124,42 @@ fn adaptive_p2_beats_uniform_refinement_per_cell_on_the_smooth_case() {
 }
 
 /// A scenario that asks for adaptive cycles (`discretisation.adaptive_cycles`) is solved, then
-/// refined: `solve` returns the last cycle's state, the same one `run_adaptive` reaches from the
+/// refined: `run` returns the last cycle's state, the same one `run_adaptive` reaches from the
 /// same mesh, with the cycles recorded, each on more cells and at a lower energy.
 #[test]
 fn a_scenario_with_adaptive_cycles_solves_then_refines_as_run_adaptive_does() {
-    use scenarios::adaptive::{AdaptiveSpec, Marker, run_adaptive};
+    use scenarios::adaptive::{AdaptiveSpec, AdaptiveStop, Marker, run_adaptive};
     let mut s = scenarios::preset("smooth-pair").unwrap();
     s.mesh.scale(2.0);
     s.discretisation.degree = Degree::P2;
     s.discretisation.adaptive_cycles = 3;
     let mut refined = Vec::new();
-    let sol = scenarios::solve(&s, Parallelism::Rayon, &mut |e| {
-        if let scenarios::Event::Refined { cycle, cells, .. } = e {
-            refined.push((cycle, cells));
-        }
-    })
+    let out = scenarios::run(
+        &s,
+        Parallelism::Rayon,
+        &mut |e| {
+            if let scenarios::Event::Refined { cycle, cells, .. } = e {
+                refined.push((cycle, cells));
+            }
+        },
+        None,
+        None,
+    )
     .unwrap();
-    assert!(sol.converged());
-    assert_eq!(sol.cycles.len(), 3);
-    assert_eq!(sol.adaptive_stopped_by, "cycles");
+    let sol = &out.solution;
+    assert!(out.converged());
+    assert_eq!(out.cycles.len(), 3);
+    assert_eq!(out.adaptive_stopped_by, Some(AdaptiveStop::Cycles));
     assert_eq!(sol.scenario, s, "the solution names the scenario asked for");
     assert_eq!(sol.steps.len(), s.loading.steps, "the load steps are kept");
-    let cells: Vec<usize> = sol.cycles.iter().map(|c| c.cells).collect();
+    let cells: Vec<usize> = out.cycles.iter().map(|c| c.cells).collect();
     assert_eq!(
         refined,
         vec![(1, cells[0]), (2, cells[1]), (3, cells[2])],
         "one Refined event per cycle"
     );
     assert_eq!(sol.mesh.triangles.len(), cells[2]);
-    let energies: Vec<f64> = sol.cycles.iter().map(|c| c.quantities.energy).collect();
+    let energies: Vec<f64> = out.cycles.iter().map(|c| c.quantities.energy).collect();
     assert!(cells.windows(2).all(|w| w[1] > w[0]), "{cells:?}");
     assert!(energies.windows(2).all(|w| w[1] < w[0]), "{energies:?}");
     let first = sol.steps.last().unwrap().energy;
@@ -175,7 +182,7 @@ fn a_scenario_with_adaptive_cycles_solves_then_refines_as_run_adaptive_does() {
         &mut |_| {},
     )
     .unwrap();
-    for (c, r) in sol.cycles.iter().zip(&run.cycles[1..]) {
+    for (c, r) in out.cycles.iter().zip(&run.cycles[1..]) {
         assert_eq!(c.cells, r.cells);
         let (a, b) = (c.quantities.energy, r.quantities.energy);
         assert!(

@@ -1,0 +1,158 @@
+//! What a run produces, as plain data: the events a long run reports, the record of each load
+//! step and of the energy history, the state kept after a step, and the measures of a state.
+//! Every stage (the solve, the analysis, the ladders, adaptive refinement, the checkpoints) and
+//! every writer depends on these types; this module depends on none of them.
+
+use optim::{IterationState, TerminationReason};
+use serde::{Deserialize, Serialize};
+
+/// What a long run reports while it works.
+#[derive(Debug, Clone)]
+pub enum Event {
+    Meshed {
+        cells: usize,
+        vertices: usize,
+        unknowns: usize,
+        min_angle_deg: f64,
+    },
+    InitialGuess {
+        iterations: usize,
+        evaluations: usize,
+    },
+    StepStarted {
+        step: usize,
+        steps: usize,
+        contraction_percent: f64,
+    },
+    Iteration {
+        step: usize,
+        state: IterationState,
+    },
+    StepFinished {
+        step: usize,
+        record: StepRecord,
+    },
+    /// Adaptive refinement (`discretisation.adaptive_cycles`): cycle `cycle` of `cycles` starts
+    /// on a mesh of `cells` cells.
+    Refined {
+        cycle: usize,
+        cycles: usize,
+        cells: usize,
+    },
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StepRecord {
+    pub step: usize,
+    pub contraction_percent: f64,
+    pub energy: f64,
+    pub iterations: usize,
+    pub evaluations: usize,
+    pub grad_inf_norm: f64,
+    /// Why the step's minimisation stopped (written by [`TerminationReason::name`]).
+    #[serde(with = "termination_name")]
+    pub termination: TerminationReason,
+    pub converged: bool,
+    pub wall_time_s: f64,
+    /// The state at the end of the step, measured as [`crate::analyse`] measures the last
+    /// (absent from checkpoints written before steps were measured).
+    #[serde(default)]
+    pub measures: StepMeasures,
+}
+
+/// One row of the energy/gradient history.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct HistoryRow {
+    pub step: usize,
+    pub iteration: usize,
+    pub evaluations: usize,
+    pub energy: f64,
+    pub grad_inf_norm: f64,
+    /// The gradient in the preconditioner's dual norm (`optim::IterationState::grad_dual_norm`);
+    /// absent for methods that do not apply it, and in checkpoints written before it existed.
+    #[serde(default)]
+    pub grad_dual_norm: Option<f64>,
+}
+
+/// The state at the end of one load step (`loading.save_steps`).
+pub struct SavedStep {
+    pub step: usize,
+    /// Full displacement, two entries per node.
+    pub u: Vec<f64>,
+    /// Cell fields, phases against the material's wells.
+    pub fields: fem::io::CellFields,
+}
+
+/// The measures of one load step, kept for every step (a cycle's path, Fig. 5g): what
+/// [`crate::Analysis`] says of the state at the end of the step.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, serde::Deserialize)]
+pub struct StepMeasures {
+    /// Deformed centres z_i.
+    pub centres: Vec<[f64; 2]>,
+    pub min_j: f64,
+    pub densified_area_fraction: f64,
+    /// Whether particles 0 and 1 are joined by a tether.
+    pub tether: bool,
+    pub tether_width: Option<f64>,
+    pub radial_bands: Vec<usize>,
+    pub ring_coverage: Vec<f64>,
+}
+
+/// The scalar quantities compared between levels.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Quantities {
+    pub energy: f64,
+    /// Area of the densified cells (reference configuration).
+    pub densified_area: f64,
+    /// Width of the tether between particles 0 and 1 on the perpendicular bisector of their
+    /// centres (0 when there is none).
+    pub tether_width: f64,
+    /// |z₀ − Z₀|: how far particle 0's centre moved (0 with fixed centres).
+    pub centre_displacement: f64,
+    pub max_density_ratio: f64,
+    /// Radial bands around particle 0 (a count: with ε = 0 it need not converge, Fig. 1f).
+    pub radial_bands: f64,
+}
+
+/// How many quantities a level has.
+pub const QUANTITIES: usize = 6;
+
+/// Names of the [`Quantities`] fields, in order, as the CSV writes them.
+pub const QUANTITY_NAMES: [&str; QUANTITIES] = [
+    "energy",
+    "densified_area",
+    "tether_width",
+    "centre_displacement",
+    "max_density_ratio",
+    "radial_bands",
+];
+
+impl Quantities {
+    pub fn values(&self) -> [f64; QUANTITIES] {
+        [
+            self.energy,
+            self.densified_area,
+            self.tether_width,
+            self.centre_displacement,
+            self.max_density_ratio,
+            self.radial_bands,
+        ]
+    }
+}
+
+/// A [`TerminationReason`] in files by its name ([`TerminationReason::name`]), so a
+/// checkpoint or a summary reads "gradient tolerance", and an unknown name is refused.
+pub(crate) mod termination_name {
+    use optim::TerminationReason;
+    use serde::{Deserialize, Deserializer, Serializer};
+
+    pub fn serialize<S: Serializer>(t: &TerminationReason, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(t.name())
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<TerminationReason, D::Error> {
+        let name = String::deserialize(d)?;
+        TerminationReason::from_name(&name)
+            .ok_or_else(|| serde::de::Error::custom(format!("unknown termination '{name}'")))
+    }
+}
