@@ -3,11 +3,9 @@
 //! Parses arguments, turns bad input into a message and exit code 2, runtime failures into exit
 //! code 1 and SIGINT/SIGTERM into a checkpoint and exit code 130, prints reports and writes
 //! files (each atomically, and a run's directory as a whole: see `run_dir`), and runs the
-//! points of a sweep on threads or, with the `mpi` feature, on MPI ranks (`sweep_cmd`,
-//! `sweep_mpi`). It holds no physics: every number comes from the library crates.
+//! points of a sweep on threads or, with the `mpi` feature, on MPI ranks (`sweep`). It holds no physics: every number comes from the library crates.
 
-mod convergence_cmd;
-mod convergence_plot;
+mod convergence;
 mod density_plot;
 mod energy_cmd;
 mod files;
@@ -19,10 +17,7 @@ mod run_cmd;
 mod run_dir;
 mod sheet;
 mod steps_out;
-mod sweep_cmd;
-#[cfg(feature = "mpi")]
-mod sweep_mpi;
-mod sweep_plot;
+mod sweep;
 
 use std::process::ExitCode;
 
@@ -57,7 +52,7 @@ enum Command {
     },
     /// Refinement ladder: the scenario on nested uniform refinements, with errors against the
     /// finest level, observed orders, Richardson estimates, a CSV and error plots.
-    Convergence(convergence_cmd::ConvergenceArgs),
+    Convergence(convergence::ConvergenceArgs),
     /// Sample a finished run at points or along a line: displacement, J, ρ/ρ0, principal
     /// stretches and their direction as CSV, and a plot (the profile, or the fibre
     /// orientation density g(φ) at each point; Fig. 6).
@@ -66,7 +61,7 @@ enum Command {
     /// point a full run whose row goes to sweep.csv; parallel, resumable, refined by bisection
     /// where the tether flag changes, with the map and separatrix (Fig. 3g). Built with the
     /// `mpi` feature and started under `mpirun`, the points are spread over the ranks.
-    Sweep(sweep_cmd::SweepArgs),
+    Sweep(sweep::SweepArgs),
     /// List the preset scenarios.
     Scenarios,
     /// Place PNG pictures side by side on one sheet (for example the density.png of each run
@@ -107,7 +102,7 @@ fn main() -> ExitCode {
             ..
         } => run_named(&scenario, &args),
         Command::Run { .. } => unreachable!("clap requires a scenario or --resume"),
-        Command::Convergence(args) => convergence_cmd::run(&args),
+        Command::Convergence(args) => convergence::run(&args),
         Command::Scenarios => {
             for (name, description) in scenarios::PRESETS {
                 println!("{name:22} {description}");
@@ -116,7 +111,7 @@ fn main() -> ExitCode {
         }
         Command::Sheet(args) => sheet::run(&args),
         Command::Probe(args) => probe_cmd::run(&args),
-        Command::Sweep(args) => sweep_cmd::run(&args),
+        Command::Sweep(args) => sweep::run(&args),
         Command::Scenario {
             action: ScenarioAction::Show { name },
         } => scenarios::preset(&name)

@@ -632,10 +632,7 @@ pub(crate) fn write_outputs(
 ) -> anyhow::Result<()> {
     let (sol, fields, analysis) = (&run.solution, &run.fields, &run.analysis);
     let last = sol.steps.last().expect("at least one step");
-    let degree = match sol.space.degree {
-        fem::Degree::P1 => "p1",
-        fem::Degree::P2 => "p2",
-    };
+    let degree = sol.space.degree.name();
     let summary = Summary {
         scenario: &s.name,
         energy: analysis.energy.total,

@@ -26,6 +26,12 @@ use serde::{Deserialize, Serialize};
 use crate::geometry::{Geometry, Point, dist};
 use crate::mesh::{BoundaryTag, Edges, Mesh, project_to_boundary};
 
+impl std::fmt::Display for Degree {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
 /// Polynomial degree of the Lagrange space.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -35,6 +41,17 @@ pub enum Degree {
 }
 
 impl Degree {
+    pub const ALL: [Degree; 2] = [Degree::P1, Degree::P2];
+
+    /// The name in scenario files, on the command line and in outputs (serde's spelling too,
+    /// tested).
+    pub fn name(self) -> &'static str {
+        match self {
+            Degree::P1 => "p1",
+            Degree::P2 => "p2",
+        }
+    }
+
     pub fn nodes_per_cell(self) -> usize {
         match self {
             Degree::P1 => 3,

@@ -342,6 +342,27 @@ pub enum MethodName {
     TrustRegion,
 }
 
+impl MethodName {
+    pub const ALL: [MethodName; 4] = [Self::PrCg, Self::HzCg, Self::Lbfgs, Self::TrustRegion];
+
+    /// The name in scenario files, on the command line and in outputs (serde's spelling too,
+    /// tested).
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::PrCg => "pr-cg",
+            Self::HzCg => "hz-cg",
+            Self::Lbfgs => "lbfgs",
+            Self::TrustRegion => "trust-region",
+        }
+    }
+}
+
+impl std::fmt::Display for MethodName {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum PreconditionerName {

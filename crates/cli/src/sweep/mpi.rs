@@ -17,8 +17,12 @@ use mpi::traits::*;
 use scenarios::sweep::Point;
 use serde::{Deserialize, Serialize};
 
+use super::context::Context;
+use super::row::Row;
+use super::runner::{Runner, drive, local_workers};
+use super::store::Store;
+use super::{SweepArgs, launched_ranks, spec_text};
 use crate::input::input_error;
-use crate::sweep_cmd::{Context, Row, Runner, Store, SweepArgs, drive, local_workers, spec_text};
 
 const TAG_REQUEST: i32 = 11;
 const TAG_ASSIGN: i32 = 12;
@@ -40,7 +44,7 @@ enum Assign {
 /// otherwise (the sweep then runs in this process alone).
 pub fn run_if_launched(a: &SweepArgs) -> Option<anyhow::Result<()>> {
     // PMIx launchers (srun) may set no size: MPI itself is then asked.
-    if crate::sweep_cmd::launched_ranks() < 2 && std::env::var_os("PMIX_RANK").is_none() {
+    if launched_ranks() < 2 && std::env::var_os("PMIX_RANK").is_none() {
         return None;
     }
     // Rank 0's solver threads call no MPI: only its main thread does.

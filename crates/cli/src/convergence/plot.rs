@@ -9,7 +9,10 @@ use plotters::prelude::*;
 use scenarios::adaptive::AdaptiveRun;
 use scenarios::convergence::{Ladder, LevelStart};
 
-use crate::convergence_cmd::{Reference, degree_name, label, method_name};
+use fem::Degree;
+use scenarios::MethodName;
+
+use super::report::{Reference, label};
 use crate::files;
 use crate::output::write_atomically;
 
@@ -290,8 +293,8 @@ pub fn write_adaptive_plot(
             out.push(Series {
                 label: format!(
                     "{} {} adaptive ({})",
-                    degree_name(a.degree),
-                    method_name(a.method),
+                    Degree::name(a.degree),
+                    MethodName::name(a.method),
                     a.marker.name()
                 ),
                 points: a

@@ -12,9 +12,11 @@ use plotters::prelude::*;
 use scenarios::sweep::{Point, Transition, transitions};
 use serde::Serialize;
 
+use super::context::Context;
+use super::row::Row;
+use super::store::Store;
 use crate::files;
 use crate::output::write_atomically;
-use crate::sweep_cmd::{Context, Row, Store};
 
 const FONT: &str = "sans-serif";
 
