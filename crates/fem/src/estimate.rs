@@ -118,7 +118,8 @@ pub fn dorfler_marking(eta2: &[f64], theta: f64) -> Vec<bool> {
 mod tests {
     use super::*;
     use crate::geometry::Geometry;
-    use crate::meshing::{MeshSizing, mesh_geometry};
+    use crate::meshing::mesh_geometry;
+    use crate::sizing::MeshSizing;
     use crate::space::Degree;
 
     fn interpolate(space: &Space, f: impl Fn([f64; 2]) -> [f64; 2]) -> Vec<f64> {

@@ -25,6 +25,7 @@ mod particles;
 mod preflight;
 mod probe;
 pub mod quadrature;
+mod sizing;
 mod space;
 pub mod transfer;
 
@@ -37,8 +38,9 @@ pub use error::FemError;
 pub use geometry::{Circle, Cut, Geometry, Outer, Point, centroid, segment_distance};
 pub use locate::CellLocator;
 pub use mesh::{BoundaryEdge, BoundaryTag, Edges, Mesh, QualityReport};
-pub use meshing::{LocalSize, MeshSizing, mesh_geometry};
+pub use meshing::mesh_geometry;
 pub use particles::{Load, Particle, ParticleModel, ParticleSet, starting_displacement};
 pub use preflight::{MeshEstimate, preflight};
 pub use probe::{Frame, Sample, Sampler};
+pub use sizing::{LocalSize, MeshSizing};
 pub use space::{Degree, Space};

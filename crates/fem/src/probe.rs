@@ -213,7 +213,8 @@ impl Grid {
 mod tests {
     use super::*;
     use crate::geometry::{Circle, Geometry};
-    use crate::meshing::{MeshSizing, mesh_geometry};
+    use crate::meshing::mesh_geometry;
+    use crate::sizing::MeshSizing;
     use crate::space::Degree;
 
     fn field(p: [f64; 2]) -> [f64; 2] {

@@ -246,7 +246,8 @@ pub fn distance(
 mod tests {
     use super::*;
     use crate::geometry::Geometry;
-    use crate::meshing::{MeshSizing, mesh_geometry};
+    use crate::meshing::mesh_geometry;
+    use crate::sizing::MeshSizing;
     use crate::space::Degree;
 
     fn field(p: [f64; 2]) -> [f64; 2] {
