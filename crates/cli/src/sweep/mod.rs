@@ -43,8 +43,8 @@ pub struct SweepArgs {
     pub quiet: bool,
 }
 
-/// One finished point: its values as text (its identity) and what the run measured, or why
-
+/// Runs the sweep: on MPI ranks when started under mpirun (with the `mpi` feature), else on
+/// local threads.
 pub fn run(a: &SweepArgs) -> anyhow::Result<()> {
     #[cfg(feature = "mpi")]
     if let Some(result) = mpi::run_if_launched(a) {
