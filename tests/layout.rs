@@ -17,7 +17,6 @@ const MAX_FN_LINES: usize = 120;
 const OVER_LIMIT: &[&str] = &[
     "cli: src/run_cmd.rs",
     "cli: src/run_cmd.rs: fn write_outputs",
-    "cli: src/convergence/mod.rs: fn run_adaptive_runs",
     "cli: src/density_plot.rs: fn write_density_png",
     "cli: src/sweep/plot.rs: fn map_png",
     "fem: src/gmsh.rs: fn parse_gmsh",
@@ -125,8 +124,7 @@ fn code_of(text: &str) -> String {
 fn paths(code: &str) -> Vec<(String, Vec<String>)> {
     let ident = |c: char| c.is_alphanumeric() || c == '_';
     let mut found = Vec::new();
-    let chars: Vec<char> = code.chars().collect();
-    let text: String = chars.iter().collect();
+    let text = code;
     for root in ["crate", "super"] {
         let mut from = 0;
         while let Some(k) = text[from..].find(root) {
@@ -175,28 +173,15 @@ fn paths(code: &str) -> Vec<(String, Vec<String>)> {
     found
 }
 
-fn dependencies(
-    mods: &BTreeSet<Module>,
-    me: &Module,
-    is_dir: bool,
-    code: &str,
-) -> BTreeSet<Module> {
+fn dependencies(mods: &BTreeSet<Module>, me: &Module, code: &str) -> BTreeSet<Module> {
     let mut out = BTreeSet::new();
     for (root, mut segs) in paths(code) {
+        // `super` of a::b is a, for a file module (a/b.rs) and a directory one (a/b/mod.rs).
         let mut start: Module = if root == "crate" {
             Vec::new()
         } else {
-            // `super` of a file module a::b is a; of a directory module a::b (mod.rs) too.
-            let here = if is_dir {
-                me.clone()
-            } else {
-                me[..me.len().saturating_sub(1)].to_vec()
-            };
-            here[..here.len().saturating_sub(1)].to_vec()
+            me[..me.len().saturating_sub(1)].to_vec()
         };
-        if root == "super" && !is_dir {
-            start = me[..me.len().saturating_sub(1)].to_vec();
-        }
         while segs.first().is_some_and(|s| s == "super") {
             segs.remove(0);
             start.pop();
@@ -340,11 +325,7 @@ fn no_module_circles_and_no_file_or_function_over_the_limits() {
             let text = std::fs::read_to_string(f).unwrap();
             let code = code_of(&text);
             let me = module_of(&src, f);
-            let is_dir = matches!(
-                f.file_name().and_then(|n| n.to_str()),
-                Some("mod.rs" | "lib.rs" | "main.rs")
-            );
-            graph.insert(me.clone(), dependencies(&mods, &me, is_dir, &code));
+            graph.insert(me.clone(), dependencies(&mods, &me, &code));
             let rel = f.strip_prefix(c.path()).unwrap().display().to_string();
             if text.lines().count() > MAX_FILE_LINES {
                 over.insert(format!("{name}: {rel}"));
@@ -382,8 +363,8 @@ fn the_checker_finds_a_circle_and_a_long_function() {
     let mods: BTreeSet<Module> = [vec![], vec!["a".to_string()], vec!["b".to_string()]]
         .into_iter()
         .collect();
-    let a = dependencies(&mods, &vec!["a".into()], false, "use crate::{b::X, c};");
-    let b = dependencies(&mods, &vec!["b".into()], false, "fn f() { super::a::g(); }");
+    let a = dependencies(&mods, &vec!["a".into()], "use crate::{b::X, c};");
+    let b = dependencies(&mods, &vec!["b".into()], "fn f() { super::a::g(); }");
     let graph: BTreeMap<Module, BTreeSet<Module>> =
         [(vec!["a".to_string()], a), (vec!["b".to_string()], b)]
             .into_iter()
@@ -392,7 +373,6 @@ fn the_checker_finds_a_circle_and_a_long_function() {
     let child = dependencies(
         &mods,
         &vec!["a".into()],
-        false,
         &code_of("use crate::a::Y; // crate::b"),
     );
     assert!(child.is_empty(), "{child:?}");

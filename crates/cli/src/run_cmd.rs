@@ -176,7 +176,7 @@ struct Summary<'a> {
     evaluations: usize,
     wall_time_s: f64,
     grad_inf_norm: f64,
-    #[serde(serialize_with = "as_name")]
+    #[serde(serialize_with = "scenarios::termination_name::serialize")]
     termination: scenarios::TerminationReason,
     converged: bool,
     min_j: f64,
@@ -208,13 +208,6 @@ struct Summary<'a> {
     /// Why the cycles ended: "cycles" (as many as asked), "cell budget" or "nothing to mark".
     #[serde(skip_serializing_if = "Option::is_none")]
     adaptive_stopped_by: Option<scenarios::adaptive::AdaptiveStop>,
-}
-
-fn as_name<S: serde::Serializer>(
-    t: &scenarios::TerminationReason,
-    s: S,
-) -> Result<S::Ok, S::Error> {
-    s.serialize_str(t.name())
 }
 
 pub(crate) fn progress_printer(quiet: bool) -> impl FnMut(Event) {

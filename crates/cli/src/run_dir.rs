@@ -138,7 +138,7 @@ fn check_target(target: &Path) -> anyhow::Result<()> {
     Ok(())
 }
 
-pub use crate::files::{RUN_FILES, RUN_MARKER, RUN_STEPS_DIR};
+use crate::files::{RUN_FILES, RUN_MARKER, RUN_STEPS_DIR};
 
 /// Whether `dir` holds only what a run writes under [`RUN_STEPS_DIR`].
 fn is_run_steps_dir(dir: &Path) -> bool {

@@ -40,7 +40,7 @@ pub fn write_step_outputs(dir: &RunDir, sol: &Solution) -> anyhow::Result<()> {
         })?;
     }
     if !sol.saved_steps.is_empty() {
-        let steps_dir = dir.file(crate::run_dir::RUN_STEPS_DIR);
+        let steps_dir = dir.file(files::RUN_STEPS_DIR);
         for saved in &sol.saved_steps {
             let step_dir = steps_dir.join(format!("{:03}", saved.step));
             std::fs::create_dir_all(&step_dir)?;

@@ -50,6 +50,7 @@ pub use presets::{
 pub use probe::{PointState, line_points, probe, probe_with};
 pub use record::{
     Event, HistoryRow, QUANTITIES, QUANTITY_NAMES, Quantities, SavedStep, StepMeasures, StepRecord,
+    termination_name,
 };
 pub use run::{Run, admissible_analysis, run};
 pub use scenario::{

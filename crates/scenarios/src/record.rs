@@ -142,7 +142,8 @@ impl Quantities {
 
 /// A [`TerminationReason`] in files by its name ([`TerminationReason::name`]), so a
 /// checkpoint or a summary reads "gradient tolerance", and an unknown name is refused.
-pub(crate) mod termination_name {
+/// For `#[serde(with = "termination_name")]` fields here and in the writers.
+pub mod termination_name {
     use optim::TerminationReason;
     use serde::{Deserialize, Deserializer, Serializer};
 
@@ -151,8 +152,8 @@ pub(crate) mod termination_name {
     }
 
     pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<TerminationReason, D::Error> {
-        let name = String::deserialize(d)?;
-        TerminationReason::from_name(&name)
-            .ok_or_else(|| serde::de::Error::custom(format!("unknown termination '{name}'")))
+        String::deserialize(d)?
+            .parse()
+            .map_err(serde::de::Error::custom)
     }
 }

@@ -6,7 +6,10 @@
 mod plot;
 mod report;
 
-use report::{PARTIAL_CSV, Reference, adaptive_csv, csv_text, label, orders_report, partial_text};
+use report::{
+    PARTIAL_CSV, Reference, adaptive_csv, adaptive_json, adaptive_report, csv_text, label,
+    orders_report, partial_text,
+};
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -412,36 +415,9 @@ fn run_adaptive_runs(
             })
             .map_err(scenario_error)?;
         run.measure_against(reference.values);
-        println!(
-            "{label}: {} cycles, stopped by {}; relative energy error {}",
-            run.cycles.len(),
-            run.stopped_by,
-            run.cycles
-                .iter()
-                .map(|c| format!(
-                    "{:.2e}",
-                    c.error_to_reference.unwrap()[0] / reference.values[0].abs()
-                ))
-                .collect::<Vec<_>>()
-                .join(" ")
-        );
+        print!("{}", adaptive_report(&label, &run, &reference));
         if picture.exists() {
             plots.push(picture);
-        }
-        // A minimiser on a finer space reaches a lower energy: an adaptive energy below a
-        // reference that is only the finest uniform level says that level is not converged.
-        let below: Vec<String> = run
-            .cycles
-            .iter()
-            .filter(|c| c.quantities.energy < reference.values[0])
-            .map(|c| c.cycle.to_string())
-            .collect();
-        if !below.is_empty() && reference.basis[0] != "richardson" {
-            println!(
-                "{label}: cycles {} reach a lower energy than the reference (the finest uniform level, {:.10e}): the reference is not converged, and their energy errors are distances to it",
-                below.join(", "),
-                reference.values[0]
-            );
         }
         runs.push((run, reference));
     }
@@ -455,18 +431,8 @@ fn run_adaptive_runs(
     })?;
     let json = out.join(files::ADAPTIVE_JSON);
     write_atomically(&json, |tmp| {
-        let body: Vec<serde_json::Value> = runs
-            .iter()
-            .map(|(run, r)| {
-                serde_json::json!({
-                    "run": run,
-                    "reference": r.values,
-                    "reference_basis": r.basis,
-                    "reference_ladder": label(run.degree, run.method, r.start),
-                })
-            })
-            .collect();
-        std::fs::write(tmp, serde_json::to_string_pretty(&body)?).map_err(anyhow::Error::from)
+        let text = serde_json::to_string_pretty(&adaptive_json(&runs))?;
+        std::fs::write(tmp, text).map_err(anyhow::Error::from)
     })?;
     plots.push(plot::write_adaptive_plot(out, ladders, &runs)?);
     Ok((csv, json, plots))

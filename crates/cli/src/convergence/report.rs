@@ -266,3 +266,51 @@ pub(super) fn orders_report(l: &Ladder) -> String {
     }
     text
 }
+
+/// What an adaptive run prints when it ends: its cycles and relative energy errors, and a
+/// warning when cycles go below a reference that is only the finest uniform level.
+pub(super) fn adaptive_report(label: &str, run: &AdaptiveRun, reference: &Reference) -> String {
+    let mut text = format!(
+        "{label}: {} cycles, stopped by {}; relative energy error {}\n",
+        run.cycles.len(),
+        run.stopped_by,
+        run.cycles
+            .iter()
+            .map(|c| format!(
+                "{:.2e}",
+                c.error_to_reference.unwrap()[0] / reference.values[0].abs()
+            ))
+            .collect::<Vec<_>>()
+            .join(" ")
+    );
+    // A minimiser on a finer space reaches a lower energy: an adaptive energy below a
+    // reference that is only the finest uniform level says that level is not converged.
+    let below: Vec<String> = run
+        .cycles
+        .iter()
+        .filter(|c| c.quantities.energy < reference.values[0])
+        .map(|c| c.cycle.to_string())
+        .collect();
+    if !below.is_empty() && reference.basis[0] != "richardson" {
+        text.push_str(&format!(
+            "{label}: cycles {} reach a lower energy than the reference (the finest uniform level, {:.10e}): the reference is not converged, and their energy errors are distances to it\n",
+            below.join(", "),
+            reference.values[0]
+        ));
+    }
+    text
+}
+
+/// `adaptive.json`: per run, the run and what it was measured against.
+pub(super) fn adaptive_json(runs: &[(AdaptiveRun, Reference)]) -> Vec<serde_json::Value> {
+    runs.iter()
+        .map(|(run, r)| {
+            serde_json::json!({
+                "run": run,
+                "reference": r.values,
+                "reference_basis": r.basis,
+                "reference_ladder": label(run.degree, run.method, r.start),
+            })
+        })
+        .collect()
+}
