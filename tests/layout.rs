@@ -4,8 +4,8 @@
 //! `a/b/mod.rs` are `a::b`); it depends on the modules its `crate::` and `super::` paths name.
 //! A child naming its own ancestor is not a dependency (it is inside it).
 //!
-//! The files and functions still over the limits are listed in `OVER_LIMIT`, each a debt to pay
-//! off; a new one fails the test, and so does an entry that is no longer over.
+//! A file or function over a limit fails the test unless it is listed in `OVER_LIMIT` (empty
+//! today), and so does a listed one that is no longer over.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
@@ -13,24 +13,9 @@ use std::path::{Path, PathBuf};
 const MAX_FILE_LINES: usize = 650;
 const MAX_FN_LINES: usize = 120;
 
-/// Known exceptions, as `crate: file` or `crate: file: fn name`.
-const OVER_LIMIT: &[&str] = &[
-    "cli: src/run_cmd.rs",
-    "cli: src/run_cmd.rs: fn write_outputs",
-    "cli: src/density_plot.rs: fn write_density_png",
-    "cli: src/sweep/plot.rs: fn map_png",
-    "fem: src/gmsh.rs: fn parse_gmsh",
-    "fem: src/mesh.rs: fn refine_marked",
-    "optim: src/precond.rs",
-    "optim: src/tree_solve.rs",
-    "scenarios: src/presets.rs",
-    "scenarios: src/scenario.rs",
-    "scenarios: src/scenario.rs: fn validate",
-    "scenarios: src/solve.rs",
-    "scenarios: src/solve.rs: fn load_steps_from",
-    "scenarios: src/sweep.rs",
-    "scenarios: src/sweep.rs: fn from_toml",
-];
+/// Known exceptions, as `crate: file` or `crate: file: fn name`: none today. An entry is a
+/// debt, to be paid off; the test fails when a listed one is no longer over.
+const OVER_LIMIT: &[&str] = &[];
 
 type Module = Vec<String>;
 

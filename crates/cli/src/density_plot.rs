@@ -5,9 +5,12 @@ use std::path::Path;
 
 use anyhow::anyhow;
 use fem::BoundaryTag;
+use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::colors::colormaps::{ColorMap, ViridisRGB};
 use scenarios::Solution;
+
+use crate::plot::PlaneChart;
 
 /// Colour range of ρ/ρ0: 1 (undeformed) to 5 (about the densified well's 4.7).
 const RANGE: (f64, f64) = (1.0, 5.0);
@@ -93,10 +96,6 @@ pub fn write_density_png(
         );
         xb >= x0 && xa <= x1 && yb >= y0 && ya <= y1
     };
-    let colour = |rho: f64| {
-        let t = ((rho - RANGE.0) / (RANGE.1 - RANGE.0)).clamp(0.0, 1.0);
-        ViridisRGB.get_color(t as f32)
-    };
     chart
         .draw_series(
             sol.mesh
@@ -132,31 +131,7 @@ pub fn write_density_png(
     if sol.scenario.particles.free_centres {
         // Fig. 7b: the reference outlines and centres under the deformed ones, to show how far
         // the particles moved.
-        let grey = RGBColor(200, 200, 200);
-        for h in &sol.scenario.geometry.holes {
-            let outline: Vec<(f64, f64)> = (0..=96)
-                .map(|k| {
-                    let t = std::f64::consts::TAU * k as f64 / 96.0;
-                    (
-                        h.centre[0] + h.radius * t.cos(),
-                        h.centre[1] + h.radius * t.sin(),
-                    )
-                })
-                .collect();
-            chart
-                .draw_series(std::iter::once(PathElement::new(
-                    outline,
-                    grey.stroke_width(2),
-                )))
-                .map_err(err)?;
-            chart
-                .draw_series(std::iter::once(Circle::new(
-                    (h.centre[0], h.centre[1]),
-                    3,
-                    grey.filled(),
-                )))
-                .map_err(err)?;
-        }
+        draw_reference_outlines(&mut chart, &sol.scenario.geometry.holes)?;
     }
     for (i, _) in sol.scenario.geometry.holes.iter().enumerate() {
         chart
@@ -175,8 +150,49 @@ pub fn write_density_png(
                 .map(|z| Cross::new((z[0], z[1]), 5, RED.stroke_width(2))),
         )
         .map_err(err)?;
-    // Colour bar.
-    let mut cb = ChartBuilder::on(&bar)
+    draw_colour_bar(&bar)?;
+    root.present().map_err(err)
+}
+
+/// The colour of a density ratio: viridis over [`RANGE`], clamped.
+fn colour(rho: f64) -> RGBColor {
+    let t = ((rho - RANGE.0) / (RANGE.1 - RANGE.0)).clamp(0.0, 1.0);
+    ViridisRGB.get_color(t as f32)
+}
+
+/// The particles' reference outlines and centres, in grey.
+fn draw_reference_outlines(chart: &mut PlaneChart, holes: &[fem::Circle]) -> anyhow::Result<()> {
+    let grey = RGBColor(200, 200, 200);
+    for h in holes {
+        let outline: Vec<(f64, f64)> = (0..=96)
+            .map(|k| {
+                let t = std::f64::consts::TAU * k as f64 / 96.0;
+                (
+                    h.centre[0] + h.radius * t.cos(),
+                    h.centre[1] + h.radius * t.sin(),
+                )
+            })
+            .collect();
+        chart
+            .draw_series(std::iter::once(PathElement::new(
+                outline,
+                grey.stroke_width(2),
+            )))
+            .map_err(err)?;
+        chart
+            .draw_series(std::iter::once(Circle::new(
+                (h.centre[0], h.centre[1]),
+                3,
+                grey.filled(),
+            )))
+            .map_err(err)?;
+    }
+    Ok(())
+}
+
+/// The colour bar of ρ/ρ0 over [`RANGE`].
+fn draw_colour_bar(bar: &DrawingArea<BitMapBackend, Shift>) -> anyhow::Result<()> {
+    let mut cb = ChartBuilder::on(bar)
         .margin_top(40)
         .margin_bottom(45)
         .margin_right(10)
@@ -197,5 +213,5 @@ pub fn write_density_png(
         Rectangle::new([(0.0, a), (1.0, b)], colour(0.5 * (a + b)).filled())
     }))
     .map_err(err)?;
-    root.present().map_err(err)
+    Ok(())
 }

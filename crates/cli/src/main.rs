@@ -15,6 +15,7 @@ mod plot;
 mod probe_cmd;
 mod run_cmd;
 mod run_dir;
+mod run_setup;
 mod sheet;
 mod steps_out;
 mod sweep;
@@ -38,7 +39,7 @@ enum Command {
     /// (paper Fig. 2, Supplementary Figs S2, S3).
     Energy(energy_cmd::EnergyArgs),
     /// Two contracting particles and the tether between them (Fig. 3a,b): `run tether-pair`.
-    TetherPair(run_cmd::RunArgs),
+    TetherPair(run_setup::RunArgs),
     /// Run a preset by name or a scenario file (TOML), or continue an unfinished run.
     Run {
         /// Preset name (see `scenarios`) or path to a .toml scenario.
@@ -48,7 +49,7 @@ enum Command {
         #[arg(long, value_name = "DIR")]
         resume: Option<std::path::PathBuf>,
         #[command(flatten)]
-        args: run_cmd::RunArgs,
+        args: run_setup::RunArgs,
     },
     /// Refinement ladder: the scenario on nested uniform refinements, with errors against the
     /// finest level, observed orders, Richardson estimates, a CSV and error plots.
@@ -80,9 +81,9 @@ enum ScenarioAction {
     Show { name: String },
 }
 
-fn run_named(name: &str, args: &run_cmd::RunArgs) -> anyhow::Result<()> {
-    let mut s = run_cmd::load(name)?;
-    run_cmd::apply_overrides(&mut s, args)?;
+fn run_named(name: &str, args: &run_setup::RunArgs) -> anyhow::Result<()> {
+    let mut s = run_setup::load(name)?;
+    run_setup::apply_overrides(&mut s, args)?;
     run_cmd::run_scenario(s, args).map(|_| ())
 }
 
@@ -115,7 +116,7 @@ fn main() -> ExitCode {
         Command::Scenario {
             action: ScenarioAction::Show { name },
         } => scenarios::preset(&name)
-            .map_err(run_cmd::scenario_error)
+            .map_err(run_setup::scenario_error)
             .map(|s| print!("{}", s.to_toml())),
     };
     match result {

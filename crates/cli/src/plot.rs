@@ -128,7 +128,7 @@ fn uniaxial_curve(s: &dyn StrainEnergy, value: fn(&UniaxialPoint) -> f64) -> Vec
         .collect()
 }
 
-type PlaneChart<'a, 'b> =
+pub(crate) type PlaneChart<'a, 'b> =
     ChartContext<'a, BitMapBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
 
 /// The legend of every chart: a framed box over a light background, at `position` (plotters'

@@ -219,7 +219,7 @@ pub struct NumericalAverage<L> {
 
 /// The most directions a numerical average takes: the trapezoidal rule on a smooth periodic
 /// integrand has converged to round-off long before this (256 is the default), and every
-/// evaluation costs one law call per direction (the landscape report at 10⁵ took 50 s).
+/// evaluation costs one law call per direction (docs/perf/from-source.md).
 pub const MAX_AVERAGE_POINTS: usize = 10_000;
 
 impl<L: FibreLaw> NumericalAverage<L> {

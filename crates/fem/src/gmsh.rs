@@ -92,6 +92,9 @@ pub fn read_gmsh(path: &Path) -> Result<GmshMesh, FemError> {
     parse_gmsh(&text)
 }
 
+/// An element read: (is a triangle, physical tag, corner node ids).
+type Element = (bool, i32, Vec<i64>);
+
 pub fn parse_gmsh(text: &str) -> Result<GmshMesh, FemError> {
     let mut lines = Lines {
         it: text.lines().enumerate(),
@@ -100,8 +103,7 @@ pub fn parse_gmsh(text: &str) -> Result<GmshMesh, FemError> {
     let mut version = 0.0;
     let mut names = Vec::new();
     let mut nodes: HashMap<i64, [f64; 2]> = HashMap::new();
-    // (is_triangle, physical tag, corner node ids)
-    let mut elements: Vec<(bool, i32, Vec<i64>)> = Vec::new();
+    let mut elements: Vec<Element> = Vec::new();
     let mut entity_physical: HashMap<(i32, i32), i32> = HashMap::new();
     loop {
         let section = match lines.it.next() {
@@ -113,131 +115,11 @@ pub fn parse_gmsh(text: &str) -> Result<GmshMesh, FemError> {
         };
         match section {
             "" => continue,
-            "$MeshFormat" => {
-                let l = lines.next()?;
-                let w: Vec<&str> = l.split_whitespace().collect();
-                version = w
-                    .first()
-                    .and_then(|v| v.parse().ok())
-                    .ok_or_else(|| lines.err("bad version"))?;
-                if w.get(1) != Some(&"0") {
-                    return Err(lines.err("binary .msh files are not supported: save as ASCII"));
-                }
-                if !(2.0..3.0).contains(&version) && !(4.0..5.0).contains(&version) {
-                    return Err(lines.err(format!("format {version}: only 2.2 and 4.1 are read")));
-                }
-                lines.expect("$EndMeshFormat")?;
-            }
-            "$PhysicalNames" => {
-                let n: Vec<usize> = lines.numbers()?;
-                for _ in 0..n[0] {
-                    let l = lines.next()?;
-                    let mut w = l.splitn(3, char::is_whitespace);
-                    let dim = w
-                        .next()
-                        .and_then(|v| v.parse().ok())
-                        .ok_or_else(|| lines.err("bad physical name"))?;
-                    let tag = w
-                        .next()
-                        .and_then(|v| v.parse().ok())
-                        .ok_or_else(|| lines.err("bad physical name"))?;
-                    let name = w.next().unwrap_or("").trim().trim_matches('"').to_string();
-                    names.push((dim, tag, name));
-                }
-                lines.expect("$EndPhysicalNames")?;
-            }
-            "$Entities" => {
-                let c: Vec<usize> = lines.numbers()?;
-                for (dim, &count) in c.iter().enumerate().take(4) {
-                    for _ in 0..count {
-                        let w: Vec<f64> = lines.numbers()?;
-                        let tag = w[0] as i32;
-                        // Points: tag x y z nphys phys...; others: tag 6 bbox values nphys phys...
-                        let at = if dim == 0 { 4 } else { 7 };
-                        let nphys =
-                            *w.get(at).ok_or_else(|| lines.err("short entity line"))? as usize;
-                        if nphys > 0 {
-                            entity_physical.insert((dim as i32, tag), w[at + 1] as i32);
-                        }
-                    }
-                }
-                lines.expect("$EndEntities")?;
-            }
-            "$Nodes" => {
-                if version < 4.0 {
-                    let n: Vec<usize> = lines.numbers()?;
-                    for _ in 0..n[0] {
-                        let w: Vec<f64> = lines.numbers()?;
-                        if w.len() < 3 {
-                            return Err(lines.err("node line needs id x y [z]"));
-                        }
-                        nodes.insert(w[0] as i64, [w[1], w[2]]);
-                    }
-                } else {
-                    let h: Vec<usize> = lines.numbers()?;
-                    for _ in 0..h[0] {
-                        let b: Vec<i64> = lines.numbers()?;
-                        if b.get(2) == Some(&1) {
-                            return Err(lines.err("parametric node blocks are not supported"));
-                        }
-                        let count = *b
-                            .get(3)
-                            .ok_or_else(|| lines.err("short node block header"))?
-                            as usize;
-                        let mut ids = Vec::with_capacity(count);
-                        for _ in 0..count {
-                            ids.push(lines.numbers::<i64>()?[0]);
-                        }
-                        for id in ids {
-                            let w: Vec<f64> = lines.numbers()?;
-                            nodes.insert(id, [w[0], w[1]]);
-                        }
-                    }
-                }
-                lines.expect("$EndNodes")?;
-            }
-            "$Elements" => {
-                if version < 4.0 {
-                    let n: Vec<usize> = lines.numbers()?;
-                    for _ in 0..n[0] {
-                        let w: Vec<i64> = lines.numbers()?;
-                        let t = w[1] as i32;
-                        let ntags = w[2] as usize;
-                        let nn = node_count(t).ok_or_else(|| {
-                            lines.err(format!("element type {t} is not supported"))
-                        })?;
-                        if w.len() != 3 + ntags + nn {
-                            return Err(lines.err(format!("element of type {t} needs {nn} nodes")));
-                        }
-                        if let Some((tri, corners, _)) = element_kind(t) {
-                            let phys = if ntags > 0 { w[3] as i32 } else { 0 };
-                            elements.push((tri, phys, w[3 + ntags..3 + ntags + corners].to_vec()));
-                        }
-                    }
-                } else {
-                    let h: Vec<usize> = lines.numbers()?;
-                    for _ in 0..h[0] {
-                        let b: Vec<i32> = lines.numbers()?;
-                        let (dim, tag, t, count) = (b[0], b[1], b[2], b[3] as usize);
-                        let phys = entity_physical.get(&(dim, tag)).copied().unwrap_or(0);
-                        let nn = node_count(t).ok_or_else(|| {
-                            lines.err(format!("element type {t} is not supported"))
-                        })?;
-                        for _ in 0..count {
-                            let w: Vec<i64> = lines.numbers()?;
-                            if w.len() != 1 + nn {
-                                return Err(
-                                    lines.err(format!("element of type {t} needs {nn} nodes"))
-                                );
-                            }
-                            if let Some((tri, corners, _)) = element_kind(t) {
-                                elements.push((tri, phys, w[1..1 + corners].to_vec()));
-                            }
-                        }
-                    }
-                }
-                lines.expect("$EndElements")?;
-            }
+            "$MeshFormat" => version = read_format(&mut lines)?,
+            "$PhysicalNames" => read_physical_names(&mut lines, &mut names)?,
+            "$Entities" => read_entities(&mut lines, &mut entity_physical)?,
+            "$Nodes" => read_nodes(&mut lines, version, &mut nodes)?,
+            "$Elements" => read_elements(&mut lines, version, &entity_physical, &mut elements)?,
             s if s.starts_with('$') => {
                 // Skip sections we do not read.
                 let end = format!("$End{}", &s[1..]);
@@ -252,11 +134,170 @@ pub fn parse_gmsh(text: &str) -> Result<GmshMesh, FemError> {
             message: "no $MeshFormat section".into(),
         });
     }
+    mesh_of(&elements, &nodes, names)
+}
+
+/// `$MeshFormat`: the version, ASCII 2.2 or 4.1 only.
+fn read_format(lines: &mut Lines) -> Result<f64, FemError> {
+    let l = lines.next()?;
+    let w: Vec<&str> = l.split_whitespace().collect();
+    let version: f64 = w
+        .first()
+        .and_then(|v| v.parse().ok())
+        .ok_or_else(|| lines.err("bad version"))?;
+    if w.get(1) != Some(&"0") {
+        return Err(lines.err("binary .msh files are not supported: save as ASCII"));
+    }
+    if !(2.0..3.0).contains(&version) && !(4.0..5.0).contains(&version) {
+        return Err(lines.err(format!("format {version}: only 2.2 and 4.1 are read")));
+    }
+    lines.expect("$EndMeshFormat")?;
+    Ok(version)
+}
+
+/// `$PhysicalNames`: (dimension, tag, name) of each.
+fn read_physical_names(
+    lines: &mut Lines,
+    names: &mut Vec<(i32, i32, String)>,
+) -> Result<(), FemError> {
+    let n: Vec<usize> = lines.numbers()?;
+    for _ in 0..n[0] {
+        let l = lines.next()?;
+        let mut w = l.splitn(3, char::is_whitespace);
+        let dim = w
+            .next()
+            .and_then(|v| v.parse().ok())
+            .ok_or_else(|| lines.err("bad physical name"))?;
+        let tag = w
+            .next()
+            .and_then(|v| v.parse().ok())
+            .ok_or_else(|| lines.err("bad physical name"))?;
+        let name = w.next().unwrap_or("").trim().trim_matches('"').to_string();
+        names.push((dim, tag, name));
+    }
+    lines.expect("$EndPhysicalNames")?;
+    Ok(())
+}
+
+/// `$Entities` (format 4): the first physical tag of each entity.
+fn read_entities(
+    lines: &mut Lines,
+    entity_physical: &mut HashMap<(i32, i32), i32>,
+) -> Result<(), FemError> {
+    let c: Vec<usize> = lines.numbers()?;
+    for (dim, &count) in c.iter().enumerate().take(4) {
+        for _ in 0..count {
+            let w: Vec<f64> = lines.numbers()?;
+            let tag = w[0] as i32;
+            // Points: tag x y z nphys phys...; others: tag 6 bbox values nphys phys...
+            let at = if dim == 0 { 4 } else { 7 };
+            let nphys = *w.get(at).ok_or_else(|| lines.err("short entity line"))? as usize;
+            if nphys > 0 {
+                entity_physical.insert((dim as i32, tag), w[at + 1] as i32);
+            }
+        }
+    }
+    lines.expect("$EndEntities")?;
+    Ok(())
+}
+
+/// `$Nodes`: id and (x, y) of each node.
+fn read_nodes(
+    lines: &mut Lines,
+    version: f64,
+    nodes: &mut HashMap<i64, [f64; 2]>,
+) -> Result<(), FemError> {
+    if version < 4.0 {
+        let n: Vec<usize> = lines.numbers()?;
+        for _ in 0..n[0] {
+            let w: Vec<f64> = lines.numbers()?;
+            if w.len() < 3 {
+                return Err(lines.err("node line needs id x y [z]"));
+            }
+            nodes.insert(w[0] as i64, [w[1], w[2]]);
+        }
+    } else {
+        let h: Vec<usize> = lines.numbers()?;
+        for _ in 0..h[0] {
+            let b: Vec<i64> = lines.numbers()?;
+            if b.get(2) == Some(&1) {
+                return Err(lines.err("parametric node blocks are not supported"));
+            }
+            let count =
+                *b.get(3)
+                    .ok_or_else(|| lines.err("short node block header"))? as usize;
+            let mut ids = Vec::with_capacity(count);
+            for _ in 0..count {
+                ids.push(lines.numbers::<i64>()?[0]);
+            }
+            for id in ids {
+                let w: Vec<f64> = lines.numbers()?;
+                nodes.insert(id, [w[0], w[1]]);
+            }
+        }
+    }
+    lines.expect("$EndNodes")?;
+    Ok(())
+}
+
+/// `$Elements`: the lines and triangles, with their physical tag and corner node ids; other types are skipped.
+fn read_elements(
+    lines: &mut Lines,
+    version: f64,
+    entity_physical: &HashMap<(i32, i32), i32>,
+    elements: &mut Vec<Element>,
+) -> Result<(), FemError> {
+    if version < 4.0 {
+        let n: Vec<usize> = lines.numbers()?;
+        for _ in 0..n[0] {
+            let w: Vec<i64> = lines.numbers()?;
+            let t = w[1] as i32;
+            let ntags = w[2] as usize;
+            let nn = node_count(t)
+                .ok_or_else(|| lines.err(format!("element type {t} is not supported")))?;
+            if w.len() != 3 + ntags + nn {
+                return Err(lines.err(format!("element of type {t} needs {nn} nodes")));
+            }
+            if let Some((tri, corners, _)) = element_kind(t) {
+                let phys = if ntags > 0 { w[3] as i32 } else { 0 };
+                elements.push((tri, phys, w[3 + ntags..3 + ntags + corners].to_vec()));
+            }
+        }
+    } else {
+        let h: Vec<usize> = lines.numbers()?;
+        for _ in 0..h[0] {
+            let b: Vec<i32> = lines.numbers()?;
+            let (dim, tag, t, count) = (b[0], b[1], b[2], b[3] as usize);
+            let phys = entity_physical.get(&(dim, tag)).copied().unwrap_or(0);
+            let nn = node_count(t)
+                .ok_or_else(|| lines.err(format!("element type {t} is not supported")))?;
+            for _ in 0..count {
+                let w: Vec<i64> = lines.numbers()?;
+                if w.len() != 1 + nn {
+                    return Err(lines.err(format!("element of type {t} needs {nn} nodes")));
+                }
+                if let Some((tri, corners, _)) = element_kind(t) {
+                    elements.push((tri, phys, w[1..1 + corners].to_vec()));
+                }
+            }
+        }
+    }
+    lines.expect("$EndElements")?;
+    Ok(())
+}
+
+/// The mesh of the triangles read: nodes used by triangles, numbered in order of first use,
+/// counter-clockwise cells, and boundary edges tagged by the line elements on them.
+fn mesh_of(
+    elements: &[Element],
+    nodes: &HashMap<i64, [f64; 2]>,
+    names: Vec<(i32, i32, String)>,
+) -> Result<GmshMesh, FemError> {
     // Keep only nodes used by triangles, numbered in order of first use.
     let mut index: HashMap<i64, usize> = HashMap::new();
     let mut vertices = Vec::new();
     let mut triangles = Vec::new();
-    for (tri, _, ids) in &elements {
+    for (tri, _, ids) in elements {
         if !tri {
             continue;
         }
@@ -290,7 +331,7 @@ pub fn parse_gmsh(text: &str) -> Result<GmshMesh, FemError> {
         });
     }
     let mut line_tag: HashMap<[usize; 2], i32> = HashMap::new();
-    for (tri, phys, ids) in &elements {
+    for (tri, phys, ids) in elements {
         if *tri {
             continue;
         }

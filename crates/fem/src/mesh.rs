@@ -227,22 +227,16 @@ impl Mesh {
         self.refine_marked(marked, geometry, false)
     }
 
-    fn refine_marked(
+    /// Which edges a refinement splits: every edge with `all_edges`, else the longest edge of
+    /// each marked cell, then of each neighbour across a split edge, until every cell with a
+    /// split edge splits its longest (so the bisection is conforming).
+    fn edges_to_split(
         &self,
+        edges: &Edges,
+        longest: &[usize],
         marked: &[bool],
-        geometry: Option<&Geometry>,
         all_edges: bool,
-    ) -> (Mesh, Vec<usize>) {
-        let edges = self.edges();
-        let longest: Vec<usize> = (0..self.triangles.len())
-            .map(|t| {
-                let p = self.corners(t);
-                let len = |k: usize| dist(p[k], p[(k + 1) % 3]);
-                (0..3)
-                    .max_by(|&a, &b| len(a).total_cmp(&len(b)).then(b.cmp(&a)))
-                    .unwrap()
-            })
-            .collect();
+    ) -> Vec<bool> {
         let mut split = vec![all_edges; edges.vertices.len()];
         if !all_edges {
             let mut queue: Vec<usize> = (0..self.triangles.len()).filter(|&t| marked[t]).collect();
@@ -275,6 +269,26 @@ impl Mesh {
                 }
             }
         }
+        split
+    }
+
+    fn refine_marked(
+        &self,
+        marked: &[bool],
+        geometry: Option<&Geometry>,
+        all_edges: bool,
+    ) -> (Mesh, Vec<usize>) {
+        let edges = self.edges();
+        let longest: Vec<usize> = (0..self.triangles.len())
+            .map(|t| {
+                let p = self.corners(t);
+                let len = |k: usize| dist(p[k], p[(k + 1) % 3]);
+                (0..3)
+                    .max_by(|&a, &b| len(a).total_cmp(&len(b)).then(b.cmp(&a)))
+                    .unwrap()
+            })
+            .collect();
+        let split = self.edges_to_split(&edges, &longest, marked, all_edges);
         let mut vertices = self.vertices.clone();
         let boundary_tag: HashMap<[usize; 2], BoundaryTag> = self
             .boundary

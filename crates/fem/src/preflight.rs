@@ -17,13 +17,12 @@ pub struct MeshEstimate {
 /// limit is not refused for the last bit of a distance.
 const LIMIT_SLACK: f64 = 1e-9;
 
-/// Triangle area per h² of the Delaunay refinement with a 25° angle bound at a uniform size h:
-/// 0.28 measured on a disk of radius 15 with two holes at h = 0.3175 (24 192 cells).
+/// Triangle area per h² of the Delaunay refinement with a 25° angle bound at a uniform size h,
+/// measured (docs/perf/from-source.md).
 const CELL_AREA_PER_H2: f64 = 0.28;
 
 /// Triangle area per h² inside a region seeded with a lattice at its size: the equilateral
-/// lattice's √3/4. With the global 0.28 there the tether pair's estimate was 42 % high (30 919
-/// against 21 757 cells) once the seeded regions kept their size.
+/// lattice's √3/4: the global value overestimates seeded regions (docs/perf/from-source.md).
 const SEEDED_CELL_AREA_PER_H2: f64 = 0.433;
 
 /// Checks that every hole and every cut end keeps at least one local mesh size from the outer

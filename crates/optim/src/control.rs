@@ -11,10 +11,9 @@ const NULL_STEP: f64 = 1e-12;
 
 /// An iteration whose line search failed and that lowered f by at most this fraction of |f|
 /// is futile; this many in a row end the run as a failed line search. Past about 10⁵ cells
-/// the energy's round-off hides the last decreases a max-norm tolerance asks for: at 10⁶ P2
-/// cells the tether pair's last 14 iterations took 607 evaluations (13 minutes) to lower Π by
-/// 2·10⁻¹¹ relative without moving max|∇Π|. Slow stretches of real descent lower f by 10⁻⁸
-/// or more per iteration.
+/// the energy's round-off hides the last decreases a max-norm tolerance asks for (a 10⁶-cell
+/// example: docs/perf/from-source.md). Slow stretches of real descent lower f by 10⁻⁸ or more
+/// per iteration.
 const FUTILE_DECREASE: f64 = 1e-10;
 const FUTILE_ITERATIONS: usize = 3;
 

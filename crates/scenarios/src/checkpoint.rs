@@ -46,6 +46,16 @@ pub struct Checkpoint {
 }
 
 impl Checkpoint {
+    /// Iterations and evaluations already done in load step `step`: the checkpoint's counts
+    /// for the step in progress, none for a later one.
+    pub fn done_in_step(&self, step: usize) -> (usize, usize) {
+        if step == self.step {
+            (self.iterations_in_step, self.evaluations_in_step)
+        } else {
+            (0, 0)
+        }
+    }
+
     /// Checks that the checkpoint can continue `s` (`load_path(s)` has `steps` entries):
     /// its format, a step in range with the steps before it finished, finite numbers. The
     /// length of x is checked against the functional when the solve starts.

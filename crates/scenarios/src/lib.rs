@@ -18,6 +18,7 @@ mod analysis;
 mod checkpoint;
 pub mod convergence;
 mod error;
+mod measured_errors;
 mod objective;
 mod preflight;
 mod presets;
@@ -40,13 +41,12 @@ pub use error::ScenarioError;
 /// The particle model of a scenario is the one of `fem` (one home for particles); how element
 /// loops run is `fem`'s too.
 pub use fem::{Parallelism, ParticleModel};
+pub use measured_errors::{ErrorEstimate, error_estimate};
 pub use objective::FeObjective;
 /// Why a minimisation stopped: the enum of `optim`, kept as it is in every record.
 pub use optim::TerminationReason;
 pub use preflight::{RunEstimate, estimate};
-pub use presets::{
-    ErrorEstimate, PRESETS, error_estimate, preset, reference_pair, tether_pair, tether_pair_p1,
-};
+pub use presets::{PRESETS, preset, reference_pair, tether_pair, tether_pair_p1};
 pub use probe::{PointState, line_points, probe, probe_with};
 pub use record::{
     Event, HistoryRow, QUANTITIES, QUANTITY_NAMES, Quantities, SavedStep, StepMeasures, StepRecord,

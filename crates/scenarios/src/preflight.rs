@@ -15,17 +15,11 @@ pub struct RunEstimate {
     pub memory_bytes: u64,
 }
 
-/// Peak resident memory of a run of `cells` cells besides [`BASE_BYTES`], measured with GNU
-/// time (2026-12-18, nested-dissection ordering, f32 factor):
-/// - P2 with the G_ε term: 336 MB at 21 757 cells (the default tether pair) and 2.82 GB at
-///   172 337, 14.1 and 16.2 kB per cell. The fill of a nested-dissection factor of a 2-D mesh
-///   grows as n log n, and most of the peak is the factor and its set-up, so the model is
-///   c · n · (ln n + d), fitted through both: d = 3.71, c = 1 027 bytes. It gives 279 MB for the
-///   crack pair (17 968 cells), which peaked at 290 MB, and 18 GB at 10⁶ cells.
-/// - P2 without it: 155 MB at 20 384 cells (`epsilon-pair-0`), 6.1 kB per cell; the same form,
-///   c = 449 bytes.
-/// - P1: 47 MB at 21 757 cells and 297 MB at 172 337 (`tether-pair-p1`): the factor is a small
-///   part, and the growth is linear, 1.66 kB per cell; 1.7 kB is used.
+/// Peak resident memory of a run of `cells` cells besides [`BASE_BYTES`]: P2 as
+/// c · n · (ln n + d), the fill of a nested-dissection factor of a 2-D mesh, which is most of
+/// the peak (c = 1 027 bytes with the G_ε term, 449 without, d = 3.71), and P1 linear (1.7 kB
+/// a cell), fitted through runs measured with GNU time (docs/perf/from-source.md); the test
+/// below checks the fit against two of them.
 fn run_bytes(degree: Degree, epsilon: f64, cells: f64) -> f64 {
     const D: f64 = 3.71;
     let n_log_n = cells * (cells.max(1.0).ln() + D);
@@ -37,11 +31,8 @@ fn run_bytes(degree: Degree, epsilon: f64, cells: f64) -> f64 {
 }
 
 /// The peak with `factor_precision = "single-throughout"` against the f64 factorisation's
-/// (which `single` and `double` share: `single` rounds the factor after it is made):
-/// measured on the P2 tether pair with ε = 0.01 R, 509 MB against 798 MB at 43 748 cells, with
-/// the minimum-degree ordering of the time (not remeasured since). At 990 000 cells that run
-/// peaked at 16.5 GB; [`run_bytes`] with this ratio gives 11.5 GB with today's smaller factor,
-/// which is not measured.
+/// (which `single` and `double` share: `single` rounds the factor after it is made), as
+/// measured on the P2 tether pair (docs/perf/from-source.md).
 const SINGLE_THROUGHOUT_PEAK: f64 = 0.64;
 
 /// What the process holds besides the mesh: the binary, thread stacks, the allocator.

@@ -3,7 +3,7 @@
 //! Every stage (the solve, the analysis, the ladders, adaptive refinement, the checkpoints) and
 //! every writer depends on these types; this module depends on none of them.
 
-use optim::{IterationState, TerminationReason};
+use optim::{IterationState, Minimum, TerminationReason};
 use serde::{Deserialize, Serialize};
 
 /// What a long run reports while it works.
@@ -72,6 +72,20 @@ pub struct HistoryRow {
     /// absent for methods that do not apply it, and in checkpoints written before it existed.
     #[serde(default)]
     pub grad_dual_norm: Option<f64>,
+}
+
+impl HistoryRow {
+    /// The row of a minimisation's end point, `iterations` and `evaluations` into step `step`.
+    pub fn at_end(step: usize, iterations: usize, evaluations: usize, m: &Minimum) -> Self {
+        Self {
+            step,
+            iteration: iterations,
+            evaluations,
+            energy: m.value,
+            grad_inf_norm: m.grad_inf_norm,
+            grad_dual_norm: m.grad_dual_norm,
+        }
+    }
 }
 
 /// The state at the end of one load step (`loading.save_steps`).

@@ -24,7 +24,7 @@ use scenarios::{MethodName, Scenario};
 use crate::files;
 use crate::input::input_error;
 use crate::output::{probe_writable, write_atomically};
-use crate::run_cmd::{DegreeArg, MethodArg, RunArgs, check_budget, scenario_error};
+use crate::run_setup::{DegreeArg, MethodArg, RunArgs, check_budget, scenario_error};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum StartArg {
@@ -184,7 +184,7 @@ fn specs(s: &Scenario, a: &ConvergenceArgs) -> anyhow::Result<Vec<LadderSpec>> {
         // the highest degree asked for).
         let mut largest = s.clone();
         largest.discretisation.degree = finest.discretisation.degree;
-        let (limit, from) = crate::run_cmd::cell_limit_for(&largest, &a.run)?;
+        let (limit, from) = crate::run_setup::cell_limit_for(&largest, &a.run)?;
         if cells > limit {
             return Err(input_error(format!(
                 "--adaptive-cells = {cells} is more than {limit} ({from}); lower it or raise --max-cells"
@@ -195,8 +195,8 @@ fn specs(s: &Scenario, a: &ConvergenceArgs) -> anyhow::Result<Vec<LadderSpec>> {
 }
 
 pub fn run(a: &ConvergenceArgs) -> anyhow::Result<()> {
-    let mut s = crate::run_cmd::load(&a.scenario)?;
-    crate::run_cmd::apply_overrides(&mut s, &a.run)?;
+    let mut s = crate::run_setup::load(&a.scenario)?;
+    crate::run_setup::apply_overrides(&mut s, &a.run)?;
     let specs = specs(&s, a)?;
     let out = a
         .run
@@ -261,7 +261,7 @@ fn run_ladders(
     started: Instant,
 ) -> anyhow::Result<Vec<Ladder>> {
     // One clock for the ladder's lines and the solves' own.
-    let mut solve_progress = crate::run_cmd::progress_printer(quiet);
+    let mut solve_progress = crate::run_setup::progress_printer(quiet);
     let mut ladders = Vec::new();
     let partial = out.join(PARTIAL_CSV);
     let mut finished: Vec<Level> = Vec::new();
@@ -330,7 +330,7 @@ fn run_adaptive_runs(
     out: &Path,
     started: Instant,
 ) -> anyhow::Result<(PathBuf, PathBuf, Vec<PathBuf>)> {
-    let mut solve_progress = crate::run_cmd::progress_printer(a.run.quiet);
+    let mut solve_progress = crate::run_setup::progress_printer(a.run.quiet);
     let mut plots = Vec::new();
     let marker = match a.marker {
         MarkerArg::GradientJump => Marker::GradientJump {

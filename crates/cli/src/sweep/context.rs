@@ -9,7 +9,8 @@ use scenarios::sweep::{Point, PointMeasures, SweepSpec};
 
 use crate::files;
 use crate::input::input_error;
-use crate::run_cmd::{self, RunArgs, scenario_error};
+use crate::run_cmd;
+use crate::run_setup::{self, RunArgs, scenario_error};
 
 use super::row::Row;
 use super::{SweepArgs, spec_text};
@@ -31,9 +32,9 @@ impl Context {
         let dir = a.spec.parent().unwrap_or(Path::new(""));
         let file = dir.join(&spec.base);
         let base = if spec.base.ends_with(".toml") || file.exists() {
-            run_cmd::load(&file.to_string_lossy())
+            run_setup::load(&file.to_string_lossy())
         } else {
-            run_cmd::load(&spec.base)
+            run_setup::load(&spec.base)
         }
         .map_err(|e| {
             input_error(format!(
@@ -83,7 +84,7 @@ impl Context {
             max_cells: self.max_cells,
             ..RunArgs::default()
         };
-        run_cmd::check_budget(&s, &args).map_err(|e| {
+        run_setup::check_budget(&s, &args).map_err(|e| {
             input_error(format!(
                 "sweep '{}': point {}: {e:#}",
                 self.spec.name,

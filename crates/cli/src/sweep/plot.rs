@@ -12,6 +12,8 @@ use plotters::prelude::*;
 use scenarios::sweep::{Point, Transition, transitions};
 use serde::Serialize;
 
+use crate::plot::PlaneChart;
+
 use super::context::Context;
 use super::row::Row;
 use super::store::Store;
@@ -19,6 +21,8 @@ use crate::files;
 use crate::output::write_atomically;
 
 const FONT: &str = "sans-serif";
+/// The colour of the map's tether points and of its separatrix.
+const BLUE_SERIES: RGBColor = RGBColor(31, 90, 200);
 
 /// What the map's axes show and how its points split into panels.
 struct Layout {
@@ -358,7 +362,7 @@ fn map_png(
             .label_style((FONT, 13))
             .draw()
             .map_err(err)?;
-        let blue = RGBColor(31, 90, 200);
+        let blue = BLUE_SERIES;
         let red = RGBColor(210, 50, 40);
         chart
             .draw_series(
@@ -378,41 +382,7 @@ fn map_png(
             .map_err(err)?
             .label("no tether")
             .legend(move |(x, y)| Cross::new((x, y), 5, red.stroke_width(2)));
-        // The separatrix of this panel: the brackets' midpoints, in order along x.
-        let mut curve: Vec<(f64, f64)> = separatrix
-            .iter()
-            .filter(|s| {
-                l.series
-                    .iter()
-                    .zip(panel)
-                    .all(|(&i, v)| s.line.get(&fields[i]) == Some(v))
-            })
-            .filter_map(|s| s.x.map(|x| (x, s.onset)))
-            .collect();
-        if l.y
-            == ctx
-                .spec
-                .refine
-                .as_ref()
-                .map_or(String::new(), |r| r.axis.clone())
-            && !curve.is_empty()
-        {
-            curve.sort_by(|a, b| a.0.total_cmp(&b.0));
-            chart
-                .draw_series(LineSeries::new(curve.clone(), blue.stroke_width(2)))
-                .map_err(err)?
-                .label("separatrix (bracket midpoints)")
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x - 10, y), (x + 10, y)], blue.stroke_width(2))
-                });
-            chart
-                .draw_series(
-                    curve
-                        .iter()
-                        .map(|&(x, y)| Circle::new((x, y), 3, BLACK.filled())),
-                )
-                .map_err(err)?;
-        }
+        draw_separatrix(&mut chart, ctx, l, panel, separatrix)?;
         chart
             .configure_series_labels()
             .background_style(WHITE.mix(0.85))
@@ -423,5 +393,53 @@ fn map_png(
             .map_err(err)?;
     }
     root.present().map_err(err)?;
+    Ok(())
+}
+
+/// The separatrix of one panel of the map (the series values `panel`): the brackets'
+/// midpoints, in order along x, where the map's y axis is the refined one.
+fn draw_separatrix(
+    chart: &mut PlaneChart,
+    ctx: &Context,
+    l: &Layout,
+    panel: &[String],
+    separatrix: &[SeparatrixPoint],
+) -> anyhow::Result<()> {
+    let fields = &ctx.spec.fields;
+    let blue = BLUE_SERIES;
+    let mut curve: Vec<(f64, f64)> = separatrix
+        .iter()
+        .filter(|s| {
+            l.series
+                .iter()
+                .zip(panel)
+                .all(|(&i, v)| s.line.get(&fields[i]) == Some(v))
+        })
+        .filter_map(|s| s.x.map(|x| (x, s.onset)))
+        .collect();
+    if l.y
+        == ctx
+            .spec
+            .refine
+            .as_ref()
+            .map_or(String::new(), |r| r.axis.clone())
+        && !curve.is_empty()
+    {
+        curve.sort_by(|a, b| a.0.total_cmp(&b.0));
+        chart
+            .draw_series(LineSeries::new(curve.clone(), blue.stroke_width(2)))
+            .map_err(err)?
+            .label("separatrix (bracket midpoints)")
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x - 10, y), (x + 10, y)], blue.stroke_width(2))
+            });
+        chart
+            .draw_series(
+                curve
+                    .iter()
+                    .map(|&(x, y)| Circle::new((x, y), 3, BLACK.filled())),
+            )
+            .map_err(err)?;
+    }
     Ok(())
 }

@@ -9,10 +9,8 @@
 //! plain and with AVX2 (picked at run time, where the CPU has it): the same code, the same
 //! bits. The cell matrix of the sparse Hessian stays one cell at a time.
 //!
-//! The kernels are methods reading the functional's packed arrays directly: measured with
-//! `cargo bench -p fem` on this machine on the earlier one-cell kernels, the same kernels as
-//! free functions taking the arrays as arguments ran 4–6 % slower (the compiler inlined them
-//! differently into the element loop); not measured again for the lane kernels.
+//! The kernels are methods reading the functional's packed arrays directly: as free functions
+//! taking the arrays they measured slower (docs/perf/from-source.md).
 
 use energy::{LANES, Lanes, Real, StrainEnergy};
 use nalgebra::Matrix2;
@@ -189,7 +187,8 @@ fn over_lane_groups<const N: usize>(
 }
 
 /// [`over_lane_groups`] compiled with AVX2. A `group` closure must be `#[inline(always)]`:
-/// otherwise the kernel it calls is compiled outside this build, and ran 30 % slower.
+/// otherwise the kernel it calls is compiled outside this build, and runs slower
+/// (docs/perf/from-source.md).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 fn over_lane_groups_avx2<const N: usize, G: Fn(&[usize; LANES]) -> (Lanes, [Lanes; 12])>(

@@ -11,6 +11,13 @@
 //! radius, `centre_distance` between particles 0 and 1, `mesh_scale`) or a dotted path into
 //! the scenario's TOML (`epsilon`, `particles.k`, `material.preset`, `loading.steps`, ...).
 
+#[cfg(test)]
+mod tests;
+
+mod checks;
+
+use checks::{axis_values, check_field_name, check_name, check_refine, grid, listed_points};
+
 use std::collections::BTreeMap;
 
 use serde::{Deserialize, Serialize};
@@ -219,34 +226,8 @@ impl SweepSpec {
                 grid(&axes_values)
             }
             (true, false) => {
-                if raw.points.len() > MAX_POINTS {
-                    return Err(invalid(format!(
-                        "points holds {} points: allowed at most {MAX_POINTS}",
-                        raw.points.len()
-                    )));
-                }
-                fields = raw.points[0].keys().cloned().collect();
-                for f in &fields {
-                    check_field_name(f).map_err(|e| invalid(format!("points[0].{f}: {e}")))?;
-                }
-                let mut points = Vec::new();
-                for (i, p) in raw.points.iter().enumerate() {
-                    let keys: Vec<&String> = p.keys().collect();
-                    if keys != fields.iter().collect::<Vec<_>>() {
-                        return Err(invalid(format!(
-                            "points[{i}] sets {:?}: every point must set the same fields as points[0] ({:?})",
-                            keys, fields
-                        )));
-                    }
-                    let point = Point(p.values().cloned().collect());
-                    if points.iter().any(|q: &Point| q.key() == point.key()) {
-                        return Err(invalid(format!(
-                            "points[{i}] repeats an earlier point ({})",
-                            point.label(&fields)
-                        )));
-                    }
-                    points.push(point);
-                }
+                let (listed, points) = listed_points(&raw.points)?;
+                fields = listed;
                 points
             }
         };
@@ -259,32 +240,7 @@ impl SweepSpec {
             }
         }
         if let Some(r) = &raw.refine {
-            if raw.axis.is_empty() {
-                return Err(invalid(
-                    "[refine] needs a grid ([[axis]] tables): the lines it bisects along are the grid's".into(),
-                ));
-            }
-            if !raw.axis.iter().any(|a| a.field == r.axis) {
-                return Err(invalid(format!(
-                    "refine.axis = \"{}\" is not one of the axes ({})",
-                    r.axis,
-                    fields.join(", ")
-                )));
-            }
-            if r.rounds > MAX_ROUNDS {
-                return Err(ScenarioError::OutOfRange {
-                    field: "refine.rounds".into(),
-                    value: r.rounds as f64,
-                    allowed: "0 to 20",
-                });
-            }
-            let k = fields.iter().position(|f| *f == r.axis).expect("checked");
-            if axes_values[k].iter().any(|v| number(v).is_none()) {
-                return Err(invalid(format!(
-                    "refine.axis = \"{}\": bisection needs numbers on that axis",
-                    r.axis
-                )));
-            }
+            check_refine(r, &raw.axis, &fields, &axes_values)?;
         }
         if let Some(p) = &raw.plot {
             for (which, f) in [("plot.x", &p.x), ("plot.y", &p.y)] {
@@ -298,16 +254,7 @@ impl SweepSpec {
             }
         }
         let name = raw.name.unwrap_or_else(|| "sweep".into());
-        if name.is_empty()
-            || name.len() > 100
-            || !name
-                .chars()
-                .all(|c| c.is_ascii_alphanumeric() || "-_.".contains(c))
-        {
-            return Err(invalid(format!(
-                "name = {name:?}: allowed 1 to 100 letters, digits, '-', '_' or '.'"
-            )));
-        }
+        check_name(&name)?;
         Ok(Self {
             name,
             description: raw.description,
@@ -464,90 +411,6 @@ pub fn transitions(spec: &SweepSpec, done: &[(Point, bool)]) -> Vec<Transition> 
     out
 }
 
-fn check_field_name(f: &str) -> Result<(), String> {
-    if DERIVED_FIELDS.iter().any(|(d, _)| *d == f) {
-        return Ok(());
-    }
-    let ok = !f.is_empty()
-        && f.len() <= 100
-        && f.split('.').all(|part| {
-            !part.is_empty() && part.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
-        });
-    if !ok {
-        return Err(format!(
-            "not a field name: use one of {} or a dotted path into the scenario (epsilon, particles.k, material.preset, loading.steps, ...)",
-            DERIVED_FIELDS.map(|(d, _)| d).join(", ")
-        ));
-    }
-    if f == "name" || f.starts_with("probes") {
-        return Err("this field cannot be swept".into());
-    }
-    Ok(())
-}
-
-fn axis_values(a: &AxisSpec) -> Result<Vec<toml::Value>, String> {
-    let values = match (&a.values, a.from, a.to, a.count) {
-        (Some(v), None, None, None) => v.clone(),
-        (None, Some(from), Some(to), Some(count)) => {
-            if !(1..=10_000).contains(&count) {
-                return Err(format!(
-                    "count = {count} is out of range: allowed 1 to 10000"
-                ));
-            }
-            if !(from.is_finite() && to.is_finite()) {
-                return Err("from and to must be finite numbers".into());
-            }
-            if count == 1 && from != to {
-                return Err("count = 1 needs from = to".into());
-            }
-            (0..count)
-                .map(|i| {
-                    let t = if count == 1 {
-                        0.0
-                    } else {
-                        i as f64 / (count - 1) as f64
-                    };
-                    toml::Value::Float(from + t * (to - from))
-                })
-                .collect()
-        }
-        (Some(_), ..) => {
-            return Err("give either values or from, to and count, not both".into());
-        }
-        _ => return Err("give values = [...] or all of from, to and count".into()),
-    };
-    if values.is_empty() {
-        return Err("values is empty: an axis needs at least one value".into());
-    }
-    for (i, v) in values.iter().enumerate() {
-        if values[..i].iter().any(|w| value_text(w) == value_text(v)) {
-            return Err(format!("the value {} appears twice", value_text(v)));
-        }
-        if number(v).is_some_and(|x| !x.is_finite()) {
-            return Err(format!("values[{i}] = {} is not finite", value_text(v)));
-        }
-    }
-    Ok(values)
-}
-
-fn grid(axes: &[Vec<toml::Value>]) -> Vec<Point> {
-    // The last axis varies fastest, as nested loops written in the order of the axes.
-    let mut points = vec![Point(Vec::new())];
-    for values in axes {
-        points = points
-            .into_iter()
-            .flat_map(|p| {
-                values.iter().map(move |v| {
-                    let mut q = p.clone();
-                    q.0.push(v.clone());
-                    q
-                })
-            })
-            .collect();
-    }
-    points
-}
-
 /// `s` with `field` set to `value`.
 pub fn set_field(
     mut s: Scenario,
@@ -661,180 +524,5 @@ impl PointMeasures {
             evaluations: run.evaluations(),
             cells: a.cells,
         }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn spec(text: &str) -> Result<SweepSpec, String> {
-        SweepSpec::from_toml(text).map_err(|e| e.chain())
-    }
-
-    #[test]
-    fn grid_crosses_axes_last_fastest() {
-        let s = spec(
-            r#"
-            base = "reference-pair"
-            [[axis]]
-            field = "contraction"
-            values = [10, 20]
-            [[axis]]
-            field = "centre_distance"
-            from = 6.0
-            to = 8.0
-            count = 3
-            "#,
-        )
-        .unwrap();
-        assert_eq!(s.fields, ["contraction", "centre_distance"]);
-        let keys: Vec<Vec<String>> = s.points.iter().map(Point::key).collect();
-        assert_eq!(keys.len(), 6);
-        assert_eq!(keys[0], ["10", "6"]);
-        assert_eq!(keys[1], ["10", "7"]);
-        assert_eq!(keys[5], ["20", "8"]);
-    }
-
-    #[test]
-    fn a_point_sets_derived_and_path_fields() {
-        let s = spec(
-            r#"
-            base = "reference-pair"
-            set = { "particles.k" = 50.0, mesh_scale = 2.0 }
-            [[axis]]
-            field = "centre_distance"
-            values = [10.0]
-            [[axis]]
-            field = "material.preset"
-            values = ["bistable"]
-            [[axis]]
-            field = "contraction"
-            values = [25]
-            "#,
-        )
-        .unwrap();
-        let base = crate::preset("reference-pair").unwrap();
-        let sc = s.scenario_at(&base, &s.points[0]).unwrap();
-        assert_eq!(sc.particles.k, 50.0);
-        assert_eq!(sc.mesh.h, 2.0 * base.mesh.h);
-        assert_eq!(sc.material.preset, energy::Preset::Bistable);
-        assert_eq!(sc.geometry.holes[0].centre, [-5.0, 0.0]);
-        assert_eq!(sc.geometry.holes[1].centre, [5.0, 0.0]);
-        assert!((sc.contraction_percent() - 25.0).abs() < 1e-12);
-    }
-
-    #[test]
-    fn bad_specs_name_the_field() {
-        let cases = [
-            ("base = \"x\"", "no points"),
-            (
-                "base = \"x\"\n[[axis]]\nfield = \"contraction\"\nvalues = []",
-                "axis[0] (contraction): values is empty",
-            ),
-            (
-                "base = \"x\"\n[[axis]]\nfield = \"contraction\"\nfrom = 1.0\nto = 2.0\ncount = 0",
-                "count = 0 is out of range",
-            ),
-            (
-                "base = \"x\"\n[[axis]]\nfield = \"contraction\"\nvalues = [1]\n[refine]\naxis = \"k\"\nrounds = 2",
-                "refine.axis = \"k\" is not one of the axes",
-            ),
-            (
-                "base = \"x\"\n[[axis]]\nfield = \"contr action\"\nvalues = [1]",
-                "axis[0] (contr action): not a field name",
-            ),
-            (
-                "base = \"x\"\nbogus = 1\n[[axis]]\nfield = \"contraction\"\nvalues = [1]",
-                "unknown field `bogus`",
-            ),
-            (
-                "base = \"x\"\n[[axis]]\nfield = \"contraction\"\nvalues = [1, 1.0]",
-                "appears twice",
-            ),
-            (
-                "base = \"x\"\npoints = [{ contraction = 1 }, { contraction = 1.0 }]",
-                "points[1] repeats an earlier point (contraction=1)",
-            ),
-            (
-                "base = \"x\"\npoints = [{ contraction = 1 }]\n[refine]\naxis = \"contraction\"\nrounds = 1",
-                "[refine] needs a grid",
-            ),
-        ];
-        for (text, want) in cases {
-            let e = spec(text).unwrap_err();
-            assert!(e.contains(want), "{text:?}: {e}");
-        }
-    }
-
-    #[test]
-    fn bad_values_are_caught_per_point() {
-        let base = crate::preset("reference-pair").unwrap();
-        let cases = [
-            (
-                "contraction",
-                "values = [120]",
-                "contraction = 120 is out of range: allowed -99 to 99",
-            ),
-            ("particles.kk", "values = [1.0]", "unknown field `kk`"),
-            (
-                "nosuch.k",
-                "values = [1.0]",
-                "the scenario has no table `nosuch`",
-            ),
-            ("particles.k", "values = [\"soft\"]", "particles.k = soft"),
-            ("epsilon", "values = [-1.0]", "epsilon"),
-            (
-                "centre_distance",
-                "values = [40.0]",
-                "point centre_distance=40: geometry: hole 0",
-            ),
-        ];
-        for (field, values, want) in cases {
-            let s = spec(&format!(
-                "base = \"reference-pair\"\n[[axis]]\nfield = \"{field}\"\n{values}"
-            ))
-            .unwrap();
-            let e = s.scenario_at(&base, &s.points[0]).unwrap_err().chain();
-            assert!(e.contains(want), "{field}: {e}");
-        }
-    }
-
-    #[test]
-    fn bisection_halves_each_bracket_on_each_line() {
-        let s = spec(
-            r#"
-            base = "x"
-            [[axis]]
-            field = "centre_distance"
-            values = [6.0, 8.0]
-            [[axis]]
-            field = "contraction"
-            values = [10.0, 20.0, 30.0]
-            [refine]
-            axis = "contraction"
-            rounds = 2
-            "#,
-        )
-        .unwrap();
-        // d = 6: tether from 20 on; d = 8: no tether anywhere.
-        let flags = [false, true, true, false, false, false];
-        let done: Vec<(Point, bool)> = s.points.iter().cloned().zip(flags).collect();
-        let new = s.bisect(&done);
-        assert_eq!(new.len(), 1);
-        assert_eq!(new[0].key(), ["6", "15"]);
-        let t = transitions(&s, &done);
-        assert_eq!(t.len(), 1);
-        assert_eq!(
-            (t[0].below, t[0].above, t[0].flag_below),
-            (10.0, 20.0, false)
-        );
-        assert_eq!(t[0].line, ["6"]);
-        // The next round halves the bracket the new point left.
-        let mut done2 = done.clone();
-        done2.push((new[0].clone(), true));
-        let next = s.bisect(&done2);
-        assert_eq!(next.len(), 1);
-        assert_eq!(next[0].key(), ["6", "12.5"]);
     }
 }

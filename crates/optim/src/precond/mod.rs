@@ -2,10 +2,11 @@
 //! (faer) of a stiffness-like matrix, shifted until it is positive definite, factored once,
 //! in f64 or f32.
 //!
-//! Why f32 is offered: on the P2 tether pair an apply reads the whole factor (5.6·10⁶ entries
-//! at 22 848 unknowns, 244 per row) and is memory bound; it was 74 % of a run's time on one
-//! thread (perf, 5 651 cells), against 19 % for the energy and gradient. In f32 the same apply
-//! took 8.5 ms instead of 12.7 ms there, and whole runs took 1.6–1.8× less time.
+//! f32 is offered because every apply reads the whole factor and is memory bound, and on a P2
+//! run the apply is most of the time (measurements: docs/perf/from-source.md).
+
+#[cfg(test)]
+mod tests;
 
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::perm::PermRef;
@@ -72,7 +73,7 @@ pub enum FactorPrecision {
     Single,
     /// Factored and applied in f32 (A rounded to f32 first): half the factor's memory at its
     /// peak too, for a preconditioner further from A (the f32 factorisation's round-off is
-    /// amplified by κ(A)): on the tether pair 10–25 % more evaluations than [`Self::Single`].
+    /// amplified by κ(A)): more evaluations than [`Self::Single`] (docs/perf/from-source.md).
     SingleThroughout,
 }
 
@@ -318,12 +319,12 @@ impl Preconditioner for SparseCholeskyPreconditioner {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum FillOrdering {
     /// METIS's nested dissection (`METIS_NodeND`, default options), renumbered in a
-    /// postorder: on the default tether pair 22.6 M factor entries against 29.5 M for
-    /// [`Self::MinimumDegree`], and 251 M against 374 M at 1.7·10⁵ cells. Falls back to
+    /// postorder: a smaller factor than [`Self::MinimumDegree`]'s on the project's meshes
+    /// (docs/perf/from-source.md). Falls back to
     /// [`Self::MinimumDegree`] where METIS cannot be used (no off-diagonal entries, more than
     /// 2³⁰ of them, or a METIS error).
     ///
-    /// While METIS runs (about 2 s on the default mesh, 10 s at 1.7·10⁵ cells) it has its own
+    /// While METIS runs (seconds on large meshes) it has its own
     /// handlers on SIGTERM and SIGABRT (GKlib's `gk_sigtrap`); the process's own are put back
     /// exactly afterwards. A SIGTERM inside that window is not seen by them.
     #[default]
@@ -642,68 +643,4 @@ fn solve<T: faer::traits::ComplexField>(
         par,
         MemStack::new(&mut scratch),
     );
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[cfg(unix)]
-    #[test]
-    fn metis_leaves_the_signal_handlers_as_they_were() {
-        extern "C" fn handler(_: libc::c_int, _: *mut libc::siginfo_t, _: *mut libc::c_void) {}
-        // SAFETY: a zeroed sigaction with a handler and flags set is a valid action; the
-        // handler does nothing, and SIGTERM is not raised.
-        unsafe {
-            let mut action: libc::sigaction = std::mem::zeroed();
-            action.sa_sigaction = handler as *const () as usize;
-            action.sa_flags = libc::SA_SIGINFO | libc::SA_RESTART;
-            assert_eq!(
-                libc::sigaction(libc::SIGTERM, &action, std::ptr::null_mut()),
-                0
-            );
-        }
-        // A 30 × 30 five-point grid.
-        let m = 30;
-        let mut t = Vec::new();
-        for j in 0..m * m {
-            t.push(Triplet::new(j, j, 4.0));
-            if j % m + 1 < m {
-                t.push(Triplet::new(j + 1, j, -1.0));
-            }
-            if j + m < m * m {
-                t.push(Triplet::new(j + m, j, -1.0));
-            }
-        }
-        let a = SparseColMat::<usize, f64>::try_new_from_triplets(m * m, m * m, &t).unwrap();
-        assert!(nested_dissection(a.symbolic()).is_some());
-        // SAFETY: reads the current action only, then puts the default back.
-        let after = unsafe {
-            let mut after: libc::sigaction = std::mem::zeroed();
-            libc::sigaction(libc::SIGTERM, std::ptr::null(), &mut after);
-            let mut default: libc::sigaction = std::mem::zeroed();
-            default.sa_sigaction = libc::SIG_DFL;
-            libc::sigaction(libc::SIGTERM, &default, std::ptr::null_mut());
-            after
-        };
-        assert_eq!(after.sa_sigaction, handler as *const () as usize);
-        // METIS puts handlers back with signal(), which drops SA_SIGINFO.
-        assert_ne!(after.sa_flags & libc::SA_SIGINFO, 0);
-    }
-
-    #[test]
-    fn a_rounded_factor_holds_each_value_as_f32_in_half_the_slots() {
-        for len in [0usize, 1, 2, 7, 1000] {
-            let values: Vec<f64> = (0..len)
-                .map(|i| (i as f64 * 0.37).sin() * 1e3 + 1e-9)
-                .collect();
-            let packed = SingleFactor::round(values.clone());
-            assert_eq!(packed.words.len(), len.div_ceil(2));
-            let got = packed.values();
-            assert_eq!(got.len(), len);
-            for (g, v) in got.iter().zip(&values) {
-                assert_eq!(g.to_bits(), (*v as f32).to_bits());
-            }
-        }
-    }
 }
