@@ -1,17 +1,18 @@
 //! The paper's cases as data (tether pair, reference pair, ...), the quasi-static solve of a
 //! scenario, and the analysis of its solution (MODEL.md §6–7).
 //!
-//! A [`Scenario`] is plain data read from TOML and validated field by field; [`solve`] runs
-//! the named stages of `solve.rs` — [`mesh`], [`space`] (P2 curved along circles),
-//! [`functional`] (only the energy terms
-//! the scene needs: no centre unknowns when centres are fixed, no G_ε when ε = 0),
-//! [`initial_guess`], [`preconditioner`], [`load_steps`] (the load changed in place between
-//! steps) — and returns a [`Solution`]; [`analyse`] turns that into the numbers of MODEL.md §7, [`probe`] samples it at points.
-//! [`solve_with`] also saves [`Checkpoint`]s and continues from one. [`convergence`] runs a
-//! scenario on a ladder of nested refinements and measures its discretisation error,
-//! [`adaptive`] refines where an indicator says the error is;
-//! [`error_estimate`] gives what such a ladder measured for a preset as it is; [`sweep`] turns a
-//! base scenario and axes over its fields into the points of a parameter study (Fig. 3g).
+//! A [`Scenario`] is plain data read from TOML and validated field by field. [`run`] is a
+//! whole run: [`solve_with`] (the named stages of `solve`: [`mesh`], [`space`] (P2 curved along
+//! circles), [`functional`] (only the energy terms the scene needs: no centre unknowns when
+//! centres are fixed, no G_ε when ε = 0), [`initial_guess`], [`preconditioner`], [`load_steps`]
+//! (the load changed in place between steps), saving [`Checkpoint`]s and continuing from one),
+//! then the adaptive cycles the scenario asks for ([`adaptive`]), then the analysis of the
+//! final state (the numbers of MODEL.md §7), as a [`Run`]. What a run records is in `record`
+//! ([`StepRecord`], [`Event`], ...), which depends on no stage. [`probe`] samples a solution
+//! at points; [`convergence`] runs a scenario on a ladder of nested refinements and measures
+//! its discretisation error; [`error_estimate`] gives what such a ladder measured for a preset
+//! as it is; [`sweep`] turns a base scenario and axes over its fields into the points of a
+//! parameter study (Fig. 3g).
 
 pub mod adaptive;
 mod analysis;
