@@ -306,14 +306,16 @@ fn solve_and_write(
             Some(&mut checkpointing),
         )
     };
+    // The solve runs on a thread of the pool, not beside it: a parallel loop started there is
+    // shared out directly rather than sent to the pool and waited for, which took a quarter
+    // of a P2 run's time (docs/perf/README.md).
     let run: Run = match a.threads {
         Some(1) => solve(Parallelism::Serial),
-        Some(n) => rayon::ThreadPoolBuilder::new()
-            .num_threads(n)
+        threads => rayon::ThreadPoolBuilder::new()
+            .num_threads(threads.unwrap_or(0))
             .build()
             .context("cannot start the thread pool")?
             .install(|| solve(Parallelism::Rayon)),
-        None => solve(Parallelism::Rayon),
     }
     .map_err(scenario_error)?;
     write_outputs(dir, s, a, &run)?;

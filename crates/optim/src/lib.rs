@@ -29,6 +29,7 @@ mod linesearch;
 mod minimizer;
 mod ncg;
 mod objective;
+mod parallelism;
 mod precond;
 mod stepper;
 mod tree_solve;
@@ -44,6 +45,7 @@ pub use linesearch::{
 pub use minimizer::{Minimizer, Run};
 pub use ncg::{BetaRule, NonlinearCg};
 pub use objective::{IdentityPreconditioner, LinearOperator, Objective, Preconditioner};
+pub use parallelism::Parallelism;
 pub use precond::{
     DiagonalPreconditioner, FactorPrecision, FillOrdering, SolveSplit, SparseCholeskyPreconditioner,
 };

@@ -2,7 +2,7 @@
 //! A z = r as faer's serial solve does, to round-off, and gives the same bits on any pool.
 
 use faer::sparse::{SparseColMat, Triplet};
-use optim::{FactorPrecision, Preconditioner, SparseCholeskyPreconditioner};
+use optim::{FactorPrecision, Parallelism, Preconditioner, SparseCholeskyPreconditioner};
 
 /// A 2-dof-per-node 9-point stencil on an m × m grid (the shape of a P1 elasticity
 /// stiffness: both dofs of a node coupled to each other and to all eight neighbours), SPD by
@@ -116,17 +116,26 @@ fn the_tree_solve_gives_the_same_bits_on_any_pool() {
         FactorPrecision::SingleThroughout,
     ] {
         let m = SparseCholeskyPreconditioner::from_lower_with(a.clone(), precision).unwrap();
-        let solve = |threads| {
+        let solve = |m: &SparseCholeskyPreconditioner, threads| {
             let mut z = vec![0.0; r.len()];
             on_pool(threads, || m.apply(&r, &mut z));
             z
         };
-        let one = solve(1);
+        let one = solve(&m, 1);
         for threads in [2, 3, 5] {
-            let z = solve(threads);
+            let z = solve(&m, threads);
             assert!(
                 one.iter().zip(&z).all(|(x, y)| x.to_bits() == y.to_bits()),
                 "{precision:?}: {threads} threads differ from one"
+            );
+        }
+        // Serial on a pool of three: the same bits, and again from the same scratch.
+        let m = m.with_parallelism(Parallelism::Serial);
+        for _ in 0..2 {
+            let z = solve(&m, 3);
+            assert!(
+                one.iter().zip(&z).all(|(x, y)| x.to_bits() == y.to_bits()),
+                "{precision:?}: serial differs from one thread"
             );
         }
         if precision != FactorPrecision::Double {
@@ -189,4 +198,30 @@ fn a_forest_of_components_and_lone_unknowns_is_split_and_solved() {
     assert!(max_abs(&residual) < 1e-12 * max_abs(&r));
     let difference: Vec<f64> = z.iter().zip(&z_faer).map(|(x, y)| x - y).collect();
     assert!(max_abs(&difference) < 1e-13 * max_abs(&z));
+}
+
+#[test]
+fn applies_from_two_threads_at_once_give_the_bits_of_one_at_a_time() {
+    // The second of two simultaneous applies works in scratch of its own.
+    let a = grid_lower(50);
+    let m = SparseCholeskyPreconditioner::from_lower(a.clone()).unwrap();
+    let r = rhs(a.nrows());
+    let mut alone = vec![0.0; r.len()];
+    m.apply(&r, &mut alone);
+    std::thread::scope(|scope| {
+        for _ in 0..2 {
+            scope.spawn(|| {
+                let mut z = vec![0.0; r.len()];
+                for _ in 0..20 {
+                    m.apply(&r, &mut z);
+                    assert!(
+                        alone
+                            .iter()
+                            .zip(&z)
+                            .all(|(x, y)| x.to_bits() == y.to_bits())
+                    );
+                }
+            });
+        }
+    });
 }

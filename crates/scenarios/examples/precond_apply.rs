@@ -1,7 +1,8 @@
 //! The default tether pair's preconditioner (the reference stiffness, f32 factor) in both
 //! fill-reducing orderings: factor entries, the time to factor, and an apply by faer's serial
-//! solve and by the tree-parallel solve on pools of one and two threads (the best of four
-//! alternating rounds), with the largest difference between them.
+//! solve and by the tree-parallel solve on pools of one and two threads, called from a thread
+//! of the pool and from one outside it (the best of four alternating rounds), with the largest
+//! difference between them.
 //!
 //! ```sh
 //! cargo run --release -p scenarios --example precond_apply -- 1.0   # the default mesh
@@ -55,6 +56,7 @@ fn applies(m: &SparseCholeskyPreconditioner, n: usize) {
     let mut z_faer = vec![0.0; n];
     let mut z_tree = vec![0.0; n];
     let mut z_one = vec![0.0; n];
+    let mut z_outside = vec![0.0; n];
     let one = rayon::ThreadPoolBuilder::new()
         .num_threads(1)
         .build()
@@ -64,7 +66,7 @@ fn applies(m: &SparseCholeskyPreconditioner, n: usize) {
         .build()
         .unwrap();
     let reps = 10;
-    let mut best = [f64::INFINITY; 3];
+    let mut best = [f64::INFINITY; 4];
     for _ in 0..4 {
         let t = std::time::Instant::now();
         for _ in 0..reps {
@@ -85,6 +87,13 @@ fn applies(m: &SparseCholeskyPreconditioner, n: usize) {
             }
         });
         best[2] = best[2].min(t.elapsed().as_secs_f64() / reps as f64);
+        // From this thread, outside the pool: every parallel loop is sent to the pool and
+        // waited for.
+        let t = std::time::Instant::now();
+        for _ in 0..reps {
+            m.apply(&r, &mut z_outside);
+        }
+        best[3] = best[3].min(t.elapsed().as_secs_f64() / reps as f64);
     }
     let scale_z = z_faer.iter().fold(0.0f64, |a, v| a.max(v.abs()));
     let diff = z_faer
@@ -94,12 +103,15 @@ fn applies(m: &SparseCholeskyPreconditioner, n: usize) {
     let same_bits = z_one
         .iter()
         .zip(&z_tree)
+        .chain(z_one.iter().zip(&z_outside))
         .all(|(a, b)| a.to_bits() == b.to_bits());
     println!(
-        "  apply ms: faer serial {:.2}, tree 1 thread {:.2}, tree 2 threads {:.2}; faer/tree2 {:.2}x; max|z_faer - z_tree| / max|z| = {:.2e}; 1 and 2 threads same bits: {same_bits}",
+        "  apply ms: faer serial {:.2}, tree 1 thread {:.2}, tree 2 threads {:.2} (from outside the global pool of {}: {:.2}); faer/tree2 {:.2}x; max|z_faer - z_tree| / max|z| = {:.2e}; 1 and 2 threads same bits: {same_bits}",
         best[0] * 1e3,
         best[1] * 1e3,
         best[2] * 1e3,
+        rayon::current_num_threads(),
+        best[3] * 1e3,
         best[0] / best[2],
         diff / scale_z
     );

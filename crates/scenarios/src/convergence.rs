@@ -20,7 +20,7 @@ use fem::{Degree, Mesh, Parallelism, Space};
 use serde::Serialize;
 
 use crate::error::ScenarioError;
-use crate::record::{Event, QUANTITIES, QUANTITY_NAMES, Quantities};
+use crate::record::{Event, QUANTITIES, Quantities};
 use crate::scenario::{MethodName, Scenario};
 use crate::solve::{StartState, analyse, mesh, solve_on_mesh, space};
 
@@ -312,11 +312,11 @@ fn observed_orders(levels: &[Level]) -> Vec<Orders> {
             .map(|w| order(get(w[0]), get(w[1])))
             .collect()
     };
-    let mut out: Vec<Orders> = QUANTITY_NAMES
+    let mut out: Vec<Orders> = Quantities::MEASURES
         .iter()
         .enumerate()
-        .map(|(k, &name)| Orders {
-            quantity: name,
+        .map(|(k, m)| Orders {
+            quantity: m.name(),
             orders: series(&|l| l.difference_to_next.unwrap()[k]),
         })
         .collect();
@@ -346,7 +346,11 @@ fn extrapolate(levels: &mut [Level]) -> Vec<Extrapolation> {
         (ratio.is_finite() && ratio > 1.0).then(|| ratio.log2())
     };
     let mut out = Vec::new();
-    for (k, &name) in QUANTITY_NAMES.iter().enumerate() {
+    for (k, name) in Quantities::MEASURES
+        .map(|m| m.name())
+        .into_iter()
+        .enumerate()
+    {
         let Some(p) = order_at(k, n - 1) else {
             continue;
         };

@@ -19,6 +19,7 @@ mod analysis;
 mod checkpoint;
 pub mod convergence;
 mod error;
+mod measure;
 mod measured_errors;
 mod objective;
 mod preflight;
@@ -42,6 +43,7 @@ pub use error::ScenarioError;
 /// The particle model of a scenario is the one of `fem` (one home for particles); how element
 /// loops run is `fem`'s too.
 pub use fem::{Parallelism, ParticleModel};
+pub use measure::Measure;
 pub use measured_errors::{ErrorEstimate, error_estimate};
 pub use objective::FeObjective;
 /// Why a minimisation stopped: the enum of `optim`, kept as it is in every record.
@@ -50,7 +52,7 @@ pub use preflight::{RunEstimate, estimate};
 pub use presets::{PRESETS, preset, reference_pair, tether_pair, tether_pair_p1};
 pub use probe::{PointState, line_points, probe, probe_with};
 pub use record::{
-    Event, HistoryRow, QUANTITIES, QUANTITY_NAMES, Quantities, SavedStep, StepMeasures, StepRecord,
+    Event, HistoryRow, QUANTITIES, Quantities, SavedStep, StepMeasures, StepRecord,
     termination_name,
 };
 pub use run::{Run, admissible_analysis, run};

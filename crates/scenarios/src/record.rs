@@ -6,6 +6,8 @@
 use optim::{IterationState, Minimum, TerminationReason};
 use serde::{Deserialize, Serialize};
 
+use crate::measure::Measure;
+
 /// What a long run reports while it works.
 #[derive(Debug, Clone)]
 pub enum Event {
@@ -131,17 +133,17 @@ pub struct Quantities {
 /// How many quantities a level has.
 pub const QUANTITIES: usize = 6;
 
-/// Names of the [`Quantities`] fields, in order, as the CSV writes them.
-pub const QUANTITY_NAMES: [&str; QUANTITIES] = [
-    "energy",
-    "densified_area",
-    "tether_width",
-    "centre_displacement",
-    "max_density_ratio",
-    "radial_bands",
-];
-
 impl Quantities {
+    /// The measure of each field, in order, as the CSV writes them.
+    pub const MEASURES: [Measure; QUANTITIES] = [
+        Measure::Energy,
+        Measure::DensifiedArea,
+        Measure::TetherWidth,
+        Measure::CentreDisplacement,
+        Measure::MaxDensityRatio,
+        Measure::RadialBands,
+    ];
+
     pub fn values(&self) -> [f64; QUANTITIES] {
         [
             self.energy,

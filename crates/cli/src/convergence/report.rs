@@ -4,7 +4,7 @@
 use fem::Degree;
 use scenarios::adaptive::{AdaptiveRun, Marker};
 use scenarios::convergence::{Ladder, Level, LevelStart};
-use scenarios::{MethodName, QUANTITIES, QUANTITY_NAMES};
+use scenarios::{MethodName, QUANTITIES, Quantities};
 
 use crate::files;
 
@@ -27,7 +27,7 @@ impl Reference {
         let finest = ladder.levels.last()?;
         let mut values = finest.quantities.values();
         let mut basis = ["finest uniform level"; QUANTITIES];
-        for (k, name) in QUANTITY_NAMES.iter().enumerate() {
+        for (k, name) in Quantities::MEASURES.map(|m| m.name()).iter().enumerate() {
             if let Some(e) = ladder
                 .extrapolations
                 .iter()
@@ -75,7 +75,7 @@ pub(super) fn adaptive_csv(
     .into_iter()
     .map(String::from)
     .collect();
-    for q in QUANTITY_NAMES {
+    for q in Quantities::MEASURES.map(|m| m.name()) {
         header.push(q.to_string());
         header.push(format!("{q}_reference"));
         header.push(format!("{q}_error"));
@@ -136,7 +136,7 @@ pub(super) const PARTIAL_CSV: &str = files::LEVELS_SO_FAR_CSV;
 /// The leading columns of [`csv_text`] and each quantity's value, without errors.
 pub(super) fn partial_text(levels: &[Level]) -> String {
     let mut text = csv_header()[..15].join(",");
-    for q in QUANTITY_NAMES {
+    for q in Quantities::MEASURES.map(|m| m.name()) {
         text += &format!(",{q}");
     }
     text += "\n";
@@ -191,7 +191,7 @@ fn csv_header() -> Vec<String> {
     .into_iter()
     .map(String::from)
     .collect::<Vec<_>>();
-    for q in QUANTITY_NAMES {
+    for q in Quantities::MEASURES.map(|m| m.name()) {
         header.push(q.to_string());
         header.push(format!("{q}_error"));
         header.push(format!("{q}_difference"));
@@ -223,7 +223,7 @@ fn row(l: &Level) -> Vec<String> {
         l.converged.to_string(),
     ];
     let values = l.quantities.values();
-    for k in 0..QUANTITY_NAMES.len() {
+    for k in 0..QUANTITIES {
         r.push(fmt(values[k]));
         r.push(fmt(l.error_to_finest[k]));
         r.push(opt(l.difference_to_next.map(|d| d[k])));

@@ -68,14 +68,7 @@ fn coordinate(ctx: &Context, row: &Row, name: &str) -> Option<f64> {
         return row.key[i].parse().ok();
     }
     let m = row.measures.as_ref()?;
-    match name {
-        "deformed_distance_radii" => m.deformed_distance_radii,
-        "tether_width" => m.tether_width,
-        "densified_area_fraction" => Some(m.densified_area_fraction),
-        "max_density_ratio" => Some(m.max_density_ratio),
-        "energy" => Some(m.energy),
-        _ => None,
-    }
+    m.number(name.parse().ok()?)
 }
 
 #[derive(Serialize)]

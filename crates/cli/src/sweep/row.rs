@@ -14,21 +14,9 @@ pub struct Row {
     pub error: String,
 }
 
-const MEASURE_COLUMNS: [&str; 9] = [
-    "deformed_distance_radii",
-    "tether",
-    "tether_width",
-    "densified_area_fraction",
-    "max_density_ratio",
-    "energy",
-    "converged",
-    "evaluations",
-    "cells",
-];
-
 pub fn header(spec: &SweepSpec) -> String {
     let mut cols: Vec<String> = spec.fields.clone();
-    cols.extend(MEASURE_COLUMNS.iter().map(|c| c.to_string()));
+    cols.extend(PointMeasures::COLUMNS.iter().map(|m| m.name().to_string()));
     cols.push("wall_time_s".into());
     cols.push("error".into());
     cols.iter()
@@ -70,27 +58,16 @@ fn split_csv(line: &str) -> Option<Vec<String>> {
     Some(cells)
 }
 
-fn opt(x: Option<f64>) -> String {
-    x.map(energy::number).unwrap_or_default()
-}
-
 impl Row {
     /// The row as a line of `sweep.csv` (numbers in their shortest round-trip form).
     pub fn line(&self) -> String {
         let mut cells: Vec<String> = self.key.clone();
         match &self.measures {
-            Some(m) => cells.extend([
-                opt(m.deformed_distance_radii),
-                m.tether.to_string(),
-                opt(m.tether_width),
-                energy::number(m.densified_area_fraction),
-                energy::number(m.max_density_ratio),
-                energy::number(m.energy),
-                m.converged.to_string(),
-                m.evaluations.to_string(),
-                m.cells.to_string(),
-            ]),
-            None => cells.extend(std::iter::repeat_n(String::new(), MEASURE_COLUMNS.len())),
+            Some(m) => cells.extend(PointMeasures::COLUMNS.map(|c| m.cell(c))),
+            None => cells.extend(std::iter::repeat_n(
+                String::new(),
+                PointMeasures::COLUMNS.len(),
+            )),
         }
         cells.push(format!("{:.3}", self.wall_time_s));
         cells.push(self.error.clone());
@@ -105,34 +82,22 @@ impl Row {
     /// whole row (the one a killed sweep was writing).
     pub(super) fn parse(line: &str, fields: usize) -> Option<Row> {
         let c = split_csv(line)?;
-        if c.len() != fields + MEASURE_COLUMNS.len() + 2 {
+        let columns = PointMeasures::COLUMNS.len();
+        if c.len() != fields + columns + 2 {
             return None;
         }
         let key = c[..fields].to_vec();
-        let m = &c[fields..fields + MEASURE_COLUMNS.len()];
-        let f = |s: &str| s.parse::<f64>().ok();
-        let of = |s: &str| {
-            if s.is_empty() {
-                Some(None)
-            } else {
-                f(s).map(Some)
-            }
-        };
+        let m = &c[fields..fields + columns];
         let error = c[c.len() - 1].clone();
-        let measures = if m[1].is_empty() {
+        // A failed point's measure cells are all empty.
+        let measures = if m.iter().all(String::is_empty) {
             None
         } else {
-            Some(PointMeasures {
-                deformed_distance_radii: of(&m[0])?,
-                tether: m[1].parse().ok()?,
-                tether_width: of(&m[2])?,
-                densified_area_fraction: f(&m[3])?,
-                max_density_ratio: f(&m[4])?,
-                energy: f(&m[5])?,
-                converged: m[6].parse().ok()?,
-                evaluations: m[7].parse().ok()?,
-                cells: m[8].parse().ok()?,
-            })
+            let cell = |measure| {
+                let k = PointMeasures::COLUMNS.iter().position(|&c| c == measure);
+                k.map_or("", |k| m[k].as_str())
+            };
+            Some(PointMeasures::from_cells(cell)?)
         };
         if measures.is_none() && error.is_empty() {
             return None;
@@ -140,7 +105,7 @@ impl Row {
         Some(Row {
             key,
             measures,
-            wall_time_s: f(&c[c.len() - 2])?,
+            wall_time_s: c[c.len() - 2].parse().ok()?,
             error,
         })
     }

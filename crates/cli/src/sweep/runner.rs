@@ -149,7 +149,12 @@ pub fn local_workers(
                 loop {
                     let next = queue.lock().expect("queue").pop_front();
                     let Some(p) = next else { break };
-                    if tx.send(ctx.run_point(&p, parallelism)).is_err() {
+                    let row = match parallelism {
+                        // On a thread of the pool, as a run's solve (run_cmd).
+                        Parallelism::Rayon => rayon::scope(|_| ctx.run_point(&p, parallelism)),
+                        Parallelism::Serial => ctx.run_point(&p, parallelism),
+                    };
+                    if tx.send(row).is_err() {
                         break;
                     }
                 }

@@ -12,13 +12,9 @@ use crate::dofs::CellDofs;
 const CHUNK: usize = 1024;
 
 /// Whether element loops run on the rayon pool or on the calling thread only (for example
-/// inside a parallel sweep, where the points are the parallel work).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum Parallelism {
-    #[default]
-    Rayon,
-    Serial,
-}
+/// inside a parallel sweep, where the points are the parallel work): optim's setting, which
+/// the preconditioner's solves read too.
+pub use optim::Parallelism;
 
 /// Scratch space of evaluations: one local vector per cell, one energy per chunk, and two
 /// values per node for the higher-gradient term. Made by

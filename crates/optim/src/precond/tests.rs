@@ -1,6 +1,9 @@
 //! Tests of the preconditioners: Jacobi, the Cholesky factor in each precision and ordering.
 
-use super::*;
+use faer::sparse::{SparseColMat, Triplet};
+
+use super::factor::SingleFactor;
+use super::ordering::nested_dissection;
 
 #[cfg(unix)]
 #[test]

@@ -12,7 +12,11 @@
 //! buffers are subtracted in task order before the top is solved. The split does not depend on
 //! the number of threads and every sum has a fixed order, so the result has the same bits on
 //! any pool. In the backward solve the top goes first and the tasks only read it.
+//!
+//! Every buffer a solve writes is in a [`TreeScratch`] made once per factor, so a solve
+//! allocates nothing; with [`Parallelism::Serial`] it runs on the calling thread alone.
 
+mod kernels;
 #[cfg(test)]
 mod tests;
 
@@ -20,6 +24,13 @@ use std::ops::Range;
 
 use faer::sparse::linalg::cholesky::supernodal::SymbolicSupernodalCholesky;
 use rayon::prelude::*;
+
+use crate::parallelism::Parallelism;
+pub(crate) use kernels::Scalar;
+use kernels::{
+    SharedSlice, axpy_neg, dot, lower_solve, product_below, transposed_product_below, upper_solve,
+    with_avx2,
+};
 
 /// A subtree is cut into the top when its work exceeds this fraction of the whole factor's.
 const SPLIT_FRACTION: f64 = 1.0 / 32.0;
@@ -181,52 +192,107 @@ impl TreeSolve {
         self.split
     }
 
+    /// The buffers a solve of this factor writes, in type T.
+    pub(crate) fn scratch<T: Scalar>(&self) -> TreeScratch<T> {
+        let max_top_ld = self
+            .top
+            .iter()
+            .map(|&s| self.begin[s + 1] - self.begin[s] + self.row_ptr[s + 1] - self.row_ptr[s])
+            .max()
+            .unwrap_or(0);
+        let (top_stride, rows_stride) = self.strides();
+        TreeScratch {
+            buffers: vec![T::default(); self.tasks.len() * top_stride],
+            task_rows: vec![T::default(); self.tasks.len() * rows_stride],
+            y: Vec::with_capacity(max_top_ld),
+        }
+    }
+
+    /// Each task's share of [`TreeScratch::buffers`] and of [`TreeScratch::task_rows`] (at
+    /// least 1, as chunks must be).
+    fn strides(&self) -> (usize, usize) {
+        (self.top_columns.len().max(1), self.max_rows.max(1))
+    }
+
     /// x ← (LLᵀ)⁻¹ x for the factor `l` (faer's supernodal values) of the permuted matrix:
-    /// x is in the factor's (permuted) order.
-    pub(crate) fn solve<T: Scalar>(&self, l: &[T], x: &mut [T]) {
+    /// x is in the factor's (permuted) order. `scratch` is this factor's
+    /// ([`Self::scratch`]); on [`Parallelism::Serial`] the tasks and the top's blocks run on
+    /// the calling thread, in the same order of sums (the same bits).
+    pub(crate) fn solve<T: Scalar>(
+        &self,
+        l: &[T],
+        x: &mut [T],
+        scratch: &mut TreeScratch<T>,
+        parallelism: Parallelism,
+    ) {
         assert_eq!(x.len(), self.top_slot.len());
         assert_eq!(l.len(), *self.value_ptr.last().unwrap_or(&0));
-        let n_top = self.top_columns.len();
+        let (top_stride, rows_stride) = self.strides();
+        assert_eq!(scratch.buffers.len(), self.tasks.len() * top_stride);
+        assert_eq!(scratch.task_rows.len(), self.tasks.len() * rows_stride);
+        let TreeScratch {
+            buffers,
+            task_rows,
+            y,
+        } = scratch;
         let shared = SharedSlice::new(x);
 
         // Forward, below the top: each task's own unknowns are disjoint from every other
         // task's, and its updates of the top go to its own buffer.
-        let buffers: Vec<Vec<T>> = self
-            .tasks
-            .par_iter()
-            .map(|task| {
-                let mut buffer = vec![T::default(); n_top];
-                with_avx2(
-                    #[inline(always)]
-                    || self.task_forward(task, l, &shared, &mut buffer),
-                );
-                buffer
-            })
-            .collect();
+        let forward = |((task, buffer), rows): ((&Vec<_>, &mut [T]), &mut [T])| {
+            buffer.fill(T::default());
+            with_avx2(
+                #[inline(always)]
+                || self.task_forward(task, l, &shared, buffer, rows),
+            );
+        };
+        let tasks = self.tasks.iter();
+        match parallelism {
+            Parallelism::Rayon => self
+                .tasks
+                .par_iter()
+                .zip(buffers.par_chunks_mut(top_stride))
+                .zip(task_rows.par_chunks_mut(rows_stride))
+                .for_each(forward),
+            Parallelism::Serial => tasks
+                .zip(buffers.chunks_mut(top_stride))
+                .zip(task_rows.chunks_mut(rows_stride))
+                .for_each(forward),
+        }
         let x = shared.into_inner();
-        for buffer in &buffers {
+        for buffer in buffers.chunks(top_stride) {
             for (&c, &b) in self.top_columns.iter().zip(buffer) {
                 x[c] = x[c] - b;
             }
         }
-        drop(buffers);
         // The top, one supernode after another, each split by rows (forward) or columns
         // (backward) over the pool.
-        let mut y = Vec::new();
         for &s in &self.top {
-            self.top_forward(s, l, x, &mut y);
+            self.top_forward(s, l, x, y, parallelism);
         }
         for &s in self.top.iter().rev() {
-            self.top_backward(s, l, x, &mut y);
+            self.top_backward(s, l, x, y, parallelism);
         }
         // Backward below the top: the tasks read top unknowns and write only their own.
         let shared = SharedSlice::new(x);
-        self.tasks.par_iter().for_each(|task| {
+        let backward = |(task, rows): (&Vec<_>, &mut [T])| {
             with_avx2(
                 #[inline(always)]
-                || self.task_backward(task, l, &shared),
+                || self.task_backward(task, l, &shared, rows),
             );
-        });
+        };
+        match parallelism {
+            Parallelism::Rayon => self
+                .tasks
+                .par_iter()
+                .zip(task_rows.par_chunks_mut(rows_stride))
+                .for_each(backward),
+            Parallelism::Serial => self
+                .tasks
+                .iter()
+                .zip(task_rows.chunks_mut(rows_stride))
+                .for_each(backward),
+        }
     }
 
     #[inline(always)]
@@ -236,8 +302,8 @@ impl TreeSolve {
         l: &[T],
         x: &SharedSlice<T>,
         buffer: &mut [T],
+        scratch: &mut [T],
     ) {
-        let mut scratch = vec![T::default(); self.max_rows];
         for (range, end_column) in task {
             for s in range.clone() {
                 let (c0, w, rows, ld, values) = self.supernode(s, l);
@@ -268,8 +334,8 @@ impl TreeSolve {
         task: &[(Range<usize>, usize)],
         l: &[T],
         x: &SharedSlice<T>,
+        scratch: &mut [T],
     ) {
-        let mut scratch = vec![T::default(); self.max_rows];
         for (range, _) in task.iter().rev() {
             for s in range.clone().rev() {
                 let (c0, w, rows, ld, values) = self.supernode(s, l);
@@ -290,7 +356,14 @@ impl TreeSolve {
     /// Supernode s of L y = b for a top supernode, by panels of columns: each panel's
     /// triangle serially, then its product with the rows below it on the pool, in row blocks.
     /// `y` is the supernode's columns then, negated, its updates of the rows below.
-    fn top_forward<T: Scalar>(&self, s: usize, l: &[T], x: &mut [T], y: &mut Vec<T>) {
+    fn top_forward<T: Scalar>(
+        &self,
+        s: usize,
+        l: &[T],
+        x: &mut [T],
+        y: &mut Vec<T>,
+        parallelism: Parallelism,
+    ) {
         let (c0, w, rows, ld, values) = self.supernode(s, l);
         y.clear();
         y.extend_from_slice(&x[c0..c0 + w]);
@@ -303,36 +376,33 @@ impl TreeSolve {
             );
             let (head, tail) = y.split_at_mut(j1);
             let panel = &head[j0..j1];
-            let row_block = block_len(tail.len(), 64);
-            tail.par_chunks_mut(row_block)
-                .enumerate()
-                .for_each(|(b, part)| {
-                    let r0 = j1 + b * row_block;
-                    with_avx2(
-                        #[inline(always)]
-                        || {
-                            let len = part.len();
-                            let column = |k: usize| {
-                                let start = (j0 + k) * ld + r0;
-                                &values[start..start + len]
-                            };
-                            let mut k = 0;
-                            while k + 4 <= panel.len() {
-                                let a = [column(k), column(k + 1), column(k + 2), column(k + 3)];
-                                let x = [panel[k], panel[k + 1], panel[k + 2], panel[k + 3]];
-                                for (i, p) in part.iter_mut().enumerate() {
-                                    *p = (((*p - a[0][i] * x[0]) - a[1][i] * x[1])
-                                        - a[2][i] * x[2])
-                                        - a[3][i] * x[3];
-                                }
-                                k += 4;
+            let row_block = block_len(tail.len(), 64, parallelism);
+            for_each_block(parallelism, tail, row_block, |b, part| {
+                let r0 = j1 + b * row_block;
+                with_avx2(
+                    #[inline(always)]
+                    || {
+                        let len = part.len();
+                        let column = |k: usize| {
+                            let start = (j0 + k) * ld + r0;
+                            &values[start..start + len]
+                        };
+                        let mut k = 0;
+                        while k + 4 <= panel.len() {
+                            let a = [column(k), column(k + 1), column(k + 2), column(k + 3)];
+                            let x = [panel[k], panel[k + 1], panel[k + 2], panel[k + 3]];
+                            for (i, p) in part.iter_mut().enumerate() {
+                                *p = (((*p - a[0][i] * x[0]) - a[1][i] * x[1]) - a[2][i] * x[2])
+                                    - a[3][i] * x[3];
                             }
-                            for (k, &yj) in panel.iter().enumerate().skip(k) {
-                                axpy_neg(part, column(k), yj);
-                            }
-                        },
-                    );
-                });
+                            k += 4;
+                        }
+                        for (k, &yj) in panel.iter().enumerate().skip(k) {
+                            axpy_neg(part, column(k), yj);
+                        }
+                    },
+                );
+            });
         }
         x[c0..c0 + w].copy_from_slice(&y[..w]);
         for (&r, &v) in rows.iter().zip(&y[w..]) {
@@ -343,7 +413,14 @@ impl TreeSolve {
     /// Supernode s of Lᵀ x = y for a top supernode, by panels of columns from the last: the
     /// panel's products with the rows below it on the pool, in column blocks, then its
     /// triangle serially.
-    fn top_backward<T: Scalar>(&self, s: usize, l: &[T], x: &mut [T], y: &mut Vec<T>) {
+    fn top_backward<T: Scalar>(
+        &self,
+        s: usize,
+        l: &[T],
+        x: &mut [T],
+        y: &mut Vec<T>,
+        parallelism: Parallelism,
+    ) {
         let (c0, w, rows, ld, values) = self.supernode(s, l);
         y.clear();
         y.extend_from_slice(&x[c0..c0 + w]);
@@ -352,21 +429,18 @@ impl TreeSolve {
             let j1 = (j0 + PANEL).min(w);
             let (head, tail) = y.split_at_mut(j1);
             let tail = &*tail;
-            let column_block = block_len(j1 - j0, 4);
-            head[j0..j1]
-                .par_chunks_mut(column_block)
-                .enumerate()
-                .for_each(|(b, part)| {
-                    with_avx2(
-                        #[inline(always)]
-                        || {
-                            for (k, yj) in part.iter_mut().enumerate() {
-                                let j = j0 + b * column_block + k;
-                                *yj = *yj - dot(&values[j * ld + j1..(j + 1) * ld], tail);
-                            }
-                        },
-                    );
-                });
+            let column_block = block_len(j1 - j0, 4, parallelism);
+            for_each_block(parallelism, &mut head[j0..j1], column_block, |b, part| {
+                with_avx2(
+                    #[inline(always)]
+                    || {
+                        for (k, yj) in part.iter_mut().enumerate() {
+                            let j = j0 + b * column_block + k;
+                            *yj = *yj - dot(&values[j * ld + j1..(j + 1) * ld], tail);
+                        }
+                    },
+                );
+            });
             with_avx2(
                 #[inline(always)]
                 || upper_solve(values, ld, j0..j1, &mut y[..j1]),
@@ -394,184 +468,41 @@ impl TreeSolve {
 
 /// Columns per panel of a top supernode: each panel's triangle is solved serially.
 const PANEL: usize = 128;
-/// `len` items in one block per thread of the pool, each at least `min` long: the longest
-/// contiguous runs (the blocks do not change any sum, so the bits do not depend on them).
-fn block_len(len: usize, min: usize) -> usize {
-    len.div_ceil(rayon::current_num_threads()).max(min)
+/// `len` items in one block per thread of the pool (one block when serial), each at least
+/// `min` long: the longest contiguous runs (the blocks do not change any sum, so the bits do
+/// not depend on them).
+fn block_len(len: usize, min: usize, parallelism: Parallelism) -> usize {
+    let threads = match parallelism {
+        Parallelism::Rayon => rayon::current_num_threads(),
+        Parallelism::Serial => 1,
+    };
+    len.div_ceil(threads).max(min)
 }
 
-/// The diagonal block's columns `cols` of L y = b, in place on y (y indexed like the block's
-/// rows); the block's rows below `cols` are updated within `y`.
-#[inline(always)]
-fn lower_solve<T: Scalar>(values: &[T], ld: usize, cols: Range<usize>, y: &mut [T]) {
-    let end = cols.end;
-    for j in cols {
-        let column = &values[j * ld..j * ld + end];
-        let yj = y[j] / column[j];
-        y[j] = yj;
-        axpy_neg(&mut y[j + 1..end], &column[j + 1..end], yj);
-    }
-}
-
-/// The diagonal block's columns `cols` of Lᵀ x = y, in place, from the last; y's entries
-/// after `cols` (up to its end) are final.
-#[inline(always)]
-fn upper_solve<T: Scalar>(values: &[T], ld: usize, cols: Range<usize>, y: &mut [T]) {
-    let end = cols.end;
-    for j in cols.rev() {
-        let column = &values[j * ld..j * ld + end];
-        y[j] = (y[j] - dot(&column[j + 1..end], &y[j + 1..end])) / column[j];
-    }
-}
-
-/// tmp ← tmp + L_below x_s (L_below: rows w.. of the w columns), four columns per pass over
-/// tmp; each entry sums its terms in column order, as one column per pass would.
-#[inline(always)]
-fn product_below<T: Scalar>(values: &[T], ld: usize, w: usize, xs: &[T], tmp: &mut [T]) {
-    let m = tmp.len();
-    let below = |j: usize| &values[j * ld + w..j * ld + w + m];
-    let mut j = 0;
-    while j + 4 <= w {
-        let (a0, a1, a2, a3) = (below(j), below(j + 1), below(j + 2), below(j + 3));
-        let (x0, x1, x2, x3) = (xs[j], xs[j + 1], xs[j + 2], xs[j + 3]);
-        for i in 0..m {
-            tmp[i] = (((tmp[i] + a0[i] * x0) + a1[i] * x1) + a2[i] * x2) + a3[i] * x3;
-        }
-        j += 4;
-    }
-    for (j, &xj) in xs.iter().enumerate().skip(j) {
-        for (t, &ai) in tmp.iter_mut().zip(below(j)) {
-            *t = *t + ai * xj;
-        }
+/// f(index, block) over the blocks of `block` items of `data`, on the pool or in order on
+/// the calling thread.
+fn for_each_block<T: Send>(
+    parallelism: Parallelism,
+    data: &mut [T],
+    block: usize,
+    f: impl Fn(usize, &mut [T]) + Sync,
+) {
+    match parallelism {
+        Parallelism::Rayon => data
+            .par_chunks_mut(block)
+            .enumerate()
+            .for_each(|(b, part)| f(b, part)),
+        Parallelism::Serial => data
+            .chunks_mut(block)
+            .enumerate()
+            .for_each(|(b, part)| f(b, part)),
     }
 }
 
-/// x_s ← x_s − L_belowᵀ tmp.
-#[inline(always)]
-fn transposed_product_below<T: Scalar>(values: &[T], ld: usize, w: usize, tmp: &[T], xs: &mut [T]) {
-    let m = tmp.len();
-    let below = |j: usize| &values[j * ld + w..j * ld + w + m];
-    for (j, xj) in xs.iter_mut().enumerate().take(w) {
-        *xj = *xj - dot(below(j), tmp);
-    }
-}
-
-/// y ← y − a x.
-#[inline(always)]
-fn axpy_neg<T: Scalar>(y: &mut [T], a: &[T], x: T) {
-    for (yi, &ai) in y.iter_mut().zip(a) {
-        *yi = *yi - ai * x;
-    }
-}
-
-/// Runs f in a build for AVX2 where the processor has it (f must be `#[inline(always)]` to
-/// be compiled into it). The two builds do the same operations in the same order: the same
-/// bits.
-#[inline(always)]
-fn with_avx2<R>(f: impl FnOnce() -> R) -> R {
-    #[cfg(target_arch = "x86_64")]
-    {
-        #[target_feature(enable = "avx2")]
-        fn avx2<R>(f: impl FnOnce() -> R) -> R {
-            f()
-        }
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the processor has AVX2.
-            return unsafe { avx2(f) };
-        }
-    }
-    f()
-}
-
-/// Σ a_i b_i in eight interleaved partial sums (a fixed order, and one the compiler can keep
-/// in vector registers).
-#[inline(always)]
-fn dot<T: Scalar>(a: &[T], b: &[T]) -> T {
-    const L: usize = 8;
-    let mut acc = [T::default(); L];
-    let (a8, a_rest) = a.split_at(a.len() / L * L);
-    let (b8, b_rest) = b.split_at(a8.len());
-    for (a, b) in a8.chunks_exact(L).zip(b8.chunks_exact(L)) {
-        for k in 0..L {
-            acc[k] = acc[k] + a[k] * b[k];
-        }
-    }
-    let mut sum = ((acc[0] + acc[1]) + (acc[2] + acc[3])) + ((acc[4] + acc[5]) + (acc[6] + acc[7]));
-    for (&a, &b) in a_rest.iter().zip(b_rest) {
-        sum = sum + a * b;
-    }
-    sum
-}
-
-/// The two types a factor is applied in.
-pub(crate) trait Scalar:
-    Copy
-    + Default
-    + Send
-    + Sync
-    + std::ops::Add<Output = Self>
-    + std::ops::Sub<Output = Self>
-    + std::ops::Mul<Output = Self>
-    + std::ops::Div<Output = Self>
-{
-}
-impl Scalar for f32 {}
-impl Scalar for f64 {}
-
-/// x shared between the tasks of one solve, each touching only its own entries (the callers'
-/// safety arguments say which).
-struct SharedSlice<'a, T> {
-    ptr: *mut T,
-    len: usize,
-    _borrow: std::marker::PhantomData<&'a mut [T]>,
-}
-
-// SAFETY: access goes through the unsafe methods below, whose callers guarantee that no
-// entry is written by one thread while another reads or writes it.
-unsafe impl<T: Send> Sync for SharedSlice<'_, T> {}
-
-impl<'a, T: Copy> SharedSlice<'a, T> {
-    fn new(x: &'a mut [T]) -> Self {
-        Self {
-            ptr: x.as_mut_ptr(),
-            len: x.len(),
-            _borrow: std::marker::PhantomData,
-        }
-    }
-
-    fn into_inner(self) -> &'a mut [T] {
-        // SAFETY: built from a &'a mut [T] of this length, and self is consumed.
-        unsafe { std::slice::from_raw_parts_mut(self.ptr, self.len) }
-    }
-
-    /// # Safety
-    /// No other thread writes entry i meanwhile.
-    unsafe fn get(&self, i: usize) -> T {
-        assert!(i < self.len);
-        // SAFETY: in bounds; no concurrent write (the caller).
-        unsafe { *self.ptr.add(i) }
-    }
-
-    /// x_i ← x_i − v.
-    ///
-    /// # Safety
-    /// No other thread reads or writes entry i meanwhile.
-    unsafe fn sub(&self, i: usize, v: T)
-    where
-        T: std::ops::Sub<Output = T>,
-    {
-        assert!(i < self.len);
-        // SAFETY: in bounds; exclusive (the caller).
-        unsafe { *self.ptr.add(i) = *self.ptr.add(i) - v };
-    }
-
-    /// # Safety
-    /// No other thread reads or writes entries start..start + len meanwhile, and the caller
-    /// does not hold another reference to them.
-    #[allow(clippy::mut_from_ref)]
-    unsafe fn range_mut(&self, start: usize, len: usize) -> &mut [T] {
-        assert!(start + len <= self.len);
-        // SAFETY: in bounds; exclusive (the caller).
-        unsafe { std::slice::from_raw_parts_mut(self.ptr.add(start), len) }
-    }
+/// What a solve writes besides x: each task's updates of the top and its rows below a
+/// supernode (one stretch per task), and a top supernode's values.
+pub(crate) struct TreeScratch<T> {
+    buffers: Vec<T>,
+    task_rows: Vec<T>,
+    y: Vec<T>,
 }

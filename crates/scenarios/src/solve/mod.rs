@@ -228,6 +228,7 @@ fn stiffness_at_rest<S: energy::StrainEnergy>(
         f.set_load(&load).map_err(ScenarioError::Discretisation)?;
     }
     SparseCholeskyPreconditioner::from_lower_with(a, precision.precision())
+        .map(|m| m.with_parallelism(parallelism))
         .map_err(ScenarioError::Preconditioner)
 }
 

@@ -15,15 +15,16 @@
 mod tests;
 
 mod checks;
+mod measures;
 
 use checks::{axis_values, check_field_name, check_name, check_refine, grid, listed_points};
+pub use measures::PointMeasures;
 
 use std::collections::BTreeMap;
 
 use serde::{Deserialize, Serialize};
 
 use crate::error::ScenarioError;
-use crate::run::Run;
 use crate::scenario::Scenario;
 
 /// Fields that are not TOML paths: what a user sweeps over, in the paper's terms.
@@ -244,11 +245,11 @@ impl SweepSpec {
         }
         if let Some(p) = &raw.plot {
             for (which, f) in [("plot.x", &p.x), ("plot.y", &p.y)] {
-                if !fields.contains(f) && !MEASURED_PLOT_FIELDS.contains(&f.as_str()) {
+                if !fields.contains(f) && !PointMeasures::PLOTTED.iter().any(|m| m.name() == f) {
                     return Err(invalid(format!(
                         "{which} = \"{f}\" is neither an axis ({}) nor a measured column ({})",
                         fields.join(", "),
-                        MEASURED_PLOT_FIELDS.join(", ")
+                        PointMeasures::PLOTTED.map(|m| m.name()).join(", ")
                     )));
                 }
             }
@@ -338,15 +339,6 @@ impl SweepSpec {
         })
     }
 }
-
-/// The measured columns a plot may use besides the axes.
-pub const MEASURED_PLOT_FIELDS: [&str; 5] = [
-    "deformed_distance_radii",
-    "tether_width",
-    "densified_area_fraction",
-    "max_density_ratio",
-    "energy",
-];
 
 /// The indices of the points of `done` grouped by all fields but `k`, each group sorted
 /// along `k`.
@@ -479,50 +471,6 @@ pub fn set_field(
                 .insert(parts[parts.len() - 1].to_string(), value.clone());
             tree.try_into()
                 .map_err(|e: toml::de::Error| invalid(e.message().to_string()))
-        }
-    }
-}
-
-/// What a sweep records of a solved point.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct PointMeasures {
-    /// Deformed distance between centres 0 and 1 over their mean deformed radius (R − u0);
-    /// `None` with fewer than two particles.
-    pub deformed_distance_radii: Option<f64>,
-    pub tether: bool,
-    pub tether_width: Option<f64>,
-    pub densified_area_fraction: f64,
-    pub max_density_ratio: f64,
-    pub energy: f64,
-    pub converged: bool,
-    pub evaluations: usize,
-    pub cells: usize,
-}
-
-impl PointMeasures {
-    pub fn of(run: &Run) -> Self {
-        let (sol, a) = (&run.solution, &run.analysis);
-        let holes = &sol.scenario.geometry.holes;
-        // Each particle's contraction at the last load step (a reverse leg ends below the
-        // full one): its deformed radius is R_i − u_i.
-        let path = crate::solve::load_path(&sol.scenario);
-        let last = path.last().cloned().unwrap_or_default();
-        let deformed_distance_radii = (holes.len() >= 2 && a.centres.len() >= 2 && last.len() >= 2)
-            .then(|| {
-                let (z0, z1) = (a.centres[0], a.centres[1]);
-                let radius = |i: usize| holes[i].radius - last[i];
-                (z1[0] - z0[0]).hypot(z1[1] - z0[1]) / (0.5 * (radius(0) + radius(1)))
-            });
-        Self {
-            deformed_distance_radii,
-            tether: a.tether,
-            tether_width: a.tether_width,
-            densified_area_fraction: a.densified_area_fraction,
-            max_density_ratio: a.max_density_ratio,
-            energy: a.energy.total,
-            converged: run.converged(),
-            evaluations: run.evaluations(),
-            cells: a.cells,
         }
     }
 }
