@@ -3,50 +3,23 @@
 
 use std::path::PathBuf;
 
-use clap::{Args, ValueEnum};
+use clap::Args;
 use energy::{
     Density, DensitySpec, FibreLawKind, Landscape, Preset, StrainEnergy, UNIAXIAL_RANGE,
     WellSearch, landscape, uniaxial_point,
 };
 
 use crate::input::{input_error, read_stretches};
-
-/// A Table S1 preset on the command line.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum PresetArg {
-    Monostable,
-    Bistable,
-}
-
-impl PresetArg {
-    pub fn preset(self) -> Preset {
-        match self {
-            PresetArg::Monostable => Preset::Monostable,
-            PresetArg::Bistable => Preset::Bistable,
-        }
-    }
-}
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum FibreLawArg {
-    /// S = λ⁵ − (a+1)λ³ + aλ (Methods eq. 5.1), closed-form average.
-    Paper,
-    /// S = λ³ − 1 (stable post-buckling), numerical average.
-    Cubic,
-    /// S = λ⁵ − λ, closed-form average.
-    Collapse,
-    /// S = λ⁵ − 3λ³/2 + λ/2, closed-form average.
-    SnapThrough,
-}
+use crate::named::named;
 
 #[derive(Debug, Args)]
 pub struct EnergyArgs {
     /// Parameter set of Supplementary Table S1 (a, A, b).
-    #[arg(long, value_enum, default_value = "bistable")]
-    preset: PresetArg,
+    #[arg(long, value_parser = named::<Preset>(), default_value = "bistable")]
+    preset: Preset,
     /// Single-fibre law that is averaged over orientations.
-    #[arg(long = "fiber-law", value_enum, default_value = "paper")]
-    fiber_law: FibreLawArg,
+    #[arg(long = "fiber-law", value_parser = named::<FibreLawKind>(), default_value = "paper")]
+    fiber_law: FibreLawKind,
     /// Fibre-law parameter a (paper law only), 0 <= a < 1; overrides the preset.
     #[arg(long, allow_negative_numbers = true)]
     a: Option<f64>,
@@ -81,27 +54,16 @@ pub struct EnergyArgs {
     plot: Option<PathBuf>,
 }
 
-impl FibreLawArg {
-    fn kind(self) -> FibreLawKind {
-        match self {
-            FibreLawArg::Paper => FibreLawKind::Paper,
-            FibreLawArg::Cubic => FibreLawKind::Cubic,
-            FibreLawArg::Collapse => FibreLawKind::Collapse,
-            FibreLawArg::SnapThrough => FibreLawKind::SnapThrough,
-        }
-    }
-}
-
 /// The density the arguments describe.
 pub fn build_density(args: &EnergyArgs) -> anyhow::Result<Density> {
-    if args.a.is_some() && args.fiber_law != FibreLawArg::Paper {
+    if args.a.is_some() && args.fiber_law != FibreLawKind::Paper {
         return Err(input_error(
             "--a applies to --fiber-law paper only (the other laws have no parameter a)",
         ));
     }
     DensitySpec {
-        preset: args.preset.preset(),
-        fibre_law: args.fiber_law.kind(),
+        preset: args.preset,
+        fibre_law: args.fiber_law,
         a: args.a,
         penalty_a: args.penalty_a,
         penalty_b: args.penalty_b,

@@ -78,43 +78,50 @@ pub fn read_stretches(path: &Path) -> anyhow::Result<Vec<(f64, f64)>> {
 }
 
 fn parse_stretches(text: &str) -> Result<Vec<(f64, f64)>, String> {
-    let mut lines = text
-        .lines()
-        .enumerate()
-        .filter(|(_, l)| !l.trim().is_empty());
-    let (_, header) = lines
+    let mut reader = csv::ReaderBuilder::new()
+        .has_headers(false)
+        .flexible(true)
+        .trim(csv::Trim::All)
+        .from_reader(text.as_bytes());
+    // Each record with its line (from 1); lines of blanks only are skipped.
+    let mut records = reader
+        .records()
+        .map(|r| {
+            let line = |e: &csv::Error| e.position().map_or(0, |p| p.line());
+            r.map(|record| (record.position().map_or(0, |p| p.line()), record))
+                .map_err(|e| format!("line {}: {e}", line(&e)))
+        })
+        .filter(|r| !matches!(r, Ok((_, record)) if record.iter().all(str::is_empty)));
+    let (line, header) = records
         .next()
-        .ok_or("empty file: expected a header line `l1,l2`")?;
-    let cols: Vec<&str> = header.split(',').map(str::trim).collect();
-    if cols != ["l1", "l2"] {
+        .ok_or("empty file: expected a header line `l1,l2`")??;
+    if header.iter().collect::<Vec<_>>() != ["l1", "l2"] {
+        let found = header.iter().collect::<Vec<_>>().join(",");
         return Err(format!(
-            "line 1: header must be `l1,l2`, found `{}`",
-            excerpt(header.trim(), 40)
+            "line {line}: header must be `l1,l2`, found `{}`",
+            excerpt(&found, 40)
         ));
     }
     let mut out = Vec::new();
-    for (k, line) in lines {
-        let fields: Vec<&str> = line.split(',').map(str::trim).collect();
+    for record in records {
+        let (line, fields) = record?;
         if fields.len() != 2 {
             return Err(format!(
-                "line {}: expected 2 comma-separated values, found {}",
-                k + 1,
+                "line {line}: expected 2 comma-separated values, found {}",
                 fields.len()
             ));
         }
         let mut v = [0.0; 2];
-        for (slot, (name, field)) in v.iter_mut().zip(["l1", "l2"].iter().zip(&fields)) {
+        for (slot, (name, field)) in v.iter_mut().zip(["l1", "l2"].iter().zip(fields.iter())) {
             let x: f64 = field.parse().map_err(|_| {
                 format!(
-                    "line {}: {name} = `{}` is not a number",
-                    k + 1,
+                    "line {line}: {name} = `{}` is not a number",
                     excerpt(field, 40)
                 )
             })?;
             if !(STRETCH_RANGE.0..=STRETCH_RANGE.1).contains(&x) {
                 return Err(format!(
-                    "line {}: {name} = {} is out of range: allowed a stretch from {} to {}",
-                    k + 1,
+                    "line {line}: {name} = {} is out of range: allowed a stretch from {} to {}",
                     excerpt(field, 40),
                     STRETCH_RANGE.0,
                     STRETCH_RANGE.1
@@ -189,6 +196,16 @@ mod tests {
         );
         assert!(parse_stretches("a,b\n1,1").unwrap_err().contains("header"));
         assert!(parse_stretches("l1,l2\n1").unwrap_err().contains("line 2"));
+        // Lines are counted in the file, blank ones included; quoted cells are read as CSV.
+        assert!(
+            parse_stretches("l1,l2\n\n  \n1")
+                .unwrap_err()
+                .contains("line 4")
+        );
+        assert_eq!(
+            parse_stretches("\"l1\",l2\n\"1.5\",1").unwrap(),
+            vec![(1.5, 1.0)]
+        );
         assert!(
             parse_stretches("l1,l2\n1,x")
                 .unwrap_err()

@@ -10,6 +10,7 @@ mod density_plot;
 mod energy_cmd;
 mod files;
 mod input;
+mod named;
 mod output;
 mod plot;
 mod probe_cmd;

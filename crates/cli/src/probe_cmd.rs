@@ -10,6 +10,8 @@ use std::path::{Path, PathBuf};
 use anyhow::Context;
 use fem::{Frame, Point};
 use plotters::prelude::*;
+
+use crate::named::named;
 use scenarios::{PointState, ProbeLine, Solution, line_points, probe, probe_with};
 
 use crate::files;
@@ -43,29 +45,14 @@ pub struct ProbeArgs {
     #[arg(long, default_value_t = 201)]
     pub samples: usize,
     /// The configuration the coordinates are given in.
-    #[arg(long, value_enum, default_value = "reference")]
-    pub frame: FrameArg,
+    #[arg(long, value_parser = named::<Frame>(), default_value = "reference")]
+    pub frame: Frame,
     /// Write the CSV here instead of to standard output.
     #[arg(long, short)]
     pub out: Option<PathBuf>,
     /// Also draw it (PNG): the profile along --line, or g(φ) at each --at point.
     #[arg(long)]
     pub plot: Option<PathBuf>,
-}
-
-#[derive(Debug, Clone, Copy, clap::ValueEnum)]
-pub enum FrameArg {
-    Reference,
-    Deformed,
-}
-
-impl From<FrameArg> for Frame {
-    fn from(f: FrameArg) -> Self {
-        match f {
-            FrameArg::Reference => Frame::Reference,
-            FrameArg::Deformed => Frame::Deformed,
-        }
-    }
 }
 
 fn numbers(text: &str, count: usize, what: &str) -> Result<Vec<f64>, String> {
@@ -131,7 +118,7 @@ pub fn run(a: &ProbeArgs) -> anyhow::Result<()> {
     let (space, u) = stored
         .space()
         .map_err(|e| InputError(format!("{}: {e}", h5.display())))?;
-    let frame = Frame::from(a.frame);
+    let frame = a.frame;
     let (csv, draw): (String, Draw) = match a.line {
         Some([from, to]) => {
             let line = ProbeLine {

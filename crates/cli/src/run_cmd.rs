@@ -289,7 +289,7 @@ fn solve_and_write(
     }
     let stop = stop_flag()?;
     watch_for_interrupts(&stop, dir);
-    let mut save = |c: &scenarios::Checkpoint| dir.save_checkpoint(c).map_err(|e| format!("{e:#}"));
+    let mut save = |c: &scenarios::Checkpoint| dir.save_checkpoint(c).map_err(Into::into);
     let mut checkpointing = Checkpointing {
         every_iterations,
         every,

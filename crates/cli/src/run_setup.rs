@@ -6,45 +6,13 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use clap::{Args, ValueEnum};
-use scenarios::{Event, RunEstimate, Scenario, ScenarioError, preset};
+use clap::Args;
+use energy::Preset;
+use fem::Degree;
+use scenarios::{Event, MethodName, RunEstimate, Scenario, ScenarioError, preset};
 
-use crate::energy_cmd::PresetArg;
 use crate::input::input_error;
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum DegreeArg {
-    P1,
-    P2,
-}
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum MethodArg {
-    PrCg,
-    HzCg,
-    Lbfgs,
-    TrustRegion,
-}
-
-impl DegreeArg {
-    pub fn degree(self) -> fem::Degree {
-        match self {
-            DegreeArg::P1 => fem::Degree::P1,
-            DegreeArg::P2 => fem::Degree::P2,
-        }
-    }
-}
-
-impl MethodArg {
-    pub fn method(self) -> scenarios::MethodName {
-        match self {
-            MethodArg::PrCg => scenarios::MethodName::PrCg,
-            MethodArg::HzCg => scenarios::MethodName::HzCg,
-            MethodArg::Lbfgs => scenarios::MethodName::Lbfgs,
-            MethodArg::TrustRegion => scenarios::MethodName::TrustRegion,
-        }
-    }
-}
+use crate::named::named;
 
 /// Overrides of the common knobs of a scenario.
 #[derive(Debug, Args, Clone, Default)]
@@ -55,19 +23,19 @@ pub struct RunArgs {
     /// Multiply every mesh size by this factor (< 1 is finer), 0.05 to 20.
     #[arg(long, value_name = "FACTOR", allow_negative_numbers = true)]
     pub mesh_scale: Option<f64>,
-    #[arg(long, value_enum)]
-    pub degree: Option<DegreeArg>,
+    #[arg(long, value_parser = named::<Degree>())]
+    pub degree: Option<Degree>,
     /// Material preset (Table S1).
-    #[arg(long, value_enum)]
-    pub energy: Option<PresetArg>,
+    #[arg(long, value_parser = named::<Preset>())]
+    pub energy: Option<Preset>,
     /// Contraction of every particle in percent of its radius, −99 to 99 (negative expands).
     #[arg(long, value_name = "PERCENT", allow_hyphen_values = true)]
     pub contraction: Option<f64>,
     /// Quasi-static load steps, 1 to 1000.
     #[arg(long, allow_negative_numbers = true)]
     pub steps: Option<usize>,
-    #[arg(long, value_enum)]
-    pub method: Option<MethodArg>,
+    #[arg(long, value_parser = named::<MethodName>())]
+    pub method: Option<MethodName>,
     /// Stop each step when max |∂Π/∂x| is below this (> 0).
     #[arg(long, allow_negative_numbers = true)]
     pub tolerance: Option<f64>,
@@ -103,10 +71,10 @@ pub fn apply_overrides(s: &mut Scenario, a: &RunArgs) -> anyhow::Result<()> {
         s.mesh.scale(f);
     }
     if let Some(d) = a.degree {
-        s.discretisation.degree = d.degree();
+        s.discretisation.degree = d;
     }
     if let Some(e) = a.energy {
-        s.material = scenarios::Material::of(e.preset());
+        s.material = scenarios::Material::of(e);
     }
     if let Some(p) = a.contraction {
         if !(p.is_finite() && (-99.0..=99.0).contains(&p)) {
@@ -121,7 +89,7 @@ pub fn apply_overrides(s: &mut Scenario, a: &RunArgs) -> anyhow::Result<()> {
         s.loading.steps = n;
     }
     if let Some(m) = a.method {
-        s.solver.method = m.method();
+        s.solver.method = m;
     }
     if let Some(t) = a.tolerance {
         s.solver.gradient_tolerance = t;
@@ -153,7 +121,8 @@ pub fn load(name_or_file: &str) -> anyhow::Result<Scenario> {
             crate::input::read_limited(path, crate::input::MAX_SCENARIO_BYTES).map_err(|e| {
                 input_error(format!("cannot read scenario file {}: {e}", path.display()))
             })?;
-        Scenario::parse_toml(&text).map_err(|e| input_error(format!("{}: {e}", path.display())))
+        Scenario::parse_toml(&text)
+            .map_err(|e| input_error(format!("{}: {}", path.display(), e.chain())))
     } else {
         preset(name_or_file).map_err(scenario_error)
     }

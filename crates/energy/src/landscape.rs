@@ -29,6 +29,31 @@ pub enum FibreLawKind {
     SnapThrough,
 }
 
+impl FibreLawKind {
+    pub const ALL: [FibreLawKind; 4] =
+        [Self::Paper, Self::Cubic, Self::Collapse, Self::SnapThrough];
+
+    /// The name in files and on the command line, as serde spells it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Paper => "paper",
+            Self::Cubic => "cubic",
+            Self::Collapse => "collapse",
+            Self::SnapThrough => "snap-through",
+        }
+    }
+
+    /// The law, in a line.
+    pub fn formula(self) -> &'static str {
+        match self {
+            Self::Paper => "S = λ⁵ − (a+1)λ³ + aλ (Methods eq. 5.1), closed-form average",
+            Self::Cubic => "S = λ³ − 1 (stable post-buckling), numerical average",
+            Self::Collapse => "S = λ⁵ − λ, closed-form average",
+            Self::SnapThrough => "S = λ⁵ − 3λ³/2 + λ/2, closed-form average",
+        }
+    }
+}
+
 /// A density by its parts: a Table S1 preset whose parameters may be overridden, the fibre
 /// law, and the volume penalty (or none).
 #[derive(Debug, Clone, PartialEq)]

@@ -1,5 +1,8 @@
-/// Errors of the fem crate, with the context needed to act on them.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+use std::path::PathBuf;
+
+/// Errors of the fem crate, with the context needed to act on them; a failed read or write
+/// keeps the error that failed it as its source.
+#[derive(Debug, thiserror::Error)]
 pub enum FemError {
     #[error("geometry: {0}")]
     Geometry(String),
@@ -39,8 +42,23 @@ pub enum FemError {
     },
     #[error("sparse Hessian: {0}")]
     SparseMatrix(String),
-    #[error("I/O: {0}")]
-    Io(String),
+    /// A file that could not be read, written or renamed.
+    #[error("I/O: {}", .path.display())]
+    File {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    /// HDF5 failed on a file or dataset (`what`).
+    #[error("HDF5: {what}")]
+    Hdf5 {
+        what: String,
+        #[source]
+        source: hdf5::Error,
+    },
+    /// A results file that reads but does not hold what this version writes.
+    #[error("results file: {0}")]
+    Fields(String),
 }
 
 pub(crate) fn positive(field: &str, value: f64) -> Result<f64, FemError> {

@@ -87,8 +87,10 @@ fn node_count(t: i32) -> Option<usize> {
 }
 
 pub fn read_gmsh(path: &Path) -> Result<GmshMesh, FemError> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| FemError::Io(format!("{}: {e}", path.display())))?;
+    let text = std::fs::read_to_string(path).map_err(|source| FemError::File {
+        path: path.to_path_buf(),
+        source,
+    })?;
     parse_gmsh(&text)
 }
 

@@ -84,7 +84,7 @@ impl StoredFields {
             .flatten()
             .find(|&&v| v >= self.vertices.len())
         {
-            return Err(FemError::Io(format!(
+            return Err(FemError::Fields(format!(
                 "mesh/triangles names vertex {bad} of {}",
                 self.vertices.len()
             )));
@@ -100,7 +100,7 @@ impl StoredFields {
                 .zip(&self.cells)
                 .all(|(a, b)| a[..n] == b[..]);
         if !matches {
-            return Err(FemError::Io(
+            return Err(FemError::Fields(
                 "mesh/nodes, mesh/cells and fields/displacement do not number the nodes as this version does".into(),
             ));
         }
@@ -110,8 +110,18 @@ impl StoredFields {
     }
 }
 
-fn h5err(e: hdf5::Error) -> FemError {
-    FemError::Io(e.to_string())
+/// An HDF5 error on `what` (a file or a dataset), kept as the source.
+fn h5(what: impl std::fmt::Display) -> impl FnOnce(hdf5::Error) -> FemError {
+    let what = what.to_string();
+    move |source| FemError::Hdf5 { what, source }
+}
+
+/// An I/O error on `path`, kept as the source.
+fn file_error(path: &Path) -> impl FnOnce(std::io::Error) -> FemError + '_ {
+    move |source| FemError::File {
+        path: path.to_path_buf(),
+        source,
+    }
 }
 
 fn write_matrix<T: hdf5::H5Type + Copy>(
@@ -126,8 +136,8 @@ fn write_matrix<T: hdf5::H5Type + Copy>(
     } else {
         g.new_dataset::<T>().shape((rows, cols)).create(name)
     }
-    .map_err(h5err)?;
-    ds.write_raw(data).map_err(h5err)
+    .map_err(h5(name))?;
+    ds.write_raw(data).map_err(h5(name))
 }
 
 /// Writes `stem.h5` and `stem.xdmf` in `dir` (atomically: temporary names, then rename) and
@@ -141,7 +151,7 @@ pub fn write_fields(
     cells: &CellFields,
 ) -> Result<(PathBuf, PathBuf), FemError> {
     if u.len() != space.n_dofs() {
-        return Err(FemError::Io(format!(
+        return Err(FemError::Fields(format!(
             "displacement has {} entries, the space {}",
             u.len(),
             space.n_dofs()
@@ -153,8 +163,8 @@ pub fn write_fields(
     let tmp_h5 = dir.join(format!(".tmp-{}-{h5_name}", std::process::id()));
     let tmp_xdmf = dir.join(format!(".tmp-{}-{stem}.xdmf", std::process::id()));
     let result = (|| {
-        let file = hdf5::File::create(&tmp_h5).map_err(h5err)?;
-        let m = file.create_group("mesh").map_err(h5err)?;
+        let file = hdf5::File::create(&tmp_h5).map_err(h5(tmp_h5.display()))?;
+        let m = file.create_group("mesh").map_err(h5("mesh"))?;
         let nv = mesh.vertices.len();
         let nn = space.n_nodes();
         let nc = mesh.triangles.len();
@@ -177,10 +187,10 @@ pub fn write_fields(
         let degree: i32 = if space.degree == Degree::P1 { 1 } else { 2 };
         m.new_attr::<i32>()
             .create("degree")
-            .map_err(h5err)?
+            .map_err(h5("mesh/degree"))?
             .write_scalar(&degree)
-            .map_err(h5err)?;
-        let f = file.create_group("fields").map_err(h5err)?;
+            .map_err(h5("mesh/degree"))?;
+        let f = file.create_group("fields").map_err(h5("fields"))?;
         write_matrix(&f, "displacement", nn, 2, u)?;
         let deformed: Vec<f64> = space
             .nodes
@@ -196,7 +206,7 @@ pub fn write_fields(
             ("lambda2", &cells.lambda2),
         ] {
             if v.len() != nc {
-                return Err(FemError::Io(format!(
+                return Err(FemError::Fields(format!(
                     "cell field {name} has {} values for {nc} cells",
                     v.len()
                 )));
@@ -211,15 +221,15 @@ pub fn write_fields(
             &flat2(&cells.lambda2_direction),
         )?;
         write_matrix(&f, "phase", nc, 1, &cells.phase)?;
-        file.close().map_err(h5err)?;
+        file.close().map_err(h5(tmp_h5.display()))?;
         std::fs::write(&tmp_xdmf, xdmf(&h5_name, space.degree, nn, nc))
-            .map_err(|e| FemError::Io(format!("{}: {e}", tmp_xdmf.display())))?;
+            .map_err(file_error(&tmp_xdmf))?;
         Ok(())
     })();
     match result {
         Ok(()) => {
-            std::fs::rename(&tmp_h5, &h5_path).map_err(|e| FemError::Io(e.to_string()))?;
-            std::fs::rename(&tmp_xdmf, &xdmf_path).map_err(|e| FemError::Io(e.to_string()))?;
+            std::fs::rename(&tmp_h5, &h5_path).map_err(file_error(&h5_path))?;
+            std::fs::rename(&tmp_xdmf, &xdmf_path).map_err(file_error(&xdmf_path))?;
             Ok((h5_path, xdmf_path))
         }
         Err(e) => {
@@ -285,26 +295,27 @@ fn read_matrix<T: hdf5::H5Type>(
     file: &hdf5::File,
     path: &str,
 ) -> Result<(Vec<T>, Vec<usize>), FemError> {
-    let ds = file
-        .dataset(path)
-        .map_err(|e| FemError::Io(format!("{path}: {e}")))?;
-    Ok((ds.read_raw::<T>().map_err(h5err)?, ds.shape()))
+    let ds = file.dataset(path).map_err(h5(path))?;
+    Ok((ds.read_raw::<T>().map_err(h5(path))?, ds.shape()))
 }
 
 /// Reads a results file back (mesh, space nodes and displacement), for resuming or
 /// post-processing.
 pub fn read_fields(path: &Path) -> Result<StoredFields, FemError> {
-    let file =
-        hdf5::File::open(path).map_err(|e| FemError::Io(format!("{}: {e}", path.display())))?;
+    let file = hdf5::File::open(path).map_err(h5(path.display()))?;
     let degree: i32 = file
         .group("mesh")
         .and_then(|g| g.attr("degree"))
         .and_then(|a| a.read_scalar())
-        .map_err(h5err)?;
+        .map_err(h5("mesh/degree"))?;
     let degree = match degree {
         1 => Degree::P1,
         2 => Degree::P2,
-        d => return Err(FemError::Io(format!("mesh degree {d}: expected 1 or 2"))),
+        d => {
+            return Err(FemError::Fields(format!(
+                "mesh degree {d}: expected 1 or 2"
+            )));
+        }
     };
     let pairs = |v: Vec<f64>| v.chunks(2).map(|c| [c[0], c[1]]).collect::<Vec<_>>();
     let (v, _) = read_matrix::<f64>(&file, "mesh/vertices")?;

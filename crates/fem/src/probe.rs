@@ -22,6 +22,18 @@ pub enum Frame {
     Deformed,
 }
 
+impl Frame {
+    pub const ALL: [Frame; 2] = [Frame::Reference, Frame::Deformed];
+
+    /// The name in files and on the command line, as serde spells it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Frame::Reference => "reference",
+            Frame::Deformed => "deformed",
+        }
+    }
+}
+
 /// The state at one point.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Sample {

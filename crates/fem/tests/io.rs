@@ -67,3 +67,21 @@ fn fields_round_trip_through_hdf5_and_the_xdmf_names_them() {
         );
     }
 }
+
+#[test]
+fn a_failed_read_keeps_the_error_that_failed_it() {
+    use std::error::Error;
+    let dir = std::env::temp_dir().join(format!("fem-io-missing-{}", std::process::id()));
+    let e = fem::gmsh::read_gmsh(&dir.join("nowhere.msh")).unwrap_err();
+    match &e {
+        fem::FemError::File { path, source } => {
+            assert!(path.ends_with("nowhere.msh"));
+            assert_eq!(source.kind(), std::io::ErrorKind::NotFound);
+        }
+        other => panic!("not a file error: {other}"),
+    }
+    assert!(e.source().is_some());
+    let e = read_fields(&dir.join("nowhere.h5")).unwrap_err();
+    assert!(matches!(e, fem::FemError::Hdf5 { .. }), "{e}");
+    assert!(e.source().is_some_and(|s| !s.to_string().is_empty()));
+}

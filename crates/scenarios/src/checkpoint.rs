@@ -115,7 +115,7 @@ pub struct Checkpointing<'a> {
     /// Save when this much time has passed since the last save (None: not by time).
     pub every: Option<Duration>,
     /// Writes a checkpoint (atomically: a reader sees the old one or the new one).
-    pub save: &'a mut (dyn FnMut(&Checkpoint) -> Result<(), String> + Send),
+    pub save: &'a mut (dyn FnMut(&Checkpoint) -> Result<(), SaveError> + Send),
     /// Raised from outside (a signal handler): save and stop at the next iteration.
     pub stop: Option<&'a AtomicBool>,
 }
@@ -162,13 +162,16 @@ impl RunRecord {
     }
 }
 
+/// Why a checkpoint could not be written, with its sources (from the caller's `save`).
+pub type SaveError = Box<dyn std::error::Error + Send + Sync>;
+
 /// Why the step observer stopped a minimisation.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug)]
 pub(crate) enum StopCause {
     /// The stop flag was raised; the checkpoint saved (or the reason it could not be).
-    Interrupted(Result<(), String>),
+    Interrupted(Result<(), SaveError>),
     /// A periodic checkpoint could not be written.
-    SaveFailed(String),
+    SaveFailed(SaveError),
 }
 
 /// The observer of one load step: the history and progress every `every` iterations, and the

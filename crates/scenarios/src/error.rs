@@ -5,10 +5,10 @@ use energy::EnergyError;
 use fem::FemError;
 use optim::OptimError;
 
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[derive(Debug, thiserror::Error)]
 pub enum ScenarioError {
-    #[error("scenario file: {0}")]
-    Parse(String),
+    #[error("scenario file")]
+    Parse(#[source] toml::de::Error),
     #[error("{0}")]
     Invalid(String),
     #[error("{field} = {} is out of range: allowed {allowed}", energy::number(*.value))]
@@ -45,8 +45,11 @@ pub enum ScenarioError {
     #[error("load step {step}: the energy is not finite")]
     NotFinite { step: usize },
     /// A checkpoint could not be written.
-    #[error("checkpoint: {0}")]
-    Checkpoint(String),
+    #[error("checkpoint")]
+    Checkpoint {
+        #[source]
+        source: crate::checkpoint::SaveError,
+    },
     /// A checkpoint to resume from does not fit the scenario or holds values no run writes.
     #[error("the checkpoint does not fit: {0}")]
     CheckpointMismatch(String),
@@ -90,13 +93,18 @@ impl ScenarioError {
 
     /// The message with every source, joined by ": " (what `{:#}` prints through anyhow).
     pub fn chain(&self) -> String {
-        let mut text = self.to_string();
-        let mut source = std::error::Error::source(self);
-        while let Some(s) = source {
-            text.push_str(": ");
-            text.push_str(&s.to_string());
-            source = s.source();
-        }
-        text
+        chain(self)
     }
+}
+
+/// An error's message with every source, joined by ": ".
+pub(crate) fn chain(e: &(dyn std::error::Error + 'static)) -> String {
+    let mut text = e.to_string();
+    let mut source = e.source();
+    while let Some(s) = source {
+        text.push_str(": ");
+        text.push_str(&s.to_string());
+        source = s.source();
+    }
+    text
 }

@@ -38,7 +38,7 @@ pub use analysis::{
     analyse_state, densified_threshold, radial_bands, state_fields, tether_width, tethers,
     wells_of,
 };
-pub use checkpoint::{CHECKPOINT_FORMAT, Checkpoint, Checkpointing};
+pub use checkpoint::{CHECKPOINT_FORMAT, Checkpoint, Checkpointing, SaveError};
 pub use error::ScenarioError;
 /// The particle model of a scenario is the one of `fem` (one home for particles); how element
 /// loops run is `fem`'s too.

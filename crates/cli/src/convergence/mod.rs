@@ -23,8 +23,9 @@ use scenarios::{MethodName, Scenario};
 
 use crate::files;
 use crate::input::input_error;
+use crate::named::named;
 use crate::output::{probe_writable, write_atomically};
-use crate::run_setup::{DegreeArg, MethodArg, RunArgs, check_budget, scenario_error};
+use crate::run_setup::{RunArgs, check_budget, scenario_error};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum StartArg {
@@ -56,11 +57,11 @@ pub struct ConvergenceArgs {
     #[arg(long, default_value_t = 5, allow_negative_numbers = true)]
     pub levels: usize,
     /// Degrees to run, comma-separated (default: the scenario's).
-    #[arg(long, value_enum, value_delimiter = ',')]
-    pub degrees: Vec<DegreeArg>,
+    #[arg(long, value_parser = named::<Degree>(), value_delimiter = ',')]
+    pub degrees: Vec<Degree>,
     /// Minimisers to run, comma-separated (default: the scenario's).
-    #[arg(long, value_enum, value_delimiter = ',')]
-    pub methods: Vec<MethodArg>,
+    #[arg(long, value_parser = named::<MethodName>(), value_delimiter = ',')]
+    pub methods: Vec<MethodName>,
     /// Where each level starts.
     #[arg(long, value_enum, default_value = "cold")]
     pub start: StartArg,
@@ -139,7 +140,7 @@ fn specs(s: &Scenario, a: &ConvergenceArgs) -> anyhow::Result<Vec<LadderSpec>> {
     let degrees: Vec<Degree> = if a.degrees.is_empty() {
         vec![s.discretisation.degree]
     } else {
-        a.degrees.iter().map(|d| d.degree()).collect()
+        a.degrees.clone()
     };
     if s.epsilon > 0.0 && degrees.contains(&Degree::P1) {
         return Err(input_error(
@@ -149,7 +150,7 @@ fn specs(s: &Scenario, a: &ConvergenceArgs) -> anyhow::Result<Vec<LadderSpec>> {
     let methods: Vec<MethodName> = if a.methods.is_empty() {
         vec![s.solver.method]
     } else {
-        a.methods.iter().map(|m| m.method()).collect()
+        a.methods.clone()
     };
     let starts = match a.start {
         StartArg::Cold => vec![LevelStart::Cold],

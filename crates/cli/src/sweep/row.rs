@@ -19,43 +19,35 @@ pub fn header(spec: &SweepSpec) -> String {
     cols.extend(PointMeasures::COLUMNS.iter().map(|m| m.name().to_string()));
     cols.push("wall_time_s".into());
     cols.push("error".into());
-    cols.iter()
-        .map(|c| csv_cell(c))
-        .collect::<Vec<_>>()
-        .join(",")
+    csv_line(&cols)
 }
 
-fn csv_cell(s: &str) -> String {
-    if s.contains([',', '"', '\n', '\r']) {
-        format!("\"{}\"", s.replace('"', "\"\"").replace(['\n', '\r'], " "))
-    } else {
-        s.to_string()
-    }
+/// One CSV line of `cells`, without its line end: quoted where needed, and every line break
+/// inside a cell (a multi-line error) made a space, so a row stays one line.
+fn csv_line(cells: &[String]) -> String {
+    let mut writer = csv::WriterBuilder::new()
+        .terminator(csv::Terminator::Any(b'\n'))
+        .from_writer(Vec::new());
+    writer
+        .write_record(cells.iter().map(|c| c.replace(['\n', '\r'], " ")))
+        .expect("a record written to memory");
+    let mut bytes = writer.into_inner().expect("a writer to memory flushes");
+    bytes.pop();
+    String::from_utf8(bytes).expect("cells of UTF-8")
 }
 
-/// Splits a CSV line written by [`Row::line`] (quotes doubled inside quoted cells).
+/// The cells of a line written by [`csv_line`]; `None` if it is not one CSV record.
 fn split_csv(line: &str) -> Option<Vec<String>> {
-    let mut cells = Vec::new();
-    let mut cur = String::new();
-    let mut chars = line.chars().peekable();
-    let mut quoted = false;
-    while let Some(c) = chars.next() {
-        match (quoted, c) {
-            (false, '"') if cur.is_empty() => quoted = true,
-            (true, '"') if chars.peek() == Some(&'"') => {
-                chars.next();
-                cur.push('"');
-            }
-            (true, '"') => quoted = false,
-            (false, ',') => cells.push(std::mem::take(&mut cur)),
-            _ => cur.push(c),
-        }
-    }
-    if quoted {
+    let mut reader = csv::ReaderBuilder::new()
+        .has_headers(false)
+        .flexible(true)
+        .from_reader(line.as_bytes());
+    let mut records = reader.records();
+    let record = records.next()?.ok()?;
+    if records.next().is_some() {
         return None;
     }
-    cells.push(cur);
-    Some(cells)
+    Some(record.iter().map(String::from).collect())
 }
 
 impl Row {
@@ -71,11 +63,7 @@ impl Row {
         }
         cells.push(format!("{:.3}", self.wall_time_s));
         cells.push(self.error.clone());
-        cells
-            .iter()
-            .map(|c| csv_cell(c))
-            .collect::<Vec<_>>()
-            .join(",")
+        csv_line(&cells)
     }
 
     /// Reads a line of `sweep.csv` with `fields` key columns; `None` for a line that is not a
@@ -112,5 +100,32 @@ impl Row {
 
     pub fn tether(&self) -> Option<bool> {
         self.measures.as_ref().map(|m| m.tether)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_row_reads_back_as_written_quotes_commas_and_line_breaks_included() {
+        let row = Row {
+            key: vec!["0.5".into(), "a,b".into(), "say \"x\"".into()],
+            measures: None,
+            wall_time_s: 1.25,
+            error: "line one\nline two, with \"quotes\"".into(),
+        };
+        let line = row.line();
+        assert!(!line.contains('\n'), "{line}");
+        let columns = PointMeasures::COLUMNS.len();
+        let back = Row::parse(&line, 3).expect("a whole row");
+        assert_eq!(back.key, row.key);
+        assert_eq!(back.error, "line one line two, with \"quotes\"");
+        assert_eq!(back.wall_time_s, 1.25);
+        assert!(back.measures.is_none());
+        // A row cut short, or with a column too many, is not a row.
+        assert!(Row::parse(&line[..line.len() / 2], 3).is_none());
+        assert!(Row::parse(&format!("x,{line}"), 3).is_none());
+        assert_eq!(split_csv(&line).map(|c| c.len()), Some(3 + columns + 2));
     }
 }

@@ -482,7 +482,7 @@ impl Scenario {
     /// Parses a TOML scenario without validating it (for callers that change it first and
     /// validate after).
     pub fn parse_toml(text: &str) -> Result<Self, ScenarioError> {
-        toml::from_str(text).map_err(|e| ScenarioError::Parse(e.to_string()))
+        toml::from_str(text).map_err(ScenarioError::Parse)
     }
 
     pub fn to_toml(&self) -> String {

@@ -4,6 +4,7 @@
 use std::time::Instant;
 
 use super::*;
+use crate::error::chain;
 
 /// What the load steps produced.
 pub struct LoadSteps {
@@ -213,9 +214,9 @@ fn stopped_by(cause: Option<StopCause>, step: usize) -> Result<(), ScenarioError
     match cause {
         Some(StopCause::Interrupted(saved)) => Err(ScenarioError::Interrupted {
             step,
-            checkpoint_error: saved.err(),
+            checkpoint_error: saved.err().map(|e| chain(e.as_ref())),
         }),
-        Some(StopCause::SaveFailed(e)) => Err(ScenarioError::Checkpoint(e)),
+        Some(StopCause::SaveFailed(source)) => Err(ScenarioError::Checkpoint { source }),
         None => Ok(()),
     }
 }
@@ -243,7 +244,8 @@ fn save_before_step(
     x: &[f64],
     history: &[HistoryRow],
 ) -> Result<(), ScenarioError> {
-    (c.save)(&run.checkpoint(steps, next, 0, 0, x, history)).map_err(ScenarioError::Checkpoint)?;
+    (c.save)(&run.checkpoint(steps, next, 0, 0, x, history))
+        .map_err(|source| ScenarioError::Checkpoint { source })?;
     if c.stop_requested() {
         return Err(ScenarioError::Interrupted {
             step: next,

@@ -180,7 +180,7 @@ impl SweepSpec {
     /// Parses and checks a sweep spec (not the scenarios of its points: see
     /// [`SweepSpec::scenario_at`]).
     pub fn from_toml(text: &str) -> Result<Self, ScenarioError> {
-        let raw: RawSpec = toml::from_str(text).map_err(|e| ScenarioError::Parse(e.to_string()))?;
+        let raw: RawSpec = toml::from_str(text).map_err(ScenarioError::Parse)?;
         if raw.base.trim().is_empty() {
             return Err(invalid(
                 "base is empty: name a preset (see `cli scenarios`) or a scenario file".into(),
