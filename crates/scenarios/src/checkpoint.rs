@@ -16,6 +16,7 @@ use std::time::{Duration, Instant};
 use optim::{IterationState, Observer};
 use serde::{Deserialize, Serialize};
 
+use crate::error::SaveError;
 use crate::error::ScenarioError;
 use crate::record::{Event, HistoryRow, StepRecord};
 
@@ -161,9 +162,6 @@ impl RunRecord {
         }
     }
 }
-
-/// Why a checkpoint could not be written, with its sources (from the caller's `save`).
-pub type SaveError = Box<dyn std::error::Error + Send + Sync>;
 
 /// Why the step observer stopped a minimisation.
 #[derive(Debug)]

@@ -5,6 +5,9 @@ use energy::EnergyError;
 use fem::FemError;
 use optim::OptimError;
 
+/// Why a checkpoint could not be written, with its sources (from the caller's `save`).
+pub type SaveError = Box<dyn std::error::Error + Send + Sync>;
+
 #[derive(Debug, thiserror::Error)]
 pub enum ScenarioError {
     #[error("scenario file")]
@@ -48,7 +51,7 @@ pub enum ScenarioError {
     #[error("checkpoint")]
     Checkpoint {
         #[source]
-        source: crate::checkpoint::SaveError,
+        source: SaveError,
     },
     /// A checkpoint to resume from does not fit the scenario or holds values no run writes.
     #[error("the checkpoint does not fit: {0}")]

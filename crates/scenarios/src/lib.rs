@@ -38,8 +38,8 @@ pub use analysis::{
     analyse_state, densified_threshold, radial_bands, state_fields, tether_width, tethers,
     wells_of,
 };
-pub use checkpoint::{CHECKPOINT_FORMAT, Checkpoint, Checkpointing, SaveError};
-pub use error::ScenarioError;
+pub use checkpoint::{CHECKPOINT_FORMAT, Checkpoint, Checkpointing};
+pub use error::{SaveError, ScenarioError};
 /// The particle model of a scenario is the one of `fem` (one home for particles); how element
 /// loops run is `fem`'s too.
 pub use fem::{Parallelism, ParticleModel};
