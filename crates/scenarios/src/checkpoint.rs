@@ -16,8 +16,7 @@ use std::time::{Duration, Instant};
 use optim::{IterationState, Observer};
 use serde::{Deserialize, Serialize};
 
-use crate::error::SaveError;
-use crate::error::ScenarioError;
+use crate::error::{SaveError, ScenarioError};
 use crate::record::{Event, HistoryRow, StepRecord};
 
 /// Format version of [`Checkpoint`]; a checkpoint of another version is refused. 2: meshes

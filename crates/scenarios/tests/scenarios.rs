@@ -200,10 +200,11 @@ fn every_validation_error_names_its_field() {
     assert!(matches!(e, ScenarioError::Parse(_)), "{e}");
     let mut text = tether_pair().to_toml();
     text.push_str("\n[extra]\nkey = 1\n");
+    // TOML's message is the error's source: in the chain the command line prints.
     assert!(
         Scenario::from_toml(&text)
             .unwrap_err()
-            .to_string()
+            .chain()
             .contains("extra")
     );
     assert!(matches!(
