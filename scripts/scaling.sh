@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Cost of the default tether pair against its cell count (issue 8, item 9): runs
-# `cli run tether-pair --mesh-scale S` for each S given (default: 2 1.4 1 0.7 0.5 0.35), one at
+# `ecm-remodel run tether-pair --mesh-scale S` for each S given (default: 2 1.4 1 0.7 0.5 0.35), one at
 # a time, under /usr/bin/time, and writes OUT/scaling.csv (cells, unknowns, wall time,
 # evaluations, peak memory, energy) and OUT/scaling.svg (log-log, with the fitted exponents).
 # Usage: scripts/scaling.sh OUT [SCALE...]   (needs python3 and GNU time; not part of CI)
@@ -13,7 +13,7 @@ scales=("$@")
 [ ${#scales[@]} -eq 0 ] && scales=(2 1.4 1 0.7 0.5 0.35)
 mkdir -p "$out"
 cargo build --release -p cli >&2
-cli=target/release/cli
+cli=target/release/ecm-remodel
 scenario=${SCENARIO:-tether-pair}
 read -r -a run_args <<<"${RUN_ARGS:-}"
 echo "mesh_scale,cells,unknowns,wall_time_s,evaluations,iterations,peak_rss_bytes,energy,converged" >"$out/scaling.csv"

@@ -27,7 +27,7 @@ fn corpus_dir() -> PathBuf {
 /// Runs `args` in `cwd`, killing it after `limit`. Returns (exit code, stderr, elapsed).
 fn run_bounded(args: &[String], cwd: &Path, limit: Duration) -> (Option<i32>, String, Duration) {
     let start = Instant::now();
-    let mut child = Command::new(env!("CARGO_BIN_EXE_cli"))
+    let mut child = Command::new(env!("CARGO_BIN_EXE_ecm-remodel"))
         .args(args)
         .current_dir(cwd)
         .stdout(Stdio::null())

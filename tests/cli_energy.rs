@@ -1,4 +1,4 @@
-//! End-to-end checks of `cli energy`: the JSON contract, the plots and every input-error path.
+//! End-to-end checks of `ecm-remodel energy`: the JSON contract, the plots and every input-error path.
 
 mod common;
 

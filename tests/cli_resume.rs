@@ -44,7 +44,7 @@ fn args_into(args: &[&str], out: &Path) -> Vec<String> {
 }
 
 fn spawn(args: &[String]) -> Child {
-    Command::new(env!("CARGO_BIN_EXE_cli"))
+    Command::new(env!("CARGO_BIN_EXE_ecm-remodel"))
         .args(args)
         .stdout(Stdio::null())
         .stderr(Stdio::piped())
@@ -198,7 +198,7 @@ fn sigint_saves_a_checkpoint_and_exits_with_130() {
     let stderr = String::from_utf8_lossy(&result.stderr);
     assert_eq!(result.status.code(), Some(130), "{stderr}");
     assert!(stderr.contains("interrupted in load step"), "{stderr}");
-    assert!(stderr.contains("cli run --resume"), "{stderr}");
+    assert!(stderr.contains("ecm-remodel run --resume"), "{stderr}");
     assert!(staging(&out).join("checkpoint.json").exists());
     // Why it stopped, beside the last good state.
     let stopped = summary(&staging(&out));

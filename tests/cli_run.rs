@@ -135,7 +135,7 @@ fn coarse_tether_pair_writes_every_output_and_they_hold_what_they_claim() {
 
 /// Fig. 6a,b on the preset's profile across the tether: λ1 falls into the densified phase
 /// and back at each strand (steeply: the edges are ε wide), λ2 varies little and smoothly.
-/// `cli probe` along the same line, from the written fields.h5, gives the same rows.
+/// `ecm-remodel probe` along the same line, from the written fields.h5, gives the same rows.
 fn the_probes_show_fig_6_and_cli_probe_samples_the_same(dir: &Path) {
     let profile = std::fs::read_to_string(dir.join("profile_0.csv")).unwrap();
     let mut lines = profile.lines();
@@ -502,8 +502,10 @@ fn a_scenario_with_adaptive_cycles_reports_each_cycle_and_ends_on_the_refined_me
         .replace(
             "quadrature_degree = 2\n",
             "quadrature_degree = 2\nadaptive_cycles = 2\n",
-        );
+        )
+        .replace("steps = 1\n", "steps = 2\nsave_steps = true\n");
     assert!(toml.contains("adaptive_cycles = 2"), "{toml}");
+    assert!(toml.contains("save_steps = true"), "{toml}");
     std::fs::write(&file, toml).unwrap();
     // The default cell limit is what 80 % of the available memory holds, and the scenario's
     // adaptive_max_cells (200 000) is checked against it: beside a 14 GB run the limit fell to
@@ -540,6 +542,16 @@ fn a_scenario_with_adaptive_cycles_reports_each_cycle_and_ends_on_the_refined_me
     assert_eq!(summary["converged"], true);
     let written = std::fs::read_to_string(dir.join("scenario.toml")).unwrap();
     assert!(written.contains("adaptive_cycles = 2"));
+    // The saved load steps are on the first mesh, the final state on the last cycle's; the
+    // time series holds step 1 from steps/001 and step 2 as the refined final state.
+    for k in 1..=2 {
+        let saved = fem::io::read_fields(&dir.join(format!("steps/{k:03}/fields.h5"))).unwrap();
+        assert!(saved.triangles.len() < cycles[1]["cells"].as_u64().unwrap() as usize);
+    }
+    let series = std::fs::read_to_string(dir.join("fields.xdmf")).unwrap();
+    let final_cells = format!("NumberOfElements=\"{}\"", summary["cells"]);
+    assert!(series.contains("steps/001/fields.h5:") && series.contains(&final_cells));
+    assert!(!series.contains("steps/002/fields.h5:"), "{series}");
 }
 
 /// A loading cycle writes every step: the measures in steps.csv, the centres' path in
@@ -599,6 +611,50 @@ fn a_cycle_writes_every_load_step_and_the_centres_path() {
     assert_eq!(last.displacement, fin.displacement);
     let first = fem::io::read_fields(&dir.join("steps/001/fields.h5")).unwrap();
     assert_ne!(first.displacement, fin.displacement);
+    // fields.xdmf: a time series over the steps, the last one the final fields.h5, each state's
+    // file there (the XDMF's own shapes are checked in crates/fem/tests/io.rs).
+    let series = std::fs::read_to_string(dir.join("fields.xdmf")).unwrap();
+    for k in 1..=3 {
+        assert!(
+            series.contains(&format!("steps/{k:03}/fields.h5:/mesh/cells")),
+            "{k}"
+        );
+    }
+    assert!(series.contains(">fields.h5:/mesh/cells") && !series.contains("steps/004"));
+    let times: Vec<&str> = series
+        .match_indices("<Time Value=\"")
+        .map(|(i, m)| &series[i + m.len()..][..1])
+        .collect();
+    assert_eq!(times, ["1", "2", "3", "4", "1", "2", "3", "4"]);
+    // The provenance: summary.json's hash is scenario.toml's, as in fields.h5's root.
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    let toml_text = std::fs::read_to_string(dir.join("scenario.toml")).unwrap();
+    let file = hdf5::File::open(dir.join("fields.h5")).unwrap();
+    let root = |name: &str| {
+        file.attr(name)
+            .unwrap()
+            .read_scalar::<hdf5::types::VarLenUnicode>()
+            .unwrap()
+            .to_string()
+    };
+    assert_eq!(root("scenario"), toml_text);
+    assert_eq!(
+        summary["scenario_sha256"].as_str(),
+        Some(root("scenario_sha256").as_str())
+    );
+    use sha2::Digest;
+    let hash: String = sha2::Sha256::digest(toml_text.as_bytes())
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect();
+    assert_eq!(summary["scenario_sha256"].as_str(), Some(hash.as_str()));
+    assert!(
+        summary["program"]
+            .as_str()
+            .unwrap()
+            .starts_with("ecm-remodel ")
+    );
     // A run's steps/ belongs to it: a rerun into the same directory replaces it as a whole.
     let again = cli(&[
         "run",

@@ -1,4 +1,4 @@
-//! `cli sweep` end to end: a 2 × 2 grid gives complete rows, the same on one and on two workers
+//! `ecm-remodel sweep` end to end: a 2 × 2 grid gives complete rows, the same on one and on two workers
 //! (and, built with the `mpi` feature, on two MPI ranks); a killed sweep resumes with only its
 //! unfinished points; bisection halves the bracket where the tether flag changes; malformed
 //! specs are refused with exit code 2, naming the field, before anything is written.
@@ -176,7 +176,7 @@ fn a_killed_sweep_resumes_with_only_its_unfinished_points() {
     );
     let out = dir.join("out");
     let csv = out.join("sweep.csv");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_cli"))
+    let mut child = Command::new(env!("CARGO_BIN_EXE_ecm-remodel"))
         .args([
             "sweep",
             s(&spec),
@@ -459,7 +459,12 @@ fn two_mpi_ranks_write_the_rows_of_one_process() {
         "--quiet",
     ]);
     let out = Command::new("mpirun")
-        .args(["--oversubscribe", "-n", "2", env!("CARGO_BIN_EXE_cli")])
+        .args([
+            "--oversubscribe",
+            "-n",
+            "2",
+            env!("CARGO_BIN_EXE_ecm-remodel"),
+        ])
         .args(["sweep", s(&spec), "--out", s(&ranks)])
         .env("OMPI_ALLOW_RUN_AS_ROOT", "1")
         .env("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1")

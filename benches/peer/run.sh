@@ -36,7 +36,7 @@ fi
 bash scripts/install-deps.sh
 echo "building the project (release, a few minutes the first time)" >&2
 cargo build --release -q -p cli
-cli=target/release/cli
+cli=target/release/ecm-remodel
 
 cases=("$@")
 if [ ${#cases[@]} -eq 0 ]; then

@@ -1,4 +1,4 @@
-//! `cli`: the command-line front end of the ECM remodelling simulator.
+//! `ecm-remodel` (the `cli` crate): the command-line front end of the ECM remodelling simulator.
 //!
 //! Parses arguments, turns bad input into a message and exit code 2, runtime failures into exit
 //! code 1 and SIGINT/SIGTERM into a checkpoint and exit code 130, prints reports and writes
@@ -14,6 +14,7 @@ mod named;
 mod output;
 mod plot;
 mod probe_cmd;
+mod provenance;
 mod run_cmd;
 mod run_dir;
 mod run_setup;

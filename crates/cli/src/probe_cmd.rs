@@ -1,4 +1,4 @@
-//! Sampling results at points and along lines: `cli probe` on a finished run's `fields.h5`
+//! Sampling results at points and along lines: `ecm-remodel probe` on a finished run's `fields.h5`
 //! (or a saved step's), and the scenario's own `probes`, written with the run's outputs:
 //! `profile_N.csv`/`.png` per line (Fig. 6a,b: λ1 jumps across a tether's edge, λ2 does not)
 //! and `points.csv` with `orientation.png`, the polar plots of the fibre orientation density

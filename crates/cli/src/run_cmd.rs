@@ -13,12 +13,16 @@ use serde::Serialize;
 use crate::files;
 use crate::input::{Interrupted, input_error};
 use crate::output::write_atomically;
+use crate::provenance::Provenance;
 use crate::run_dir::RunDir;
 use crate::run_setup::{Budget, RunArgs, check_budget, gib, progress_printer, scenario_error};
 
 #[derive(Serialize)]
 struct Summary<'a> {
     scenario: &'a str,
+    /// `program`, `scenario_sha256`, `created`: as in every HDF5 file's root.
+    #[serde(flatten)]
+    provenance: &'a Provenance,
     energy: f64,
     energy_parts: fem::EnergyParts,
     /// Iterations of the load steps (each adaptive cycle records its evaluations only).
@@ -220,7 +224,7 @@ fn run_in(
                     "stopped": format!("{e:#}"),
                     "converged": false,
                     "checkpoint": crate::run_dir::CHECKPOINT,
-                    "resume": format!("cli run --resume {}", target.display()),
+                    "resume": format!("ecm-remodel run --resume {}", target.display()),
                 });
                 let _ = write_atomically(&dir.file(files::SUMMARY_JSON), |p| {
                     std::fs::write(p, serde_json::to_string_pretty(&stopped)? + "\n")
@@ -236,7 +240,7 @@ fn run_in(
             }
             if kept {
                 let how = format!(
-                    "the last checkpoint is in {}; continue with `cli run --resume {}`",
+                    "the last checkpoint is in {}; continue with `ecm-remodel run --resume {}`",
                     staging.display(),
                     target.display()
                 );
@@ -336,8 +340,10 @@ pub(crate) fn write_outputs(
     let (sol, fields, analysis) = (&run.solution, &run.fields, &run.analysis);
     let last = sol.steps.last().expect("at least one step");
     let degree = sol.space.degree.name();
+    let provenance = Provenance::of(s.to_toml());
     let summary = Summary {
         scenario: &s.name,
+        provenance: &provenance,
         energy: analysis.energy.total,
         energy_parts: analysis.energy,
         iterations: sol.iterations(),
@@ -375,13 +381,14 @@ pub(crate) fn write_outputs(
         adaptive_cycles: &run.cycles,
         adaptive_stopped_by: run.adaptive_stopped_by,
     };
-    fem::io::write_fields(
+    fem::io::write_fields_h5(
         &dir.staging,
         files::FIELDS,
         &sol.mesh,
         &sol.space,
         &sol.u,
         fields,
+        &provenance.attributes(),
     )?;
     write_atomically(&dir.file(files::DENSITY_PNG), |p| {
         crate::density_plot::write_density_png(
@@ -394,7 +401,7 @@ pub(crate) fn write_outputs(
     write_atomically(&dir.file(files::HISTORY_CSV), |p| {
         std::fs::write(p, history_csv(&sol.history)).map_err(Into::into)
     })?;
-    crate::steps_out::write_step_outputs(dir, sol)?;
+    crate::steps_out::write_step_outputs(dir, sol, &provenance)?;
     let probes_outside = crate::probe_cmd::write_scenario_probes(dir, sol)?;
     write_atomically(&dir.file(files::SUMMARY_JSON), |p| {
         std::fs::write(p, serde_json::to_string_pretty(&summary)? + "\n").map_err(Into::into)

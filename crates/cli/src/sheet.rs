@@ -1,4 +1,4 @@
-//! `cli sheet`: pictures side by side on one PNG, in rows of `--columns`, each under its
+//! `ecm-remodel sheet`: pictures side by side on one PNG, in rows of `--columns`, each under its
 //! file's own size (smaller ones centred in their slot), on white.
 
 use std::path::PathBuf;

@@ -8,8 +8,12 @@ use std::path::Path;
 use plotters::prelude::*;
 use scenarios::{Solution, StepRecord};
 
+use fem::io::XdmfState;
+use fem::{Mesh, Space};
+
 use crate::files;
 use crate::output::write_atomically;
+use crate::provenance::Provenance;
 use crate::run_dir::RunDir;
 
 const FONT: &str = "sans-serif";
@@ -20,7 +24,11 @@ fn plot_err<E: std::fmt::Display>(e: E) -> anyhow::Error {
 
 /// Writes steps.csv, centres.csv, centres.png (two or more particles) and the saved steps'
 /// fields.
-pub fn write_step_outputs(dir: &RunDir, sol: &Solution) -> anyhow::Result<()> {
+pub fn write_step_outputs(
+    dir: &RunDir,
+    sol: &Solution,
+    provenance: &Provenance,
+) -> anyhow::Result<()> {
     write_atomically(&dir.file(files::STEPS_CSV), |p| {
         std::fs::write(p, steps_csv(&sol.steps)).map_err(Into::into)
     })?;
@@ -41,20 +49,65 @@ pub fn write_step_outputs(dir: &RunDir, sol: &Solution) -> anyhow::Result<()> {
     }
     if !sol.saved_steps.is_empty() {
         let steps_dir = dir.file(files::RUN_STEPS_DIR);
+        let (mesh, space) = saved_mesh(sol);
         for saved in &sol.saved_steps {
             let step_dir = steps_dir.join(format!("{:03}", saved.step));
             std::fs::create_dir_all(&step_dir)?;
             fem::io::write_fields(
                 &step_dir,
                 files::FIELDS,
-                &sol.mesh,
-                &sol.space,
+                mesh,
+                space,
                 &saved.u,
                 &saved.fields,
+                &provenance.attributes(),
             )?;
         }
     }
+    fem::io::write_xdmf(&dir.file(files::FIELDS_XDMF), &time_series(sol))?;
     Ok(())
+}
+
+/// `fields.xdmf`: the saved load steps and the final state as a time series, the time being
+/// the load step (its contraction is in `steps.csv`). The final state (after any adaptive
+/// cycles, on their mesh) is the last step's.
+fn time_series(sol: &Solution) -> Vec<XdmfState> {
+    let last = sol.steps.last().map_or(1, |r| r.step);
+    let state = |h5: String, step: usize, (mesh, space): (&Mesh, &Space)| XdmfState {
+        h5,
+        time: Some(step as f64),
+        degree: space.degree,
+        nodes: space.n_nodes(),
+        cells: mesh.triangles.len(),
+    };
+    let mut states: Vec<XdmfState> = sol
+        .saved_steps
+        .iter()
+        .filter(|saved| saved.step < last)
+        .map(|saved| {
+            let h5 = format!(
+                "{}/{:03}/{}",
+                files::RUN_STEPS_DIR,
+                saved.step,
+                files::FIELDS_H5
+            );
+            state(h5, saved.step, saved_mesh(sol))
+        })
+        .collect();
+    states.push(state(
+        files::FIELDS_H5.to_string(),
+        last,
+        (&sol.mesh, &sol.space),
+    ));
+    states
+}
+
+/// The mesh and space the saved steps are on.
+fn saved_mesh(sol: &Solution) -> (&Mesh, &Space) {
+    match &sol.saved_steps_mesh {
+        Some(on) => (&on.0, &on.1),
+        None => (&sol.mesh, &sol.space),
+    }
 }
 
 fn steps_csv(steps: &[StepRecord]) -> String {

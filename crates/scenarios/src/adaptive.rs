@@ -187,6 +187,8 @@ fn prepare(s: &Scenario, spec: &AdaptiveSpec) -> Result<(Scenario, Scenario), Sc
     s.validate()?;
     let mut one_step = s.clone();
     one_step.loading.steps = 1;
+    // The saved steps are the load steps' (on the first mesh), not the cycles' one step.
+    one_step.loading.save_steps = false;
     // The cycles' own solves do not refine again.
     one_step.discretisation.adaptive_cycles = 0;
     s.discretisation.adaptive_cycles = 0;
@@ -241,7 +243,7 @@ pub fn run_adaptive(
 /// after cycle 0 and why they stopped.
 pub(crate) fn refine_solution(
     s: &Scenario,
-    first: Solution,
+    mut first: Solution,
     max_cells: usize,
     parallelism: Parallelism,
     progress: &mut dyn FnMut(Event),
@@ -262,6 +264,9 @@ pub(crate) fn refine_solution(
     let steps = first.steps.clone();
     let history = first.history.clone();
     let initial_guess_evaluations = first.initial_guess_evaluations;
+    let saved_steps = std::mem::take(&mut first.saved_steps);
+    let saved_steps_mesh =
+        (!saved_steps.is_empty()).then(|| Box::new((first.mesh.clone(), first.space.clone())));
     let n_steps = steps.len();
     let (mut last, cycles, stopped_by) = cycles_from(
         &plain,
@@ -306,6 +311,8 @@ pub(crate) fn refine_solution(
     last.scenario = s.clone();
     last.steps = steps;
     last.history = history;
+    last.saved_steps = saved_steps;
+    last.saved_steps_mesh = saved_steps_mesh;
     last.initial_guess_evaluations = initial_guess_evaluations;
     last.wall_time_s = before + began.elapsed().as_secs_f64();
     Ok((last, cycles, stopped_by))

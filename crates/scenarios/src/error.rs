@@ -20,7 +20,7 @@ pub enum ScenarioError {
         value: f64,
         allowed: &'static str,
     },
-    #[error("unknown scenario '{0}': see `cli scenarios` for the list")]
+    #[error("unknown scenario '{0}': see `ecm-remodel scenarios` for the list")]
     UnknownPreset(String),
     /// `[geometry]` fails validation.
     #[error(transparent)]

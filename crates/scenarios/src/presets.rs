@@ -7,7 +7,7 @@
 //! - **Expansion of Fig. 4d–f**: Table S2's 21.7 → 38.1 µm (75.6 %), not the caption's 50 %.
 //! - **Shear modulus**: the functional as written (MODEL.md) has small-strain shear modulus
 //!   (1 − a)/4, 0.133 for the bistable density; the 0.1 the text quotes is not used anywhere,
-//!   and `cli energy` reports the modulus of the density actually built.
+//!   and `ecm-remodel energy` reports the modulus of the density actually built.
 //! - **DG penalty of G_ε**: `dg_alpha = 24`, the authors' code's (α/2)/h_e = 12/h_e, not the
 //!   60/h_e printed in the Methods; a scenario may set another α.
 //! - **Units**: Table S2's micrometres scaled so that the mean initial particle radius is 2,

@@ -1,5 +1,5 @@
 //! The state of a solution at given points and along lines (the scenario's `probes`, and
-//! `cli probe` on a finished run's `fields.h5`): stretches, J, ρ/ρ0 and the direction of
+//! `ecm-remodel probe` on a finished run's `fields.h5`): stretches, J, ρ/ρ0 and the direction of
 //! largest stretch evaluated where asked, not averaged per cell, and the fibre orientation
 //! density g(φ) there (Supplement eq. S2, Fig. 6).
 

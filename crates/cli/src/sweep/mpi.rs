@@ -1,4 +1,4 @@
-//! `cli sweep` under `mpirun` (the `mpi` feature): rank 0 reads the spec, holds the queue of
+//! `ecm-remodel sweep` under `mpirun` (the `mpi` feature): rank 0 reads the spec, holds the queue of
 //! points and `sweep.csv`, and solves points on its own `--jobs` threads; every other rank
 //! asks rank 0 for a point, solves it (single-threaded), and sends back its row with the next
 //! request. Points go to whichever rank asks first (dynamic load balancing), so a slow point

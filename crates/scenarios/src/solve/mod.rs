@@ -51,6 +51,9 @@ pub struct Solution {
     /// With `loading.save_steps`: the state after each load step run in this process (a
     /// resumed run lacks those before its checkpoint).
     pub saved_steps: Vec<SavedStep>,
+    /// The mesh and space of `saved_steps` where they are not this solution's: after adaptive
+    /// cycles, the steps' fields are on the first mesh.
+    pub saved_steps_mesh: Option<Box<(Mesh, Space)>>,
     pub initial_guess_evaluations: usize,
     pub wall_time_s: f64,
 }
@@ -522,6 +525,7 @@ fn solve_from(
         steps: done.steps,
         history: done.history,
         saved_steps: done.saved,
+        saved_steps_mesh: None,
         initial_guess_evaluations,
         wall_time_s: wall_time_before + start.elapsed().as_secs_f64(),
     })

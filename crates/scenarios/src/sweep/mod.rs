@@ -183,7 +183,8 @@ impl SweepSpec {
         let raw: RawSpec = toml::from_str(text).map_err(ScenarioError::Parse)?;
         if raw.base.trim().is_empty() {
             return Err(invalid(
-                "base is empty: name a preset (see `cli scenarios`) or a scenario file".into(),
+                "base is empty: name a preset (see `ecm-remodel scenarios`) or a scenario file"
+                    .into(),
             ));
         }
         let mut fields = Vec::new();
