@@ -318,6 +318,27 @@ fn listing_and_showing_presets() {
     assert!(toml.contains("name = \"reference-pair\"") && toml.contains("[solver]"));
 }
 
+/// `check` validates and estimates without solving or writing, and prints the scenario as it
+/// would run; a typo of a preset gets the name it meant.
+#[test]
+fn check_validates_estimates_and_prints_the_resolved_scenario() {
+    let out = cli(&["check", "tether-pair", "--mesh-scale", "2", "--steps", "2"]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert!(
+        stderr.contains("tether-pair: valid; about") && stderr.contains("GiB"),
+        "{stderr}"
+    );
+    let resolved: toml::Value = toml::from_str(&String::from_utf8_lossy(&out.stdout)).unwrap();
+    assert_eq!(resolved["loading"]["steps"].as_integer(), Some(2));
+    let e = expect_input_error(&["check", "tether-pairs"], "did you mean 'tether-pair'?");
+    assert!(e.stdout.is_empty());
+    expect_input_error(
+        &["check", "tether-pair", "--contraction", "150"],
+        "--contraction = 150 is out of range",
+    );
+}
+
 #[test]
 fn bad_input_exits_with_code_2_and_writes_nothing() {
     let dir = scratch("bad");

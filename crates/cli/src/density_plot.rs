@@ -12,8 +12,60 @@ use scenarios::Solution;
 
 use crate::plot::PlaneChart;
 
-/// Colour range of ρ/ρ0: 1 (undeformed) to 5 (about the densified well's 4.7).
-const RANGE: (f64, f64) = (1.0, 5.0);
+/// The colours of ρ/ρ0: viridis from 1 (undeformed) up to `hi`, and below 1, where the matrix
+/// is dilated, a ramp from viridis's dark end at 1 to light blue at 0.8 (20 % dilation) or at
+/// `lo` if lower, so that ρ < 1 shows without a small dilation looking like a large one. By default `lo` and `hi` are the picture's smallest and largest values (1 included);
+/// `--colour-range` fixes them, and the bar says which.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ColourScale {
+    lo: f64,
+    hi: f64,
+    fixed: bool,
+}
+
+impl ColourScale {
+    /// `range` as given (`--colour-range`), or the range of `density_ratio` with 1 in it.
+    pub fn new(range: Option<(f64, f64)>, density_ratio: &[f64]) -> Self {
+        if let Some((lo, hi)) = range {
+            return Self {
+                lo,
+                hi,
+                fixed: true,
+            };
+        }
+        let finite = density_ratio.iter().copied().filter(|v| v.is_finite());
+        let (lo, hi) = finite.fold((1.0f64, 1.0f64), |(a, b), v| (a.min(v), b.max(v)));
+        // A picture of ρ = 1 throughout still needs a range to draw.
+        let hi = if hi - lo < 1e-3 { lo + 1e-3 } else { hi };
+        Self {
+            lo,
+            hi,
+            fixed: false,
+        }
+    }
+
+    fn colour(&self, rho: f64) -> RGBColor {
+        if rho >= 1.0 || self.lo >= 1.0 {
+            let (lo, hi) = (self.lo.max(1.0), self.hi);
+            let t = if hi > lo { (rho - lo) / (hi - lo) } else { 0.0 };
+            return ViridisRGB.get_color(t.clamp(0.0, 1.0) as f32);
+        }
+        let dark = ViridisRGB.get_color(0.0);
+        let t = ((1.0 - rho) / (1.0 - self.lo.min(0.8))).clamp(0.0, 1.0);
+        let light = (170.0, 205.0, 255.0);
+        let mix = |a: u8, b: f64| (f64::from(a) + (b - f64::from(a)) * t).round() as u8;
+        RGBColor(
+            mix(dark.0, light.0),
+            mix(dark.1, light.1),
+            mix(dark.2, light.2),
+        )
+    }
+
+    fn label(&self) -> String {
+        let how = if self.fixed { "fixed" } else { "auto" };
+        format!("ρ/ρ0 ({how}: {:.2} to {:.2})", self.lo, self.hi)
+    }
+}
 
 fn err<E: std::fmt::Display>(e: E) -> anyhow::Error {
     anyhow!("plotting failed: {e}")
@@ -57,7 +109,9 @@ pub fn write_density_png(
     sol: &Solution,
     density_ratio: &[f64],
     edges: bool,
+    range: Option<(f64, f64)>,
 ) -> anyhow::Result<()> {
+    let scale = ColourScale::new(range, density_ratio);
     let root = BitMapBackend::new(path, (1000, 860)).into_drawing_area();
     root.fill(&WHITE).map_err(err)?;
     let (main, bar) = root.split_horizontally(880);
@@ -105,7 +159,7 @@ pub fn write_density_png(
                 .filter_map(|(t, tri)| {
                     let p = tri.map(deformed);
                     overlaps(&p)
-                        .then(|| Polygon::new(p.to_vec(), colour(density_ratio[t]).filled()))
+                        .then(|| Polygon::new(p.to_vec(), scale.colour(density_ratio[t]).filled()))
                 }),
         )
         .map_err(err)?;
@@ -150,14 +204,8 @@ pub fn write_density_png(
                 .map(|z| Cross::new((z[0], z[1]), 5, RED.stroke_width(2))),
         )
         .map_err(err)?;
-    draw_colour_bar(&bar)?;
+    draw_colour_bar(&bar, &scale)?;
     root.present().map_err(err)
-}
-
-/// The colour of a density ratio: viridis over [`RANGE`], clamped.
-fn colour(rho: f64) -> RGBColor {
-    let t = ((rho - RANGE.0) / (RANGE.1 - RANGE.0)).clamp(0.0, 1.0);
-    ViridisRGB.get_color(t as f32)
 }
 
 /// The particles' reference outlines and centres, in grey.
@@ -190,28 +238,54 @@ fn draw_reference_outlines(chart: &mut PlaneChart, holes: &[fem::Circle]) -> any
     Ok(())
 }
 
-/// The colour bar of ρ/ρ0 over [`RANGE`].
-fn draw_colour_bar(bar: &DrawingArea<BitMapBackend, Shift>) -> anyhow::Result<()> {
+/// The colour bar of ρ/ρ0 over the scale's range, labelled with how it was chosen.
+fn draw_colour_bar(
+    bar: &DrawingArea<BitMapBackend, Shift>,
+    scale: &ColourScale,
+) -> anyhow::Result<()> {
+    let (lo, hi) = (scale.lo, scale.hi);
     let mut cb = ChartBuilder::on(bar)
         .margin_top(40)
         .margin_bottom(45)
         .margin_right(10)
         .y_label_area_size(45)
-        .build_cartesian_2d(0.0..1.0, RANGE.0..RANGE.1)
+        .build_cartesian_2d(0.0..1.0, lo..hi)
         .map_err(err)?;
     cb.configure_mesh()
         .disable_mesh()
         .disable_x_axis()
-        .y_desc("ρ/ρ0")
+        .y_desc(scale.label())
         .label_style(("sans-serif", 14))
         .draw()
         .map_err(err)?;
     let n = 200;
     cb.draw_series((0..n).map(|k| {
-        let a = RANGE.0 + (RANGE.1 - RANGE.0) * k as f64 / n as f64;
-        let b = RANGE.0 + (RANGE.1 - RANGE.0) * (k + 1) as f64 / n as f64;
-        Rectangle::new([(0.0, a), (1.0, b)], colour(0.5 * (a + b)).filled())
+        let a = lo + (hi - lo) * k as f64 / n as f64;
+        let b = lo + (hi - lo) * (k + 1) as f64 / n as f64;
+        Rectangle::new([(0.0, a), (1.0, b)], scale.colour(0.5 * (a + b)).filled())
     }))
     .map_err(err)?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_scale_covers_the_values_and_shows_dilation() {
+        let auto = ColourScale::new(None, &[0.8, 1.0, 5.26, f64::NAN]);
+        assert_eq!((auto.lo, auto.hi, auto.fixed), (0.8, 5.26, false));
+        // The top of the range is the top of viridis, not clipped below it.
+        assert_eq!(auto.colour(5.26), ViridisRGB.get_color(1.0));
+        assert_eq!(auto.colour(1.0), ViridisRGB.get_color(0.0));
+        // Below 1 the colour moves away from viridis's dark end.
+        assert_ne!(auto.colour(0.8), auto.colour(1.0));
+        assert_ne!(auto.colour(0.9), auto.colour(0.8));
+        let fixed = ColourScale::new(Some((1.0, 5.0)), &[0.8, 6.0]);
+        assert_eq!(fixed.colour(6.0), ViridisRGB.get_color(1.0));
+        assert_eq!(fixed.colour(0.8), ViridisRGB.get_color(0.0));
+        assert!(fixed.label().contains("fixed: 1.00 to 5.00"));
+        assert!(ColourScale::new(None, &[1.0; 3]).hi > 1.0);
+    }
 }

@@ -53,6 +53,15 @@ enum Command {
         #[command(flatten)]
         args: run_setup::RunArgs,
     },
+    /// Check a preset or scenario file without solving it: validation (with the same messages
+    /// and exit code 2 as `run`), the mesh and memory estimate against the limits, and the
+    /// scenario as it would run (overrides applied) as TOML on stdout.
+    Check {
+        /// Preset name (see `scenarios`) or path to a .toml scenario.
+        scenario: String,
+        #[command(flatten)]
+        args: run_setup::RunArgs,
+    },
     /// Refinement ladder: the scenario on nested uniform refinements, with errors against the
     /// finest level, observed orders, Richardson estimates, a CSV and error plots.
     Convergence(convergence::ConvergenceArgs),
@@ -89,6 +98,24 @@ fn run_named(name: &str, args: &run_setup::RunArgs) -> anyhow::Result<()> {
     run_cmd::run_scenario(s, args).map(|_| ())
 }
 
+/// `check`: everything `run` does before meshing, then the estimate and the resolved scenario.
+fn check(name: &str, args: &run_setup::RunArgs) -> anyhow::Result<()> {
+    let mut s = run_setup::load(name)?;
+    run_setup::apply_overrides(&mut s, args)?;
+    let budget = run_setup::check_budget(&s, args)?;
+    let e = budget.estimate;
+    eprintln!(
+        "{}: valid; about {} cells, {} unknowns, {:.2} GiB at its peak{}",
+        s.name,
+        e.cells,
+        e.unknowns,
+        run_setup::gib(e.memory_bytes),
+        if budget.large { " (a large run)" } else { "" }
+    );
+    print!("{}", s.to_toml());
+    Ok(())
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
@@ -105,6 +132,7 @@ fn main() -> ExitCode {
             ..
         } => run_named(&scenario, &args),
         Command::Run { .. } => unreachable!("clap requires a scenario or --resume"),
+        Command::Check { scenario, args } => check(&scenario, &args),
         Command::Convergence(args) => convergence::run(&args),
         Command::Scenarios => {
             for (name, description) in scenarios::PRESETS {

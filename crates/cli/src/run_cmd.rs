@@ -396,6 +396,7 @@ pub(crate) fn write_outputs(
             sol,
             &fields.density_ratio,
             !run.cycles.is_empty(),
+            a.colour_range,
         )
     })?;
     write_atomically(&dir.file(files::HISTORY_CSV), |p| {

@@ -56,6 +56,10 @@ pub struct RunArgs {
     /// No progress display on stderr.
     #[arg(long)]
     pub quiet: bool,
+    /// The colour range of ρ/ρ0 in density.png, two numbers 0 < MIN < MAX (default: the
+    /// picture's own range, 1 included).
+    #[arg(long, value_name = "MIN,MAX", value_parser = colour_range)]
+    pub colour_range: Option<(f64, f64)>,
 }
 
 pub fn apply_overrides(s: &mut Scenario, a: &RunArgs) -> anyhow::Result<()> {
@@ -269,4 +273,18 @@ pub(crate) fn cell_limit(
 pub(crate) fn cell_limit_for(s: &Scenario, a: &RunArgs) -> anyhow::Result<(usize, &'static str)> {
     let e = scenarios::estimate(s).map_err(scenario_error)?;
     Ok(cell_limit(&e, a, available_memory()))
+}
+
+/// `--colour-range MIN,MAX`: two finite numbers, 0 < MIN < MAX.
+fn colour_range(text: &str) -> Result<(f64, f64), String> {
+    let numbers: Vec<f64> = text
+        .split(',')
+        .map(|t| t.trim().parse::<f64>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| format!("`{text}` is not two numbers MIN,MAX"))?;
+    match numbers[..] {
+        [lo, hi] if lo.is_finite() && hi.is_finite() && 0.0 < lo && lo < hi => Ok((lo, hi)),
+        [_, _] => Err(format!("{text}: allowed 0 < MIN < MAX, both finite")),
+        _ => Err(format!("`{text}` is not two numbers MIN,MAX")),
+    }
 }

@@ -20,8 +20,15 @@ pub enum ScenarioError {
         value: f64,
         allowed: &'static str,
     },
-    #[error("unknown scenario '{0}': see `ecm-remodel scenarios` for the list")]
-    UnknownPreset(String),
+    #[error(
+        "unknown scenario '{name}'{}: `ecm-remodel scenarios` lists the presets",
+        match suggestion { Some(s) => format!(" (did you mean '{s}'?)"), None => String::new() }
+    )]
+    UnknownPreset {
+        name: String,
+        /// The preset whose name is nearest, where one is near.
+        suggestion: Option<&'static str>,
+    },
     /// `[geometry]` fails validation.
     #[error(transparent)]
     Geometry(FemError),
@@ -86,7 +93,7 @@ impl ScenarioError {
             ScenarioError::Parse(_)
                 | ScenarioError::Invalid(_)
                 | ScenarioError::OutOfRange { .. }
-                | ScenarioError::UnknownPreset(_)
+                | ScenarioError::UnknownPreset { .. }
                 | ScenarioError::Geometry(_)
                 | ScenarioError::Material(_)
                 | ScenarioError::Mesh(_)

@@ -29,6 +29,7 @@ mod record;
 mod run;
 mod scenario;
 mod solve;
+mod suggest;
 pub mod sweep;
 
 pub use analysis::{

@@ -148,7 +148,10 @@ pub fn preset(name: &str) -> Result<Scenario, ScenarioError> {
         "acini" => Ok(acini()),
         "epsilon-rectangle" => Ok(epsilon_rectangle()),
         "tether-pair-0.02R" => Ok(tether_pair_converged()),
-        other => Err(ScenarioError::UnknownPreset(other.to_string())),
+        other => Err(ScenarioError::UnknownPreset {
+            name: other.to_string(),
+            suggestion: crate::suggest::nearest(other, PRESETS.iter().map(|(p, _)| *p)),
+        }),
     }
 }
 

@@ -209,8 +209,16 @@ fn every_validation_error_names_its_field() {
     );
     assert!(matches!(
         preset("no-such"),
-        Err(ScenarioError::UnknownPreset(_))
+        Err(ScenarioError::UnknownPreset {
+            suggestion: None,
+            ..
+        })
     ));
+    // A typo gets the preset it meant.
+    let e = preset("tether-pairs").unwrap_err().to_string();
+    assert!(e.contains("did you mean 'tether-pair'?"), "{e}");
+    let e = preset("cycle-par-monostable").unwrap_err().to_string();
+    assert!(e.contains("did you mean 'cycle-pair-monostable'?"), "{e}");
 }
 
 #[test]

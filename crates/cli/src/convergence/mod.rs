@@ -332,6 +332,7 @@ fn run_adaptive_runs(
     started: Instant,
 ) -> anyhow::Result<(PathBuf, PathBuf, Vec<PathBuf>)> {
     let mut solve_progress = crate::run_setup::progress_printer(a.run.quiet);
+    let colour_range = a.run.colour_range;
     let mut plots = Vec::new();
     let marker = match a.marker {
         MarkerArg::GradientJump => Marker::GradientJump {
@@ -380,6 +381,7 @@ fn run_adaptive_runs(
                                 sol,
                                 &fields.density_ratio,
                                 true,
+                                colour_range,
                             )
                         });
                         return;
