@@ -173,6 +173,7 @@ fn active_particles(
         discretisation: Discretisation::default(),
         material: Material::of(material),
         particles: Particles {
+            contraction_percent: None,
             model: ParticleModel::StiffParticle,
             k: 10.0,
             free_centres: true,

@@ -537,3 +537,60 @@ fn each_side_of_a_rectangle_holds_what_its_condition_says() {
     );
     assert!(held.steps[0].energy > sol.steps[0].energy);
 }
+
+/// `particles.contraction_percent` gives the contraction in the command line's unit; the
+/// messages say which unit a value is in.
+#[test]
+fn contraction_in_percent_of_the_radius_reads_as_the_absolute_one() {
+    let s = tether_pair();
+    let radii: Vec<f64> = s.geometry.holes.iter().map(|h| h.radius).collect();
+    let text = s.to_toml();
+    assert!(
+        !text.contains("contraction_percent"),
+        "written as the absolute contraction"
+    );
+    let block = |values: &str| {
+        let start = text.find("contraction = [").unwrap();
+        let end = start + text[start..].find(']').unwrap() + 1;
+        format!("{}{values}{}", &text[..start], &text[end..])
+    };
+    let read = Scenario::from_toml(&block("contraction_percent = [30.0, 20.0]")).unwrap();
+    assert_eq!(
+        read.particles.contraction,
+        vec![0.3 * radii[0], 0.2 * radii[1]]
+    );
+    assert_eq!(read.particles.contraction_percent, None);
+    let both = block("contraction = [0.1, 0.1]\ncontraction_percent = [30.0, 20.0]");
+    let e = Scenario::from_toml(&both).unwrap_err().chain();
+    assert!(e.contains("not both"), "{e}");
+    let e = Scenario::from_toml(&block("contraction_percent = [30.0]"))
+        .unwrap_err()
+        .chain();
+    assert!(e.contains("1 values for 2 holes"), "{e}");
+    let e = Scenario::from_toml(&block("contraction_percent = [30.0, 120.0]"))
+        .unwrap_err()
+        .chain();
+    assert!(e.contains("contraction_percent[1] = 120"), "{e}");
+    // An absolute value too large says the radius and the unit.
+    let e = Scenario::from_toml(&block("contraction = [50.0, 50.0]"))
+        .unwrap_err()
+        .chain();
+    assert!(
+        e.contains("particles.contraction[0] = 50 is out of range")
+            && e.contains(&format!("R = {}", energy::number(radii[0])))
+            && e.contains("contraction_percent"),
+        "{e}"
+    );
+    // A sweep over the percent replaces the absolute contraction.
+    let swept = scenarios::sweep::set_field(
+        tether_pair(),
+        "particles.contraction_percent",
+        &toml::Value::try_from(vec![10.0, 10.0]).unwrap(),
+    )
+    .unwrap();
+    assert_eq!(
+        swept.particles.contraction,
+        vec![0.1 * radii[0], 0.1 * radii[1]]
+    );
+    swept.validate().unwrap();
+}

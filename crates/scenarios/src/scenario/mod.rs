@@ -201,8 +201,14 @@ pub struct Particles {
     #[serde(default)]
     pub free_centres: bool,
     /// Radius contraction u0 of each particle at the end of loading (> 0 contracts), in the
-    /// geometry's units; one per hole.
+    /// geometry's units (a length); one per hole.
+    #[serde(default)]
     pub contraction: Vec<f64>,
+    /// The contraction as a percentage of each particle's radius, the command line's unit:
+    /// in a file instead of `contraction`, never beside it. Read, turned into `contraction`
+    /// when the file is parsed, and not written back.
+    #[serde(default, skip_serializing)]
+    pub contraction_percent: Option<Vec<f64>>,
 }
 
 fn default_dg_alpha() -> f64 {
@@ -482,7 +488,44 @@ impl Scenario {
     /// Parses a TOML scenario without validating it (for callers that change it first and
     /// validate after).
     pub fn parse_toml(text: &str) -> Result<Self, ScenarioError> {
-        toml::from_str(text).map_err(ScenarioError::Parse)
+        let mut s: Self = toml::from_str(text).map_err(ScenarioError::Parse)?;
+        s.resolve_contraction_percent()?;
+        Ok(s)
+    }
+
+    /// `particles.contraction_percent` as `particles.contraction`, u0_i = p_i R_i / 100.
+    pub(crate) fn resolve_contraction_percent(&mut self) -> Result<(), ScenarioError> {
+        let Some(percent) = self.particles.contraction_percent.take() else {
+            return Ok(());
+        };
+        if !self.particles.contraction.is_empty() {
+            return Err(ScenarioError::Invalid(
+                "particles: give contraction (u0, a length) or contraction_percent (% of each radius), not both".into(),
+            ));
+        }
+        let holes = &self.geometry.holes;
+        if percent.len() != holes.len() {
+            return Err(ScenarioError::Invalid(format!(
+                "particles.contraction_percent has {} values for {} holes: give one per hole",
+                percent.len(),
+                holes.len()
+            )));
+        }
+        for (i, &p) in percent.iter().enumerate() {
+            if !(p.is_finite() && p > -100.0 && p < 100.0) {
+                return Err(ScenarioError::OutOfRange {
+                    field: format!("particles.contraction_percent[{i}]"),
+                    value: p,
+                    allowed: "-100 < p < 100 (percent of the particle radius)",
+                });
+            }
+        }
+        self.particles.contraction = percent
+            .iter()
+            .zip(holes)
+            .map(|(p, h)| p / 100.0 * h.radius)
+            .collect();
+        Ok(())
     }
 
     pub fn to_toml(&self) -> String {

@@ -233,6 +233,11 @@ impl Scenario {
                 "geometry.holes: at least one particle is needed".into(),
             ));
         }
+        if self.particles.contraction_percent.is_some() {
+            return Err(ScenarioError::Invalid(
+                "particles.contraction_percent is read from scenario files only: set particles.contraction (u0) in code".into(),
+            ));
+        }
         if self.particles.contraction.len() != n {
             return Err(ScenarioError::Invalid(format!(
                 "particles.contraction has {} values for {n} holes: give one per hole",
@@ -246,12 +251,15 @@ impl Scenario {
             .zip(&self.geometry.holes)
             .enumerate()
         {
-            range(
-                &format!("particles.contraction[{i}]"),
-                u0,
-                u0 < h.radius && u0 > -h.radius,
-                "-R < u0 < R (R the particle radius)",
-            )?;
+            if !(u0.is_finite() && u0 < h.radius && u0 > -h.radius) {
+                // Say the radius and the unit: u0 is a length, where the command line's
+                // --contraction is a percent.
+                return Err(ScenarioError::Invalid(format!(
+                    "particles.contraction[{i}] = {} is out of range: allowed -R < u0 < R with R = {} (hole {i}'s radius); u0 is a length in the geometry's units (particles.contraction_percent takes % of R instead)",
+                    energy::number(u0),
+                    energy::number(h.radius)
+                )));
+            }
         }
         self.check_expansion_clearances()?;
         // The paper uses k = 1 to 100; far stiffer springs only make the Hessian singular

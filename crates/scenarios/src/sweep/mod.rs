@@ -466,12 +466,17 @@ pub fn set_field(
                         ))
                     })?;
             }
-            table
-                .as_table_mut()
-                .expect("a table")
-                .insert(parts[parts.len() - 1].to_string(), value.clone());
-            tree.try_into()
-                .map_err(|e: toml::de::Error| invalid(e.message().to_string()))
+            let table = table.as_table_mut().expect("a table");
+            table.insert(parts[parts.len() - 1].to_string(), value.clone());
+            if path == "particles.contraction_percent" {
+                // The percent replaces the absolute contraction, as in a file.
+                table.remove("contraction");
+            }
+            let mut s: Scenario = tree
+                .try_into()
+                .map_err(|e: toml::de::Error| invalid(e.message().to_string()))?;
+            s.resolve_contraction_percent()?;
+            Ok(s)
         }
     }
 }
