@@ -6,13 +6,16 @@
 # With --mpi also, for `cargo build -p cli --features mpi` (sweeps over MPI ranks):
 #   libopenmpi-dev, openmpi-bin   Open MPI, which the mpi crate links and whose mpirun starts ranks;
 #   libclang-dev                  bindgen's libclang, for the mpi crate's bindings.
+# With --python also, for the Python package (crates/python, built by maturin through pip):
+#   python3, python3-venv, python3-pip   the interpreter pyo3 builds for, and a virtual environment.
 # Runs apt-get as root, or through sudo when that is available; does nothing when all are present.
 set -euo pipefail
 packages=(pkg-config libhdf5-dev libfontconfig1-dev libfreetype-dev fonts-dejavu-core)
 case "${1:-}" in
   "") ;;
   --mpi) packages+=(libopenmpi-dev openmpi-bin libclang-dev) ;;
-  *) echo "usage: $0 [--mpi]" >&2; exit 2 ;;
+  --python) packages+=(python3 python3-venv python3-pip) ;;
+  *) echo "usage: $0 [--mpi | --python]" >&2; exit 2 ;;
 esac
 need=()
 for pkg in "${packages[@]}"; do
