@@ -534,6 +534,54 @@ fn strain_energy<'py>(
     Ok((w.into_pyarray(py), p))
 }
 
+/// The energy landscape of a density, as `ecm-remodel energy --json` reports it: the
+/// parameters, the wells and the rank-one connections between them, the uniaxial curve and
+/// its stability, and, at `stretches` ((λ1, λ2) pairs), the Knowles–Sternberg ellipticity test.
+#[pyfunction]
+#[pyo3(signature = (preset = "bistable", fibre_law = "paper", stretches = None))]
+fn landscape<'py>(
+    py: Python<'py>,
+    preset: &str,
+    fibre_law: &str,
+    stretches: Option<Vec<(f64, f64)>>,
+) -> PyResult<Bound<'py, PyAny>> {
+    let named = |all: &[(&'static str, usize)], value: &str, what: &str| {
+        all.iter()
+            .find(|(n, _)| *n == value)
+            .map(|&(_, k)| k)
+            .ok_or_else(|| {
+                let names: Vec<&str> = all.iter().map(|(n, _)| *n).collect();
+                InputError::new_err(format!("{what} = {value:?}: allowed {}", names.join(", ")))
+            })
+    };
+    let presets: Vec<(&str, usize)> = energy::Preset::ALL
+        .iter()
+        .enumerate()
+        .map(|(k, p)| (p.name(), k))
+        .collect();
+    let laws: Vec<(&str, usize)> = energy::FibreLawKind::ALL
+        .iter()
+        .enumerate()
+        .map(|(k, l)| (l.name(), k))
+        .collect();
+    let spec = energy::DensitySpec {
+        preset: energy::Preset::ALL[named(&presets, preset, "preset")?],
+        fibre_law: energy::FibreLawKind::ALL[named(&laws, fibre_law, "fibre_law")?],
+        a: None,
+        penalty_a: None,
+        penalty_b: None,
+        no_penalty: false,
+        average_points: 256,
+    };
+    let density = spec
+        .build()
+        .map_err(|e| InputError::new_err(e.to_string()))?;
+    let report = energy::landscape(&density, stretches.as_deref())
+        .map_err(|e| InputError::new_err(e.to_string()))?;
+    let text = serde_json::to_string(&report).map_err(|e| RunError::new_err(e.to_string()))?;
+    from_json(py, &text)
+}
+
 #[pymodule]
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("Error", m.py().get_type::<Error>())?;
@@ -542,6 +590,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(presets, m)?)?;
     m.add_function(wrap_pyfunction!(run, m)?)?;
     m.add_function(wrap_pyfunction!(strain_energy, m)?)?;
+    m.add_function(wrap_pyfunction!(landscape, m)?)?;
     m.add_class::<PyScenario>()?;
     m.add_class::<PyResult_>()?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;

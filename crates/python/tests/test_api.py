@@ -133,3 +133,20 @@ def test_ctrl_c_stops_a_run_with_keyboard_interrupt():
     out, err = child.communicate(timeout=60)
     assert "interrupted: interrupted in load step" in out, err
     assert time.monotonic() - started < 30
+
+
+@pytest.mark.skipif("ECM_REMODEL_BIN" not in os.environ, reason="the command line's path")
+def test_the_landscape_is_the_command_lines(tmp_path):
+    ours = ecm.landscape("bistable", "paper", stretches=[(0.2, 1.06), (1.0, 1.0)])
+    csv = tmp_path / "s.csv"
+    csv.write_text("l1,l2\n0.2,1.06\n1.0,1.0\n")
+    out = subprocess.run(
+        [os.environ["ECM_REMODEL_BIN"], "energy", "--json", "--stretches", str(csv)],
+        check=True,
+        capture_output=True,
+        text=True,
+    )
+    assert ours == json.loads(out.stdout)
+    assert len(ours["wells"]) >= 2
+    with pytest.raises(ecm.InputError, match="fibre_law"):
+        ecm.landscape(fibre_law="linear")

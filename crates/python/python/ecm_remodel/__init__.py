@@ -18,6 +18,8 @@ elements; the same library as the ``ecm-remodel`` command line.
   ``lambda2``, ``phase`` as read-only numpy arrays; ``summary`` (dict), ``steps`` (list of
   dicts), ``probe(points, frame)``; ``to_meshio()`` where meshio is installed.
 - ``strain_energy(f, preset)``: W and P = dW/dF over an (n, 2, 2) array of gradients.
+- ``landscape(preset, fibre_law, stretches)``: the wells, the uniaxial curve and its stability,
+  and the ellipticity test at given stretches, as ``ecm-remodel energy --json`` reports them.
 - ``Error``, ``InputError`` (bad input, naming the field), ``RunError`` (a failed run).
 
 Lengths are in the scenario's units, energies in the units of W; the output reference
@@ -31,6 +33,7 @@ from ._native import (
     RunError,
     Scenario,
     __version__,
+    landscape,
     presets,
     run,
     strain_energy,
@@ -43,6 +46,7 @@ __all__ = [
     "RunError",
     "Scenario",
     "__version__",
+    "landscape",
     "presets",
     "run",
     "strain_energy",

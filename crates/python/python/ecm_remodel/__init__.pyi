@@ -43,4 +43,9 @@ def run(scenario: Scenario, progress: bool = True, threads: int | None = None) -
 def strain_energy(
     f: npt.NDArray[np.float64], preset: str = "bistable"
 ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]: ...
+def landscape(
+    preset: str = "bistable",
+    fibre_law: str = "paper",
+    stretches: Sequence[tuple[float, float]] | None = None,
+) -> dict[str, Any]: ...
 def to_meshio(result: Result) -> Any: ...
