@@ -398,8 +398,42 @@ fn print_event(e: &Event) {
     }
 }
 
+/// The tqdm bar of a run: made at the first load step (its total the run's steps), advanced
+/// with the energy at each step's end.
+fn step_bar(
+    py: Python<'_>,
+    tqdm: &Py<PyAny>,
+    bar: &std::sync::Mutex<Option<Py<PyAny>>>,
+    e: &Event,
+) -> PyResult<()> {
+    let mut bar = bar
+        .lock()
+        .map_err(|_| RunError::new_err("the progress bar's lock"))?;
+    match e {
+        Event::StepStarted { steps, .. } if bar.is_none() => {
+            let kwargs = PyDict::new(py);
+            kwargs.set_item("total", steps)?;
+            kwargs.set_item("unit", "step")?;
+            kwargs.set_item("desc", "load steps")?;
+            *bar = Some(tqdm.bind(py).call((), Some(&kwargs))?.unbind());
+        }
+        Event::StepFinished { record, .. } => {
+            if let Some(b) = bar.as_ref() {
+                let b = b.bind(py);
+                b.call_method1(
+                    "set_postfix_str",
+                    (format!("energy {:.8e}", record.energy),),
+                )?;
+                b.call_method1("update", (1,))?;
+            }
+        }
+        _ => {}
+    }
+    Ok(())
+}
+
 /// Runs `scenario` in this process and returns its result; nothing is written. `progress`
-/// prints the load steps on stderr; `threads` (default: all cores) sizes the pool. Ctrl-C
+/// shows the load steps (a tqdm bar where tqdm is installed, else lines on stderr); `threads` (default: all cores) sizes the pool. Ctrl-C
 /// stops it at the next iteration and raises KeyboardInterrupt.
 #[pyfunction]
 #[pyo3(signature = (scenario, progress = true, threads = None))]
@@ -415,11 +449,23 @@ fn run(
         .num_threads(threads.unwrap_or(0))
         .build()
         .map_err(|e| RunError::new_err(format!("cannot start the thread pool: {e}")))?;
+    // A tqdm bar over the load steps where tqdm is installed; the command line's lines else.
+    let tqdm = if progress {
+        py.import("tqdm")
+            .and_then(|m| m.getattr("tqdm"))
+            .ok()
+            .map(Bound::unbind)
+    } else {
+        None
+    };
+    let bar: std::sync::Mutex<Option<Py<PyAny>>> = std::sync::Mutex::new(None);
     let solve = || {
-        let mut on_event = |e: Event| {
-            if progress {
-                print_event(&e);
-            }
+        let mut on_event = |e: Event| match &tqdm {
+            Some(tqdm) => Python::attach(|py| {
+                let _ = step_bar(py, tqdm, &bar, &e);
+            }),
+            None if progress => print_event(&e),
+            None => {}
         };
         let mut save = |_: &scenarios::Checkpoint| Ok(());
         let mut checkpointing = scenarios::Checkpointing {
@@ -468,6 +514,9 @@ fn run(
             solving.join()
         })
     });
+    if let Some(b) = bar.lock().map(|mut b| b.take()).ok().flatten() {
+        let _ = b.bind(py).call_method0("close");
+    }
     let outcome = outcome.map_err(|_| RunError::new_err("the solve panicked"))?;
     let (run, summary, steps) = outcome.map_err(scenario_error)?;
     let fields = Arrays {
