@@ -583,6 +583,112 @@ fn strain_energy<'py>(
     Ok((w.into_pyarray(py), p))
 }
 
+/// A sweep's spec from TOML text or a file, and its base scenario (a preset, or a file
+/// relative to the spec's folder).
+fn sweep_spec(text_or_path: &str) -> PyResult<(scenarios::sweep::SweepSpec, Scenario)> {
+    let path = Path::new(text_or_path);
+    let (text, dir) = if !text_or_path.contains('\n') && path.is_file() {
+        let text = std::fs::read_to_string(path).map_err(|e| {
+            InputError::new_err(format!("cannot read sweep spec {text_or_path}: {e}"))
+        })?;
+        (text, path.parent().unwrap_or(Path::new(".")).to_path_buf())
+    } else {
+        (text_or_path.to_string(), std::path::PathBuf::from("."))
+    };
+    let spec = scenarios::sweep::SweepSpec::from_toml(&text).map_err(scenario_error)?;
+    let file = dir.join(&spec.base);
+    let base = if spec.base.ends_with(".toml") || file.is_file() {
+        let text = std::fs::read_to_string(&file).map_err(|e| {
+            InputError::new_err(format!(
+                "base = {:?}: cannot read {}: {e}",
+                spec.base,
+                file.display()
+            ))
+        })?;
+        Scenario::from_toml(&text)
+    } else {
+        scenarios::preset(&spec.base)
+    }
+    .map_err(|e| InputError::new_err(format!("base = {:?}: {}", spec.base, e.chain())))?;
+    Ok((spec, base))
+}
+
+/// A sweep (the `ecm-remodel sweep` spec, as text or a file): every point solved in this
+/// process, points in parallel over `threads`, then the refinement rounds' midpoints where the
+/// tether flag changes. A list of rows, one per point in the order solved: the swept fields,
+/// the measures of `sweep.csv` (`None` where a point failed) and `error`. Nothing is written.
+#[pyfunction]
+#[pyo3(signature = (spec, progress = true, threads = None))]
+fn sweep<'py>(
+    py: Python<'py>,
+    spec: &str,
+    progress: bool,
+    threads: Option<usize>,
+) -> PyResult<Bound<'py, PyList>> {
+    use rayon::prelude::*;
+    use scenarios::sweep::{Point, PointMeasures};
+    let (spec, base) = sweep_spec(spec)?;
+    for p in &spec.points {
+        spec.scenario_at(&base, p).map_err(scenario_error)?;
+    }
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads.unwrap_or(0))
+        .build()
+        .map_err(|e| RunError::new_err(format!("cannot start the thread pool: {e}")))?;
+    let solve = |p: &Point| -> Result<PointMeasures, String> {
+        let s = spec.scenario_at(&base, p).map_err(|e| e.chain())?;
+        let run = scenarios::run(&s, Parallelism::Serial, &mut |_| {}, None, None)
+            .map_err(|e| e.chain())?;
+        Ok(PointMeasures::of(&run))
+    };
+    let rounds = spec.refine.as_ref().map_or(0, |r| r.rounds);
+    let mut done: Vec<(Point, bool)> = Vec::new();
+    let mut rows: Vec<(Point, Result<PointMeasures, String>)> = Vec::new();
+    for round in 0..=rounds {
+        let batch = if round == 0 {
+            spec.points.clone()
+        } else {
+            spec.bisect(&done)
+        };
+        if batch.is_empty() {
+            break;
+        }
+        if progress {
+            eprintln!(
+                "sweep {}: round {round}/{rounds}, {} points",
+                spec.name,
+                batch.len()
+            );
+        }
+        let solved: Vec<_> = py
+            .detach(|| pool.install(|| batch.par_iter().map(|p| (p.clone(), solve(p))).collect()));
+        for (p, r) in solved {
+            if let Ok(m) = &r {
+                done.push((p.clone(), m.tether));
+            }
+            rows.push((p, r));
+        }
+    }
+    let out = PyList::empty(py);
+    for (p, r) in rows {
+        let mut row = serde_json::Map::new();
+        for (f, v) in spec.fields.iter().zip(&p.0) {
+            row.insert(f.clone(), serde_json::to_value(v).unwrap_or_default());
+        }
+        let measures = r
+            .as_ref()
+            .ok()
+            .map(|m| serde_json::to_value(m).unwrap_or_default());
+        for m in PointMeasures::COLUMNS {
+            let value = measures.as_ref().and_then(|v| v.get(m.name()).cloned());
+            row.insert(m.name().into(), value.unwrap_or(serde_json::Value::Null));
+        }
+        row.insert("error".into(), r.err().unwrap_or_default().into());
+        out.append(from_json(py, &serde_json::Value::Object(row).to_string())?)?;
+    }
+    Ok(out)
+}
+
 /// The energy landscape of a density, as `ecm-remodel energy --json` reports it: the
 /// parameters, the wells and the rank-one connections between them, the uniaxial curve and
 /// its stability, and, at `stretches` ((λ1, λ2) pairs), the Knowles–Sternberg ellipticity test.
@@ -640,6 +746,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(run, m)?)?;
     m.add_function(wrap_pyfunction!(strain_energy, m)?)?;
     m.add_function(wrap_pyfunction!(landscape, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep, m)?)?;
     m.add_class::<PyScenario>()?;
     m.add_class::<PyResult_>()?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;

@@ -150,3 +150,24 @@ def test_the_landscape_is_the_command_lines(tmp_path):
     assert len(ours["wells"]) >= 2
     with pytest.raises(ecm.InputError, match="fibre_law"):
         ecm.landscape(fibre_law="linear")
+
+
+def test_a_sweep_returns_one_row_per_point_with_the_measures():
+    spec = """
+name = "two-contractions"
+base = "single-particle"
+[[axis]]
+field = "contraction"
+values = [10.0, 30.0]
+[set]
+mesh_scale = 2.0
+"""
+    rows = ecm.sweep(spec, progress=False, threads=2)
+    assert [r["contraction"] for r in rows] == [10.0, 30.0]
+    for r in rows:
+        assert r["error"] == "" and r["converged"] and r["cells"] > 0
+    alone = ecm.run(ecm.Scenario.preset("single-particle", mesh_scale=2.0, contraction=30.0), progress=False)
+    assert rows[1]["energy"] == alone.summary["energy"]
+    assert rows[0]["densified_area_fraction"] < rows[1]["densified_area_fraction"]
+    with pytest.raises(ecm.InputError, match="contraction"):
+        ecm.sweep(spec.replace("30.0", "300.0"), progress=False)

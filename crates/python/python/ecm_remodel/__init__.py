@@ -18,6 +18,8 @@ elements; the same library as the ``ecm-remodel`` command line.
   ``lambda2``, ``phase`` as read-only numpy arrays; ``summary`` (dict), ``steps`` (list of
   dicts), ``probe(points, frame)``; ``to_meshio()`` where meshio is installed.
 - ``strain_energy(f, preset)``: W and P = dW/dF over an (n, 2, 2) array of gradients.
+- ``sweep(spec, progress=True, threads=None)``: a parameter study (the ``sweep`` command's
+  spec), a list of rows; ``to_frame(rows)`` makes a pandas DataFrame of rows or steps.
 - ``landscape(preset, fibre_law, stretches)``: the wells, the uniaxial curve and its stability,
   and the ellipticity test at given stretches, as ``ecm-remodel energy --json`` reports them.
 - ``Error``, ``InputError`` (bad input, naming the field), ``RunError`` (a failed run).
@@ -37,6 +39,7 @@ from ._native import (
     presets,
     run,
     strain_energy,
+    sweep,
 )
 
 __all__ = [
@@ -50,8 +53,18 @@ __all__ = [
     "presets",
     "run",
     "strain_energy",
+    "sweep",
+    "to_frame",
     "to_meshio",
 ]
+
+
+def to_frame(rows):
+    """A list of dicts (a sweep's rows, a result's steps) as a pandas DataFrame (pandas must be
+    installed)."""
+    import pandas
+
+    return pandas.DataFrame(rows)
 
 
 def to_meshio(result):
