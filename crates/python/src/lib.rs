@@ -297,17 +297,34 @@ impl PyResult_ {
         Self::new(py, space, u, fields, &summary, &steps)
     }
 
-    /// The state at `points` ((n, 2), in `frame`: "reference" or "deformed"), from the
-    /// finite-element fields: a dict of arrays (`inside`, `reference`, `deformed`,
-    /// `displacement`, `det_f`, `density_ratio`, `lambda1`, `lambda2`, `lambda2_direction`),
-    /// NaN where a point is outside the matrix.
-    #[pyo3(signature = (points, frame = "reference"))]
+    /// The state at `points` ((n, 2)), or at `samples` points along `line` ((x0, y0), (x1,
+    /// y1)), both in `frame` ("reference" or "deformed"), from the finite-element fields: a
+    /// dict of arrays (`inside`, `reference`, `deformed`, `displacement`, `det_f`,
+    /// `density_ratio`, `lambda1`, `lambda2`, `lambda2_direction`, and along a line
+    /// `distance`), NaN where a point is outside the matrix.
+    #[pyo3(signature = (points = None, frame = "reference", line = None, samples = 201))]
     fn probe<'py>(
         &self,
         py: Python<'py>,
-        points: Vec<[f64; 2]>,
+        points: Option<Vec<[f64; 2]>>,
         frame: &str,
+        line: Option<([f64; 2], [f64; 2])>,
+        samples: usize,
     ) -> PyResult<Bound<'py, PyDict>> {
+        let (points, distance) = match (points, line) {
+            (Some(p), None) => (p, None),
+            (None, Some((from, to))) => {
+                if !(2..=100_000).contains(&samples) {
+                    return Err(InputError::new_err(format!(
+                        "samples = {samples}: allowed 2 to 100000"
+                    )));
+                }
+                let along = scenarios::line_points(&scenarios::ProbeLine { from, to, samples });
+                let distance: Vec<f64> = along.iter().map(|(d, _)| *d).collect();
+                (along.into_iter().map(|(_, p)| p).collect(), Some(distance))
+            }
+            _ => return Err(InputError::new_err("give points or line, one of them")),
+        };
         let frame = match frame {
             "reference" => fem::Frame::Reference,
             "deformed" => fem::Frame::Deformed,
@@ -348,6 +365,9 @@ impl PyResult_ {
         out.set_item("density_ratio", vector(py, scalars(&|s| s.density_ratio))?)?;
         out.set_item("lambda1", vector(py, scalars(&|s| s.lambda1))?)?;
         out.set_item("lambda2", vector(py, scalars(&|s| s.lambda2))?)?;
+        if let Some(d) = distance {
+            out.set_item("distance", vector(py, d)?)?;
+        }
         Ok(out)
     }
 

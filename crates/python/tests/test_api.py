@@ -67,6 +67,11 @@ def test_a_run_returns_consistent_owned_read_only_arrays():
     p = r.probe([[3.0, 0.0], [0.0, 0.0]])
     assert list(p["inside"]) == [True, False]
     assert p["det_f"][0] > 0 and np.isnan(p["det_f"][1])
+    along = r.probe(line=((2.5, 0.0), (6.0, 0.0)), samples=8)
+    assert np.allclose(along["distance"], np.linspace(0.0, 3.5, 8))
+    assert np.all(along["inside"]) and np.allclose(along["reference"][:, 1], 0.0)
+    with pytest.raises(ecm.InputError, match="points or line"):
+        r.probe()
 
 
 def test_strain_energy_is_zero_at_rest_and_its_stress_the_gradient_of_w():

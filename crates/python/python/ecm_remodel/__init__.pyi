@@ -36,7 +36,11 @@ class Result:
     @staticmethod
     def load(run_dir: str) -> Result: ...
     def probe(
-        self, points: Sequence[Sequence[float]], frame: str = "reference"
+        self,
+        points: Sequence[Sequence[float]] | None = None,
+        frame: str = "reference",
+        line: tuple[Sequence[float], Sequence[float]] | None = None,
+        samples: int = 201,
     ) -> dict[str, npt.NDArray[Any]]: ...
 
 def run(scenario: Scenario, progress: bool = True, threads: int | None = None) -> Result: ...
