@@ -29,7 +29,7 @@ use clap::{Parser, Subcommand};
 /// Simulator of cell-driven remodelling of the fibrous extracellular matrix
 /// (Grekas et al., J. R. Soc. Interface 18: 20200823).
 #[derive(Debug, Parser)]
-#[command(version, about)]
+#[command(name = "ecm-remodel", version)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
