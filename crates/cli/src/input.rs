@@ -16,6 +16,20 @@ pub fn input_error(msg: impl Into<String>) -> anyhow::Error {
     InputError(msg.into()).into()
 }
 
+/// `count` comma-separated finite numbers (a flag's value); the message says what was
+/// expected, `what`.
+pub(crate) fn numbers(text: &str, count: usize, what: &str) -> Result<Vec<f64>, String> {
+    let v: Vec<f64> = text
+        .split(',')
+        .map(|t| t.trim().parse::<f64>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| format!("`{text}` is not {what}"))?;
+    if v.len() != count || v.iter().any(|x| !x.is_finite()) {
+        return Err(format!("`{text}` is not {what}"));
+    }
+    Ok(v)
+}
+
 /// The principal stretches the energy report accepts. Beyond them the densities overflow or
 /// the volume penalty is +∞ at every J of interest: nothing there is a material state.
 pub const STRETCH_RANGE: (f64, f64) = (1e-3, 1e3);

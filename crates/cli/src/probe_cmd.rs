@@ -11,6 +11,7 @@ use anyhow::Context;
 use fem::{Frame, Point};
 use plotters::prelude::*;
 
+use crate::input::numbers;
 use crate::named::named;
 use scenarios::{PointState, ProbeLine, Solution, line_points, probe, probe_with};
 
@@ -53,18 +54,6 @@ pub struct ProbeArgs {
     /// Also draw it (PNG): the profile along --line, or g(φ) at each --at point.
     #[arg(long)]
     pub plot: Option<PathBuf>,
-}
-
-fn numbers(text: &str, count: usize, what: &str) -> Result<Vec<f64>, String> {
-    let v: Vec<f64> = text
-        .split(',')
-        .map(|t| t.trim().parse::<f64>())
-        .collect::<Result<_, _>>()
-        .map_err(|_| format!("`{text}` is not {what}"))?;
-    if v.len() != count || v.iter().any(|x| !x.is_finite()) {
-        return Err(format!("`{text}` is not {what}"));
-    }
-    Ok(v)
 }
 
 fn parse_point(text: &str) -> Result<Point, String> {

@@ -277,14 +277,8 @@ pub(crate) fn cell_limit_for(s: &Scenario, a: &RunArgs) -> anyhow::Result<(usize
 
 /// `--colour-range MIN,MAX`: two finite numbers, 0 < MIN < MAX.
 fn colour_range(text: &str) -> Result<(f64, f64), String> {
-    let numbers: Vec<f64> = text
-        .split(',')
-        .map(|t| t.trim().parse::<f64>())
-        .collect::<Result<_, _>>()
-        .map_err(|_| format!("`{text}` is not two numbers MIN,MAX"))?;
-    match numbers[..] {
-        [lo, hi] if lo.is_finite() && hi.is_finite() && 0.0 < lo && lo < hi => Ok((lo, hi)),
-        [_, _] => Err(format!("{text}: allowed 0 < MIN < MAX, both finite")),
-        _ => Err(format!("`{text}` is not two numbers MIN,MAX")),
+    match crate::input::numbers(text, 2, "two finite numbers MIN,MAX")?[..] {
+        [lo, hi] if 0.0 < lo && lo < hi => Ok((lo, hi)),
+        _ => Err(format!("{text}: allowed 0 < MIN < MAX, both finite")),
     }
 }

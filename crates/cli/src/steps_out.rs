@@ -73,12 +73,8 @@ pub fn write_step_outputs(
 /// cycles, on their mesh) is the last step's.
 fn time_series(sol: &Solution) -> Vec<XdmfState> {
     let last = sol.steps.last().map_or(1, |r| r.step);
-    let state = |h5: String, step: usize, (mesh, space): (&Mesh, &Space)| XdmfState {
-        h5,
-        time: Some(step as f64),
-        degree: space.degree,
-        nodes: space.n_nodes(),
-        cells: mesh.triangles.len(),
+    let state = |h5: String, step: usize, (mesh, space): (&Mesh, &Space)| {
+        XdmfState::of(h5, Some(step as f64), mesh, space)
     };
     let mut states: Vec<XdmfState> = sol
         .saved_steps

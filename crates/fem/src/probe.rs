@@ -79,12 +79,9 @@ impl<'a> Sampler<'a> {
                 space.n_dofs()
             )));
         }
-        let deformed = (frame == Frame::Deformed).then(|| {
-            let mut d = space.clone();
-            for (n, p) in d.nodes.iter_mut().enumerate() {
-                *p = [p[0] + u[2 * n], p[1] + u[2 * n + 1]];
-            }
-            d
+        let deformed = (frame == Frame::Deformed).then(|| Space {
+            nodes: space.deformed_nodes(u),
+            ..space.clone()
         });
         let grid = Grid::new(deformed.as_ref().unwrap_or(space));
         Ok(Self {

@@ -246,6 +246,25 @@ impl Space {
         self.nodes.len()
     }
 
+    /// The nodes' deformed positions y = x + u, `u` two entries per node.
+    pub fn deformed_nodes(&self, u: &[f64]) -> Vec<Point> {
+        self.nodes
+            .iter()
+            .zip(u.chunks_exact(2))
+            .map(|(p, d)| [p[0] + d[0], p[1] + d[1]])
+            .collect()
+    }
+
+    /// Each cell's nodes (3 for P1, 6 for P2), cell after cell: the layout of a results file's
+    /// `/mesh/cells`.
+    pub fn cell_node_rows(&self) -> Vec<i64> {
+        let npc = self.degree.nodes_per_cell();
+        self.cell_nodes
+            .iter()
+            .flat_map(|c| c[..npc].iter().map(|&v| v as i64))
+            .collect()
+    }
+
     pub fn n_dofs(&self) -> usize {
         2 * self.nodes.len()
     }

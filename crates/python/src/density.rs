@@ -4,7 +4,7 @@ use nalgebra::Matrix2;
 use numpy::{IntoPyArray, PyArray1, PyArrayMethods, PyReadonlyArray3};
 use pyo3::prelude::*;
 
-use crate::convert::from_json;
+use crate::convert::{by_name, from_json};
 use crate::errors::{InputError, RunError};
 
 /// W (n,) and P (n, 2, 2).
@@ -20,15 +20,7 @@ pub fn strain_energy<'py>(
     preset: &str,
 ) -> PyResult<EnergyAndStress<'py>> {
     use energy::StrainEnergy;
-    let density = match preset {
-        "bistable" => energy::presets::bistable(),
-        "monostable" => energy::presets::monostable(),
-        other => {
-            return Err(InputError::new_err(format!(
-                "preset = {other:?}: allowed \"bistable\" or \"monostable\""
-            )));
-        }
-    };
+    let density = by_name(&energy::Preset::ALL, energy::Preset::name, preset, "preset")?.density();
     let f = f.as_array();
     let shape = f.shape().to_vec();
     if shape[1..] != [2, 2] {
@@ -65,28 +57,14 @@ pub fn landscape<'py>(
     fibre_law: &str,
     stretches: Option<Vec<(f64, f64)>>,
 ) -> PyResult<Bound<'py, PyAny>> {
-    let named = |all: &[(&'static str, usize)], value: &str, what: &str| {
-        all.iter()
-            .find(|(n, _)| *n == value)
-            .map(|&(_, k)| k)
-            .ok_or_else(|| {
-                let names: Vec<&str> = all.iter().map(|(n, _)| *n).collect();
-                InputError::new_err(format!("{what} = {value:?}: allowed {}", names.join(", ")))
-            })
-    };
-    let presets: Vec<(&str, usize)> = energy::Preset::ALL
-        .iter()
-        .enumerate()
-        .map(|(k, p)| (p.name(), k))
-        .collect();
-    let laws: Vec<(&str, usize)> = energy::FibreLawKind::ALL
-        .iter()
-        .enumerate()
-        .map(|(k, l)| (l.name(), k))
-        .collect();
     let spec = energy::DensitySpec {
-        preset: energy::Preset::ALL[named(&presets, preset, "preset")?],
-        fibre_law: energy::FibreLawKind::ALL[named(&laws, fibre_law, "fibre_law")?],
+        preset: by_name(&energy::Preset::ALL, energy::Preset::name, preset, "preset")?,
+        fibre_law: by_name(
+            &energy::FibreLawKind::ALL,
+            energy::FibreLawKind::name,
+            fibre_law,
+            "fibre_law",
+        )?,
         a: None,
         penalty_a: None,
         penalty_b: None,

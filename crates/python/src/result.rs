@@ -3,19 +3,19 @@
 
 use std::path::Path;
 
-use numpy::{PyArray1, PyArray2};
+use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
-use crate::convert::{from_json, matrix, vector};
+use crate::convert::{by_name, from_json, matrix, vector};
 use crate::errors::{InputError, RunError, scenario_error};
 
 /// A solved run's state: the mesh and every field as numpy arrays (owned by Python: moved,
 /// not copied, out of the solve), the summary as a dict and the load steps as a list of dicts.
+/// `probe` samples the displacement array itself on the kept space.
 #[pyclass(name = "Result", module = "ecm_remodel")]
 pub(crate) struct PyResult_ {
     space: fem::Space,
-    u: Vec<f64>,
     #[pyo3(get)]
     summary: Py<PyDict>,
     #[pyo3(get)]
@@ -58,25 +58,14 @@ impl PyResult_ {
         summary_json: &str,
         steps_json: &str,
     ) -> PyResult<Self> {
-        let npc = space.degree.nodes_per_cell();
         let nodes: Vec<f64> = space.nodes.iter().flat_map(|p| *p).collect();
-        let cells: Vec<i64> = space
-            .cell_nodes
-            .iter()
-            .flat_map(|c| c[..npc].iter().map(|&n| n as i64))
-            .collect();
-        let deformed: Vec<f64> = space
-            .nodes
-            .iter()
-            .enumerate()
-            .flat_map(|(n, p)| [p[0] + u[2 * n], p[1] + u[2 * n + 1]])
-            .collect();
+        let deformed: Vec<f64> = space.deformed_nodes(&u).into_iter().flatten().collect();
         Ok(Self {
             summary: from_json(py, summary_json)?.cast_into::<PyDict>()?.unbind(),
             steps: from_json(py, steps_json)?.cast_into::<PyList>()?.unbind(),
             nodes: matrix(py, nodes, 2)?,
-            cells: matrix(py, cells, npc)?,
-            displacement: matrix(py, u.clone(), 2)?,
+            cells: matrix(py, space.cell_node_rows(), space.degree.nodes_per_cell())?,
+            displacement: matrix(py, u, 2)?,
             deformed: matrix(py, deformed, 2)?,
             det_f: vector(py, fields.det_f)?,
             density_ratio: vector(py, fields.density_ratio)?,
@@ -84,7 +73,6 @@ impl PyResult_ {
             lambda2: vector(py, fields.lambda2)?,
             phase: vector(py, fields.phase)?,
             space,
-            u,
         })
     }
 }
@@ -117,7 +105,7 @@ impl PyResult_ {
             .map_err(|e| RunError::new_err(e.to_string()))?;
         let file = hdf5::File::open(&h5).map_err(|e| RunError::new_err(e.to_string()))?;
         let fields = Arrays {
-            det_f: dataset(&file, "fields/det_F")?,
+            det_f: stored.det_f,
             density_ratio: dataset(&file, "fields/density_ratio")?,
             lambda1: dataset(&file, "fields/lambda1")?,
             lambda2: dataset(&file, "fields/lambda2")?,
@@ -161,17 +149,10 @@ impl PyResult_ {
             }
             _ => return Err(InputError::new_err("give points or line, one of them")),
         };
-        let frame = match frame {
-            "reference" => fem::Frame::Reference,
-            "deformed" => fem::Frame::Deformed,
-            other => {
-                return Err(InputError::new_err(format!(
-                    "frame = {other:?}: allowed \"reference\" or \"deformed\""
-                )));
-            }
-        };
-        let states =
-            scenarios::probe(&self.space, &self.u, frame, &points).map_err(scenario_error)?;
+        let frame = by_name(&fem::Frame::ALL, fem::Frame::name, frame, "frame")?;
+        let u = self.displacement.bind(py).readonly();
+        let u = u.as_slice().map_err(|e| RunError::new_err(e.to_string()))?;
+        let states = scenarios::probe(&self.space, u, frame, &points).map_err(scenario_error)?;
         let nan2 = [f64::NAN; 2];
         let pairs = |f: &dyn Fn(&scenarios::PointState) -> [f64; 2]| -> Vec<f64> {
             states

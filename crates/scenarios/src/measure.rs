@@ -117,22 +117,16 @@ const TABLE: [(Measure, &str, &str, Option<Frame>, &str); 13] = [
 ];
 
 impl Measure {
-    /// Every measure.
-    pub const ALL: [Measure; 13] = [
-        Measure::Energy,
-        Measure::DensifiedArea,
-        Measure::DensifiedAreaFraction,
-        Measure::Tether,
-        Measure::TetherWidth,
-        Measure::CentreDisplacement,
-        Measure::DeformedDistanceRadii,
-        Measure::MaxDensityRatio,
-        Measure::MinJ,
-        Measure::RadialBands,
-        Measure::Converged,
-        Measure::Evaluations,
-        Measure::Cells,
-    ];
+    /// Every measure, in the table's order.
+    pub const ALL: [Measure; TABLE.len()] = {
+        let mut all = [Measure::Energy; TABLE.len()];
+        let mut k = 0;
+        while k < TABLE.len() {
+            all[k] = TABLE[k].0;
+            k += 1;
+        }
+        all
+    };
 
     fn entry(
         self,

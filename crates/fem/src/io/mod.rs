@@ -189,14 +189,10 @@ pub fn write_fields(
 ) -> Result<(PathBuf, PathBuf), FemError> {
     let h5_path = write_fields_h5(dir, stem, mesh, space, u, cells, root)?;
     let xdmf_path = dir.join(format!("{stem}.xdmf"));
-    let state = XdmfState {
-        h5: format!("{stem}.h5"),
-        time: None,
-        degree: space.degree,
-        nodes: space.n_nodes(),
-        cells: mesh.triangles.len(),
-    };
-    write_xdmf(&xdmf_path, &[state])?;
+    write_xdmf(
+        &xdmf_path,
+        &[XdmfState::of(format!("{stem}.h5"), None, mesh, space)],
+    )?;
     Ok((h5_path, xdmf_path))
 }
 
@@ -276,12 +272,7 @@ fn write_mesh(file: &hdf5::File, mesh: &Mesh, space: &Space) -> Result<(), FemEr
         .collect();
     write_matrix(&m, "triangles", (nc, 3), &tris, INDEX)?;
     write_matrix(&m, "nodes", (nn, 2), &flat2(&space.nodes), LENGTH_REFERENCE)?;
-    let cell_nodes: Vec<i64> = space
-        .cell_nodes
-        .iter()
-        .flat_map(|c| c[..npc].iter().map(|&v| v as i64).collect::<Vec<_>>())
-        .collect();
-    write_matrix(&m, "cells", (nc, npc), &cell_nodes, INDEX)?;
+    write_matrix(&m, "cells", (nc, npc), &space.cell_node_rows(), INDEX)?;
     let degree: i32 = if space.degree == Degree::P1 { 1 } else { 2 };
     m.new_attr::<i32>()
         .create("degree")
@@ -310,12 +301,7 @@ fn write_state(
         &padded_3d(pairs),
         LENGTH_REFERENCE,
     )?;
-    let deformed: Vec<f64> = space
-        .nodes
-        .iter()
-        .enumerate()
-        .flat_map(|(n, p)| [p[0] + u[2 * n], p[1] + u[2 * n + 1]])
-        .collect();
+    let deformed = flat2(&space.deformed_nodes(u));
     write_matrix(&f, "deformed", (nn, 2), &deformed, LENGTH_DEFORMED)?;
     for (name, v) in [
         ("det_F", &cells.det_f),

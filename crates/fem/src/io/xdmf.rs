@@ -2,7 +2,8 @@
 //! same cells, the reference configuration (geometry `/mesh/nodes`) and the deformed one
 //! (`/fields/deformed`), each a temporal collection where there are several states.
 
-use crate::space::Degree;
+use crate::mesh::Mesh;
+use crate::space::{Degree, Space};
 
 /// One state an XDMF document describes: the results file it is in (a path relative to the
 /// document's directory), its time where the document is a time series, and its sizes.
@@ -13,6 +14,19 @@ pub struct XdmfState {
     pub degree: Degree,
     pub nodes: usize,
     pub cells: usize,
+}
+
+impl XdmfState {
+    /// The state of `space` on `mesh` in the results file `h5`.
+    pub fn of(h5: String, time: Option<f64>, mesh: &Mesh, space: &Space) -> Self {
+        Self {
+            h5,
+            time,
+            degree: space.degree,
+            nodes: space.n_nodes(),
+            cells: mesh.triangles.len(),
+        }
+    }
 }
 
 /// The document: for one state without a time, the two grids; otherwise the two grids as

@@ -47,6 +47,28 @@ enum Scratch {
     Single(ApplyScratch<f32>),
 }
 
+impl Scratch {
+    /// Scratch for one apply of `factor`, in its type, for the tree solve or faer's.
+    fn new(symbolic: &SymbolicCholesky<usize>, factor: &Factor, tree: Option<&TreeSolve>) -> Self {
+        match factor {
+            Factor::Double(_) => Scratch::Double(ApplyScratch::new(symbolic, tree)),
+            Factor::Rounded(_) | Factor::Single(_) => {
+                Scratch::Single(ApplyScratch::new(symbolic, tree))
+            }
+        }
+    }
+}
+
+impl<T: Real> ApplyScratch<T> {
+    fn new(symbolic: &SymbolicCholesky<usize>, tree: Option<&TreeSolve>) -> Self {
+        Self {
+            x: vec![T::from_f64(0.0); symbolic.nrows()],
+            tree: tree.map(TreeSolve::scratch),
+            faer: tree.is_none().then(|| solve_scratch::<T>(symbolic)),
+        }
+    }
+}
+
 /// The right-hand side in the factor's type and order, and the solve's buffers: the tree
 /// solve's, or faer's stack where there is no tree.
 struct ApplyScratch<T> {
@@ -167,20 +189,15 @@ impl SparseCholeskyPreconditioner {
             SymbolicCholeskyRaw::Supernodal(supernodal) => TreeSolve::new(supernodal),
             SymbolicCholeskyRaw::Simplicial(_) => None,
         };
-        let mut m = Self {
+        let scratch = Mutex::new(Scratch::new(&symbolic, &factor, tree.as_ref()));
+        Ok(Self {
             symbolic,
             factor,
             shift,
             tree,
             parallelism: Parallelism::default(),
-            scratch: Mutex::new(Scratch::Double(ApplyScratch {
-                x: Vec::new(),
-                tree: None,
-                faer: None,
-            })),
-        };
-        m.scratch = Mutex::new(m.new_scratch());
-        Ok(m)
+            scratch,
+        })
     }
 
     /// The same preconditioner with its applies run as `parallelism` says (default: on the
@@ -192,21 +209,7 @@ impl SparseCholeskyPreconditioner {
 
     /// Scratch for one apply of this factor.
     fn new_scratch(&self) -> Scratch {
-        match &self.factor {
-            Factor::Double(_) => Scratch::Double(self.scratch_in()),
-            Factor::Rounded(_) | Factor::Single(_) => Scratch::Single(self.scratch_in()),
-        }
-    }
-
-    fn scratch_in<T: Real>(&self) -> ApplyScratch<T> {
-        ApplyScratch {
-            x: vec![T::from_f64(0.0); self.symbolic.nrows()],
-            tree: self.tree.as_ref().map(TreeSolve::scratch),
-            faer: self
-                .tree
-                .is_none()
-                .then(|| solve_scratch::<T>(&self.symbolic)),
-        }
+        Scratch::new(&self.symbolic, &self.factor, self.tree.as_ref())
     }
 
     /// How the parallel solve shares the factor's work between its serial top and its

@@ -246,7 +246,6 @@ impl TreeSolve {
                 || self.task_forward(task, l, &shared, buffer, rows),
             );
         };
-        let tasks = self.tasks.iter();
         match parallelism {
             Parallelism::Rayon => self
                 .tasks
@@ -254,7 +253,9 @@ impl TreeSolve {
                 .zip(buffers.par_chunks_mut(top_stride))
                 .zip(task_rows.par_chunks_mut(rows_stride))
                 .for_each(forward),
-            Parallelism::Serial => tasks
+            Parallelism::Serial => self
+                .tasks
+                .iter()
                 .zip(buffers.chunks_mut(top_stride))
                 .zip(task_rows.chunks_mut(rows_stride))
                 .for_each(forward),
