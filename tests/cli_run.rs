@@ -563,16 +563,92 @@ fn a_scenario_with_adaptive_cycles_reports_each_cycle_and_ends_on_the_refined_me
     assert_eq!(summary["converged"], true);
     let written = std::fs::read_to_string(dir.join("scenario.toml")).unwrap();
     assert!(written.contains("adaptive_cycles = 2"));
-    // The saved load steps are on the first mesh, the final state on the last cycle's; the
-    // time series holds step 1 from steps/001 and step 2 as the refined final state.
+    // The saved load steps are on the first mesh, cycle 1 on its own, the final state on the
+    // last cycle's. The time series goes on counting past the last load step (2): steps 1
+    // and 2 on the first mesh, then cycle 1 (time 3) and the final state, cycle 2 (time 4),
+    // each with its own mesh.
+    let cell_count = |path: &str| {
+        fem::io::read_fields(&dir.join(path))
+            .unwrap()
+            .triangles
+            .len()
+    };
     for k in 1..=2 {
-        let saved = fem::io::read_fields(&dir.join(format!("steps/{k:03}/fields.h5"))).unwrap();
-        assert!(saved.triangles.len() < cycles[1]["cells"].as_u64().unwrap() as usize);
+        assert!(
+            cell_count(&format!("steps/{k:03}/fields.h5"))
+                < cycles[0]["cells"].as_u64().unwrap() as usize
+        );
     }
+    assert_eq!(
+        cell_count("cycles/001/fields.h5"),
+        cycles[0]["cells"].as_u64().unwrap() as usize
+    );
+    assert!(
+        !dir.join("cycles/002").exists(),
+        "the last cycle's state is fields.h5"
+    );
     let series = std::fs::read_to_string(dir.join("fields.xdmf")).unwrap();
-    let final_cells = format!("NumberOfElements=\"{}\"", summary["cells"]);
-    assert!(series.contains("steps/001/fields.h5:") && series.contains(&final_cells));
-    assert!(!series.contains("steps/002/fields.h5:"), "{series}");
+    let doc = roxmltree::Document::parse(&series).unwrap();
+    let grids: Vec<(String, String, String)> = doc
+        .descendants()
+        .filter(|n| n.has_tag_name("Grid") && n.attribute("GridType") == Some("Uniform"))
+        .map(|g| {
+            let child = |tag: &str| g.children().find(|c| c.has_tag_name(tag)).unwrap();
+            let time = child("Time").attribute("Value").unwrap().to_string();
+            let topology = child("Topology");
+            let cells = topology.attribute("NumberOfElements").unwrap().to_string();
+            let item = topology
+                .children()
+                .find(|c| c.has_tag_name("DataItem"))
+                .unwrap();
+            (time, cells, item.text().unwrap().trim().to_string())
+        })
+        .collect();
+    let expected = [
+        (
+            "1",
+            cell_count("steps/001/fields.h5"),
+            "steps/001/fields.h5:/mesh/cells",
+        ),
+        (
+            "2",
+            cell_count("steps/002/fields.h5"),
+            "steps/002/fields.h5:/mesh/cells",
+        ),
+        (
+            "3",
+            cell_count("cycles/001/fields.h5"),
+            "cycles/001/fields.h5:/mesh/cells",
+        ),
+        (
+            "4",
+            summary["cells"].as_u64().unwrap() as usize,
+            "fields.h5:/mesh/cells",
+        ),
+    ];
+    let expected: Vec<(String, String, String)> = expected
+        .iter()
+        .map(|(t, n, f)| (t.to_string(), n.to_string(), f.to_string()))
+        .collect();
+    // Two temporal collections, the reference grid's and the deformed grid's.
+    assert_eq!(grids, [expected.clone(), expected].concat(), "{series}");
+    // The directory with its cycles/ is a run's: a rerun replaces it.
+    let again = cli(&[
+        "run",
+        file.to_str().unwrap(),
+        "--mesh-scale",
+        "2",
+        "--max-cells",
+        "300000",
+        "--out",
+        dir.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(
+        again.status.success(),
+        "{}",
+        String::from_utf8_lossy(&again.stderr)
+    );
 }
 
 /// A loading cycle writes every step: the measures in steps.csv, the centres' path in

@@ -15,6 +15,9 @@ pub const CENTRES_CSV: &str = "centres.csv";
 pub const CENTRES_PNG: &str = "centres.png";
 /// The directory of every step's fields (`loading.save_steps`): `steps/NNN/fields.{h5,xdmf}`.
 pub const RUN_STEPS_DIR: &str = "steps";
+/// The directory of every adaptive cycle's fields but the last's (`loading.save_steps` with
+/// `discretisation.adaptive_cycles`): `cycles/NNN/fields.{h5,xdmf}`, each on its own mesh.
+pub const RUN_CYCLES_DIR: &str = "cycles";
 /// The scenario's probe points and their fibre orientation densities.
 pub const POINTS_CSV: &str = "points.csv";
 pub const ORIENTATION_PNG: &str = "orientation.png";

@@ -218,18 +218,7 @@ fn run_in(
             // Bad input (a checkpoint that does not fit): resuming again would fail the same way.
             let input = e.downcast_ref::<crate::input::InputError>().is_some();
             if dir.has_checkpoint() && !input {
-                // Beside the last good state, why the run stopped.
-                let stopped = serde_json::json!({
-                    "scenario": s.name,
-                    "stopped": format!("{e:#}"),
-                    "converged": false,
-                    "checkpoint": crate::run_dir::CHECKPOINT,
-                    "resume": format!("ecm-remodel run --resume {}", target.display()),
-                });
-                let _ = write_atomically(&dir.file(files::SUMMARY_JSON), |p| {
-                    std::fs::write(p, serde_json::to_string_pretty(&stopped)? + "\n")
-                        .map_err(Into::into)
-                });
+                write_stopped_summary(&dir, &s, &e);
             }
             let kept = dir.abandon();
             if kept && input {
@@ -338,12 +327,70 @@ pub(crate) fn write_outputs(
     run: &Run,
 ) -> anyhow::Result<()> {
     let (sol, fields, analysis) = (&run.solution, &run.fields, &run.analysis);
+    let provenance = Provenance::of(s.to_toml());
+    let summary = summary(s, run, &provenance);
+    fem::io::write_fields_h5(
+        &dir.staging,
+        files::FIELDS,
+        &sol.mesh,
+        &sol.space,
+        &sol.u,
+        fields,
+        &provenance.attributes(),
+    )?;
+    write_atomically(&dir.file(files::DENSITY_PNG), |p| {
+        crate::density_plot::write_density_png(
+            p,
+            sol,
+            &fields.density_ratio,
+            !run.cycles.is_empty(),
+            a.colour_range,
+        )
+    })?;
+    write_atomically(&dir.file(files::HISTORY_CSV), |p| {
+        std::fs::write(p, history_csv(&sol.history)).map_err(Into::into)
+    })?;
+    crate::steps_out::write_step_outputs(dir, sol, run.cycles.len(), &provenance)?;
+    let probes_outside = crate::probe_cmd::write_scenario_probes(dir, sol)?;
+    write_atomically(&dir.file(files::SUMMARY_JSON), |p| {
+        std::fs::write(p, serde_json::to_string_pretty(&summary)? + "\n").map_err(Into::into)
+    })?;
+    warn_of_shortfalls(s, run, &probes_outside);
+    if !a.quiet {
+        eprintln!(
+            "done in {:.1} s: energy {:.8e}, tether {}, densified area {:.2} %, max ρ/ρ0 {:.2}; outputs in {}",
+            sol.wall_time_s,
+            analysis.energy.total,
+            if analysis.tether { "yes" } else { "no" },
+            100.0 * analysis.densified_area_fraction,
+            analysis.max_density_ratio,
+            dir.target.display()
+        );
+        if let Some(e) = summary.error_estimate {
+            eprintln!(
+                "{} (summary.json error_estimate): energy {:.1e} relative, densified area {:.1} %, tether width {:.2}",
+                if e.converged {
+                    "estimated discretisation error"
+                } else {
+                    "discretisation error at least (the refinement ladder had not converged)"
+                },
+                e.energy_relative,
+                100.0 * e.densified_area_relative,
+                e.tether_width
+            );
+        }
+    }
+    Ok(())
+}
+
+/// `summary.json`'s content for a finished run of `s`.
+fn summary<'a>(s: &'a Scenario, run: &'a Run, provenance: &'a Provenance) -> Summary<'a> {
+    let (sol, analysis) = (&run.solution, &run.analysis);
     let last = sol.steps.last().expect("at least one step");
     let degree = sol.space.degree.name();
-    let provenance = Provenance::of(s.to_toml());
-    let summary = Summary {
+    Summary {
         scenario: &s.name,
-        provenance: &provenance,
+        provenance,
         energy: analysis.energy.total,
         energy_parts: analysis.energy,
         iterations: sol.iterations(),
@@ -380,59 +427,27 @@ pub(crate) fn write_outputs(
         steps: &sol.steps,
         adaptive_cycles: &run.cycles,
         adaptive_stopped_by: run.adaptive_stopped_by,
-    };
-    fem::io::write_fields_h5(
-        &dir.staging,
-        files::FIELDS,
-        &sol.mesh,
-        &sol.space,
-        &sol.u,
-        fields,
-        &provenance.attributes(),
-    )?;
-    write_atomically(&dir.file(files::DENSITY_PNG), |p| {
-        crate::density_plot::write_density_png(
-            p,
-            sol,
-            &fields.density_ratio,
-            !run.cycles.is_empty(),
-            a.colour_range,
-        )
-    })?;
-    write_atomically(&dir.file(files::HISTORY_CSV), |p| {
-        std::fs::write(p, history_csv(&sol.history)).map_err(Into::into)
-    })?;
-    crate::steps_out::write_step_outputs(dir, sol, &provenance)?;
-    let probes_outside = crate::probe_cmd::write_scenario_probes(dir, sol)?;
-    write_atomically(&dir.file(files::SUMMARY_JSON), |p| {
-        std::fs::write(p, serde_json::to_string_pretty(&summary)? + "\n").map_err(Into::into)
-    })?;
-    warn_of_shortfalls(s, run, &probes_outside);
-    if !a.quiet {
-        eprintln!(
-            "done in {:.1} s: energy {:.8e}, tether {}, densified area {:.2} %, max ρ/ρ0 {:.2}; outputs in {}",
-            sol.wall_time_s,
-            analysis.energy.total,
-            if analysis.tether { "yes" } else { "no" },
-            100.0 * analysis.densified_area_fraction,
-            analysis.max_density_ratio,
-            dir.target.display()
-        );
-        if let Some(e) = summary.error_estimate {
-            eprintln!(
-                "{} (summary.json error_estimate): energy {:.1e} relative, densified area {:.1} %, tether width {:.2}",
-                if e.converged {
-                    "estimated discretisation error"
-                } else {
-                    "discretisation error at least (the refinement ladder had not converged)"
-                },
-                e.energy_relative,
-                100.0 * e.densified_area_relative,
-                e.tether_width
-            );
-        }
     }
-    Ok(())
+}
+
+/// `summary.json` of a finished run of `s`, as a JSON value (the Python package's summary).
+pub(crate) fn summary_value(s: &Scenario, run: &Run) -> serde_json::Value {
+    let provenance = Provenance::of(s.to_toml());
+    serde_json::to_value(summary(s, run, &provenance)).unwrap_or_default()
+}
+
+/// Beside the last good state of a run that stopped, why it stopped and how to continue it.
+pub(crate) fn write_stopped_summary(dir: &RunDir, s: &Scenario, e: &anyhow::Error) {
+    let stopped = serde_json::json!({
+        "scenario": s.name,
+        "stopped": format!("{e:#}"),
+        "converged": false,
+        "checkpoint": crate::run_dir::CHECKPOINT,
+        "resume": format!("ecm-remodel run --resume {}", dir.target.display()),
+    });
+    let _ = write_atomically(&dir.file(files::SUMMARY_JSON), |p| {
+        std::fs::write(p, serde_json::to_string_pretty(&stopped)? + "\n").map_err(Into::into)
+    });
 }
 
 /// `history.csv`: the energy and gradient every 10 iterations of each load step.

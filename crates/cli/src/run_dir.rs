@@ -138,9 +138,9 @@ fn check_target(target: &Path) -> anyhow::Result<()> {
     Ok(())
 }
 
-use crate::files::{RUN_FILES, RUN_MARKER, RUN_STEPS_DIR};
+use crate::files::{RUN_CYCLES_DIR, RUN_FILES, RUN_MARKER, RUN_STEPS_DIR};
 
-/// Whether `dir` holds only what a run writes under [`RUN_STEPS_DIR`].
+/// Whether `dir` holds only what a run writes under [`RUN_STEPS_DIR`] (or [`RUN_CYCLES_DIR`]).
 fn is_run_steps_dir(dir: &Path) -> bool {
     let Ok(steps) = std::fs::read_dir(dir) else {
         return false;
@@ -175,7 +175,7 @@ fn foreign_entry(dir: &Path) -> Option<String> {
             && (RUN_FILES.contains(&name.as_str())
                 || files::is_probe_file(&name)
                 || name.starts_with(".tmp-"));
-        let run_steps = name == RUN_STEPS_DIR
+        let run_steps = (name == RUN_STEPS_DIR || name == RUN_CYCLES_DIR)
             && e.file_type().is_ok_and(|t| t.is_dir())
             && is_run_steps_dir(&e.path());
         if !(run_file || run_steps) {

@@ -24,9 +24,11 @@ fn plot_err<E: std::fmt::Display>(e: E) -> anyhow::Error {
 
 /// Writes steps.csv, centres.csv, centres.png (two or more particles) and the saved steps'
 /// fields.
+/// `cycles` is the number of adaptive cycles after the load steps.
 pub fn write_step_outputs(
     dir: &RunDir,
     sol: &Solution,
+    cycles: usize,
     provenance: &Provenance,
 ) -> anyhow::Result<()> {
     write_atomically(&dir.file(files::STEPS_CSV), |p| {
@@ -64,36 +66,53 @@ pub fn write_step_outputs(
             )?;
         }
     }
-    fem::io::write_xdmf(&dir.file(files::FIELDS_XDMF), &time_series(sol))?;
+    for saved in &sol.saved_cycles {
+        let cycle_dir = dir
+            .file(files::RUN_CYCLES_DIR)
+            .join(format!("{:03}", saved.cycle));
+        std::fs::create_dir_all(&cycle_dir)?;
+        fem::io::write_fields(
+            &cycle_dir,
+            files::FIELDS,
+            &saved.mesh,
+            &saved.space,
+            &saved.u,
+            &saved.fields,
+            &provenance.attributes(),
+        )?;
+    }
+    fem::io::write_xdmf(&dir.file(files::FIELDS_XDMF), &time_series(sol, cycles))?;
     Ok(())
 }
 
 /// `fields.xdmf`: the saved load steps and the final state as a time series, the time being
-/// the load step (its contraction is in `steps.csv`). The final state (after any adaptive
-/// cycles, on their mesh) is the last step's.
-fn time_series(sol: &Solution) -> Vec<XdmfState> {
+/// the load step (its contraction is in `steps.csv`). Without adaptive cycles the final state
+/// is the last step's. With them the count goes on past the last load step N: N + k is cycle
+/// k's state on its own mesh (saved ones under `cycles/`), and the final state, the last
+/// cycle's, is N + `cycles`; the last step's state on the first mesh keeps time N.
+fn time_series(sol: &Solution, cycles: usize) -> Vec<XdmfState> {
     let last = sol.steps.last().map_or(1, |r| r.step);
-    let state = |h5: String, step: usize, (mesh, space): (&Mesh, &Space)| {
-        XdmfState::of(h5, Some(step as f64), mesh, space)
-    };
+    let numbered = |dir: &str, n: usize| format!("{dir}/{n:03}/{}", files::FIELDS_H5);
     let mut states: Vec<XdmfState> = sol
         .saved_steps
         .iter()
-        .filter(|saved| saved.step < last)
+        .filter(|saved| saved.step < last || cycles > 0)
         .map(|saved| {
-            let h5 = format!(
-                "{}/{:03}/{}",
-                files::RUN_STEPS_DIR,
-                saved.step,
-                files::FIELDS_H5
-            );
-            state(h5, saved.step, saved_mesh(sol))
+            let (mesh, space) = saved_mesh(sol);
+            let h5 = numbered(files::RUN_STEPS_DIR, saved.step);
+            XdmfState::of(h5, Some(saved.step as f64), mesh, space)
         })
         .collect();
-    states.push(state(
+    for saved in &sol.saved_cycles {
+        let h5 = numbered(files::RUN_CYCLES_DIR, saved.cycle);
+        let time = (last + saved.cycle) as f64;
+        states.push(XdmfState::of(h5, Some(time), &saved.mesh, &saved.space));
+    }
+    states.push(XdmfState::of(
         files::FIELDS_H5.to_string(),
-        last,
-        (&sol.mesh, &sol.space),
+        Some((last + cycles) as f64),
+        &sol.mesh,
+        &sol.space,
     ));
     states
 }

@@ -38,6 +38,9 @@ pub(crate) struct PyResult_ {
     lambda2: Py<PyArray1<f64>>,
     #[pyo3(get)]
     phase: Py<PyArray1<i32>>,
+    /// The run directory the result was written to or read from; None for a run in memory.
+    #[pyo3(get)]
+    pub(crate) run_dir: Option<std::path::PathBuf>,
 }
 
 /// The fields of a state as the result's arrays.
@@ -73,6 +76,7 @@ impl PyResult_ {
             lambda2: vector(py, fields.lambda2)?,
             phase: vector(py, fields.phase)?,
             space,
+            run_dir: None,
         })
     }
 }
@@ -118,7 +122,9 @@ impl PyResult_ {
             .ok()
             .and_then(|v| v.get("steps").map(|s| s.to_string()))
             .unwrap_or_else(|| "[]".into());
-        Self::new(py, space, u, fields, &summary, &steps)
+        let mut result = Self::new(py, space, u, fields, &summary, &steps)?;
+        result.run_dir = Some(dir);
+        Ok(result)
     }
 
     /// The state at `points` ((n, 2)), or at `samples` points along `line` ((x0, y0), (x1,

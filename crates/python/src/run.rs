@@ -75,19 +75,44 @@ fn step_bar(
     Ok(())
 }
 
-/// Runs `scenario` in this process and returns its result; nothing is written. `progress`
-/// shows the load steps (a tqdm bar where tqdm is installed, else lines on stderr); `threads`
-/// (default: all cores) sizes the pool. Ctrl-C stops it at the next iteration and raises
-/// KeyboardInterrupt.
+/// A run directory's error as its Python exception, naming `out` where the command line
+/// names `--out`.
+fn dir_error(e: &anyhow::Error) -> PyErr {
+    let message = format!("{e:#}");
+    let message = match message.strip_prefix("--out ") {
+        Some(rest) => format!("out = {rest}"),
+        None => message,
+    };
+    if cli::embed::is_input_error(e) {
+        InputError::new_err(message)
+    } else {
+        RunError::new_err(message)
+    }
+}
+
+/// Runs `scenario` in this process and returns its result. With `out` (a directory) it also
+/// writes what `ecm-remodel run --out OUT` writes, checkpoints included, and the result's
+/// `run_dir` is that directory; without it nothing is written. `progress` shows the load steps
+/// (a tqdm bar where tqdm is installed, else lines on stderr); `threads` (default: all cores)
+/// sizes the pool. Ctrl-C stops it at the next iteration and raises KeyboardInterrupt; with
+/// `out` the last checkpoint stays, and `ecm-remodel run --resume OUT` continues it.
 #[pyfunction]
-#[pyo3(signature = (scenario, progress = true, threads = None))]
+#[pyo3(signature = (scenario, out = None, progress = true, threads = None))]
 pub fn run(
     py: Python<'_>,
     scenario: &PyScenario,
+    out: Option<std::path::PathBuf>,
     progress: bool,
     threads: Option<usize>,
 ) -> PyResult<PyResult_> {
     let s = scenario.inner.clone();
+    let mut run_dir = None;
+    let dir = match &out {
+        Some(target) => {
+            Some(cli::embed::RunDirectory::create(target, &s).map_err(|e| dir_error(&e))?)
+        }
+        None => None,
+    };
     let stop = AtomicBool::new(false);
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads.unwrap_or(0))
@@ -111,7 +136,10 @@ pub fn run(
             None if progress => print_event(&e),
             None => {}
         };
-        let mut save = |_: &scenarios::Checkpoint| Ok(());
+        let mut save = |c: &scenarios::Checkpoint| match &dir {
+            Some(d) => d.save_checkpoint(c).map_err(Into::into),
+            None => Ok(()),
+        };
         let mut checkpointing = scenarios::Checkpointing {
             every_iterations: 0,
             every: None,
@@ -127,21 +155,9 @@ pub fn run(
                 None,
                 Some(&mut checkpointing),
             )?;
-            // The keys of summary.json where the run has them: the analysis, with the energy's
-            // total as `energy` and its parts as `energy_parts`.
-            let mut summary = serde_json::to_value(&run.analysis).unwrap_or_default();
-            if let Some(map) = summary.as_object_mut() {
-                if let Some(parts) = map.remove("energy") {
-                    map.insert("energy_parts".into(), parts);
-                }
-                map.insert("scenario".into(), s.name.clone().into());
-                map.insert("energy".into(), run.analysis.energy.total.into());
-                map.insert("evaluations".into(), run.evaluations().into());
-                map.insert("converged".into(), run.converged().into());
-                map.insert("wall_time_s".into(), run.solution.wall_time_s.into());
-            }
+            let summary = cli::embed::summary_json(&s, &run);
             let steps = serde_json::to_string(&run.solution.steps).unwrap_or_else(|_| "[]".into());
-            Ok::<_, ScenarioError>((run, summary.to_string(), steps))
+            Ok::<_, ScenarioError>((run, summary, steps))
         })
     };
     // Python sees Ctrl-C only on its main thread: this one waits there, without the GIL, and
@@ -162,7 +178,38 @@ pub fn run(
         let _ = b.bind(py).call_method0("close");
     }
     let outcome = outcome.map_err(|_| RunError::new_err("the solve panicked"))?;
-    let (run, summary, steps) = outcome.map_err(scenario_error)?;
+    let (run, summary, steps) = match (outcome, dir) {
+        (Ok(solved), None) => solved,
+        (Ok(solved), Some(d)) => {
+            let path = py
+                .detach(|| d.finish(&s, &solved.0))
+                .map_err(|e| dir_error(&e))?;
+            run_dir = Some(path);
+            solved
+        }
+        (Err(e), None) => return Err(scenario_error(e)),
+        (Err(e), Some(d)) => {
+            let message = e.chain();
+            let error = scenario_error(e);
+            let Some(kept) = d.abandon(&s, &anyhow::anyhow!("{message}")) else {
+                return Err(error);
+            };
+            let how = format!(
+                "{message}; the last checkpoint is in {}: continue with `ecm-remodel run --resume {}`",
+                kept.display(),
+                out.as_deref().unwrap_or(Path::new("")).display()
+            );
+            return Err(
+                if error.is_instance_of::<pyo3::exceptions::PyKeyboardInterrupt>(py) {
+                    pyo3::exceptions::PyKeyboardInterrupt::new_err(how)
+                } else if error.is_instance_of::<InputError>(py) {
+                    InputError::new_err(how)
+                } else {
+                    RunError::new_err(how)
+                },
+            );
+        }
+    };
     let fields = Arrays {
         det_f: run.fields.det_f,
         density_ratio: run.fields.density_ratio,
@@ -170,14 +217,16 @@ pub fn run(
         lambda2: run.fields.lambda2,
         phase: run.fields.phase,
     };
-    PyResult_::new(
+    let mut result = PyResult_::new(
         py,
         run.solution.space,
         run.solution.u,
         fields,
         &summary,
         &steps,
-    )
+    )?;
+    result.run_dir = run_dir;
+    Ok(result)
 }
 
 /// A sweep's spec from TOML text or a file, and its base scenario (a preset, or a file

@@ -5,12 +5,15 @@ import gc
 import json
 import os
 import pathlib
+import shutil
 import subprocess
 
 import numpy as np
 import pytest
 
 import ecm_remodel as ecm
+
+EXAMPLES = pathlib.Path(__file__).resolve().parents[3] / "examples"
 
 
 def coarse(name="single-particle", **overrides):
@@ -176,3 +179,130 @@ mesh_scale = 2.0
     assert rows[0]["densified_area_fraction"] < rows[1]["densified_area_fraction"]
     with pytest.raises(ecm.InputError, match="contraction"):
         ecm.sweep(spec.replace("30.0", "300.0"), progress=False)
+
+
+def test_run_with_out_writes_the_command_lines_run_directory(tmp_path):
+    s = coarse()
+    out = tmp_path / "run"
+    r = ecm.run(s, out=out, progress=False)
+    assert pathlib.Path(r.run_dir) == out
+    for name in ("summary.json", "fields.h5", "fields.xdmf", "density.png", "scenario.toml", "steps.csv"):
+        assert (out / name).is_file(), name
+    assert not (tmp_path / ".run.partial").exists()
+    # summary.json is the result's summary, and the fields read back are the result's own.
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary == r.summary
+    again = ecm.Result.load(str(out))
+    assert pathlib.Path(again.run_dir) == out
+    assert np.array_equal(again.displacement, r.displacement)
+    assert np.array_equal(again.density_ratio, r.density_ratio)
+    assert ecm.Scenario.from_toml(str(out / "scenario.toml")).to_toml() == s.to_toml()
+    # A directory that is not a run's is never replaced, as on the command line.
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    (mine / "notes.txt").write_text("keep")
+    with pytest.raises(ecm.InputError, match="^out = .*mine: .*not a run's"):
+        ecm.run(s, out=mine, progress=False)
+    assert (mine / "notes.txt").read_text() == "keep"
+
+
+@pytest.mark.skipif("ECM_REMODEL_BIN" not in os.environ, reason="the command line's path")
+def test_ctrl_c_with_out_leaves_a_checkpoint_the_command_line_resumes(tmp_path):
+    import signal
+    import sys
+    import time
+
+    out = tmp_path / "run"
+    code = (
+        "import sys, ecm_remodel as e\n"
+        "s = e.Scenario.preset('tether-pair', mesh_scale=2.0).set('loading.steps', 4)\n"
+        "try:\n"
+        "    e.run(s, out=sys.argv[1], progress=False)\n"
+        "except KeyboardInterrupt as k:\n"
+        "    print('interrupted:', k)\n"
+    )
+    child = subprocess.Popen(
+        [sys.executable, "-c", code, str(out)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    staging = tmp_path / ".run.partial"
+    # Interrupted once the first load step's checkpoint is there.
+    deadline = time.monotonic() + 120
+    while not (staging / "checkpoint.json").exists() and time.monotonic() < deadline:
+        assert child.poll() is None, child.communicate()
+        time.sleep(0.1)
+    child.send_signal(signal.SIGINT)
+    stdout, err = child.communicate(timeout=120)
+    assert "interrupted:" in stdout and "--resume" in stdout, (stdout, err)
+    assert not out.exists()
+    stopped = json.loads((staging / "summary.json").read_text())
+    assert stopped["converged"] is False and "interrupted" in stopped["stopped"]
+    resumed = subprocess.run(
+        [os.environ["ECM_REMODEL_BIN"], "run", "--resume", str(out), "--quiet"],
+        capture_output=True,
+        text=True,
+    )
+    assert resumed.returncode == 0, resumed.stderr
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["converged"] and len(summary["steps"]) == 4
+
+
+def test_to_pyvista_gives_the_grid_paraview_would_show():
+    pyvista = pytest.importorskip("pyvista")
+    r = ecm.run(coarse().set("discretisation.degree", "p2"), progress=False)
+    grid = ecm.to_pyvista(r)
+    assert grid.n_cells == len(r.cells) and grid.n_points == len(r.nodes)
+    assert set(grid.celltypes) == {pyvista.CellType.QUADRATIC_TRIANGLE}
+    assert np.array_equal(grid.cell_data["density_ratio"], r.density_ratio)
+    assert grid.point_data["displacement"].shape == (len(r.nodes), 3)
+    # Warped by the displacement, the grid is the deformed one.
+    warped = grid.warp_by_vector("displacement")
+    assert np.allclose(warped.points[:, :2], r.deformed)
+    assert np.allclose(ecm.to_pyvista(r, frame="deformed").points[:, :2], r.deformed)
+    # VTK's own edges of the quadratic cells: each edge's third node is the mid-edge node of
+    # its two vertices (on the chord, or near it on a curved particle edge). Mid-edge nodes in
+    # another order would put it half an edge away.
+    worst = 0.0
+    for i in range(0, grid.n_cells, max(1, grid.n_cells // 200)):
+        for edge in grid.get_cell(i).edges:
+            p, q, mid = (r.nodes[k] for k in edge.point_ids)
+            worst = max(worst, np.linalg.norm(mid - (p + q) / 2) / np.linalg.norm(q - p))
+    assert worst < 0.05, worst
+    with pytest.raises(ecm.InputError, match="frame"):
+        ecm.to_pyvista(r, frame="current")
+
+
+@pytest.mark.skipif(shutil.which("pvpython") is None or shutil.which("xvfb-run") is None,
+                    reason="ParaView's pvpython and xvfb-run (Debian: paraview, python3-paraview, xvfb)")
+def test_paraview_reads_every_time_of_a_run_with_adaptive_cycles(tmp_path):
+    # Two load steps saved, then two adaptive cycles: four times on three meshes.
+    s = coarse("smooth-pair")
+    for field, value in [("loading.steps", 2), ("loading.save_steps", True),
+                         ("discretisation.adaptive_cycles", 2)]:
+        s.set(field, value)
+    r = ecm.run(s, out=tmp_path / "run", progress=False)
+    count = (
+        "import sys\nfrom paraview import simple as pv\n"
+        "r = pv.XDMFReader(FileNames=[sys.argv[1]])\nr.UpdatePipelineInformation()\n"
+        "r.GridStatus = [g for g in r.GridStatus.Available if g.split('[')[0] == 'deformed']\n"
+        "for t in r.TimestepValues:\n"
+        "    r.UpdatePipeline(t)\n"
+        "    print(t, r.GetDataInformation().GetNumberOfCells(), r.CellData['density_ratio'].GetRange()[1])\n"
+    )
+    script = tmp_path / "count.py"
+    script.write_text(count)
+    seen = subprocess.run(["xvfb-run", "-a", "pvpython", str(script), str(tmp_path / "run" / "fields.xdmf")],
+                          capture_output=True, text=True, timeout=300)
+    rows = [line.split() for line in seen.stdout.splitlines() if line[:1].isdigit()]
+    cycles = r.summary["adaptive_cycles"]
+    assert [float(t) for t, _, _ in rows] == [1.0, 2.0, 3.0, 4.0], seen.stderr
+    cells = [int(n) for _, n, _ in rows]
+    assert cells[0] == cells[1] < cells[2] == cycles[0]["cells"] < cells[3] == len(r.cells)
+    assert float(rows[3][2]) == pytest.approx(r.density_ratio.max(), rel=1e-12)
+    pictures = subprocess.run(
+        ["xvfb-run", "-a", "pvpython", str(EXAMPLES / "paraview" / "density.py"), str(tmp_path / "run"),
+         "--every-time", "--out", str(tmp_path / "d.png")], capture_output=True, text=True, timeout=300)
+    assert pictures.returncode == 0, pictures.stderr
+    assert sorted(p.name for p in tmp_path.glob("d.*.png")) == [f"d.{k:04d}.png" for k in range(4)]

@@ -27,7 +27,7 @@ use optim::TerminationReason;
 
 use crate::analysis::densified_threshold;
 use crate::error::ScenarioError;
-use crate::record::{Event, QUANTITIES, Quantities, termination_name};
+use crate::record::{Event, QUANTITIES, Quantities, SavedCycle, termination_name};
 use crate::scenario::{MethodName, Scenario};
 use crate::solve::{Solution, StartState, analyse_fields, cell_fields, mesh, solve_on_mesh, space};
 
@@ -268,6 +268,9 @@ pub(crate) fn refine_solution(
     let saved_steps_mesh =
         (!saved_steps.is_empty()).then(|| Box::new((first.mesh.clone(), first.space.clone())));
     let n_steps = steps.len();
+    // Each refined cycle's state as it is solved; the last is the returned solution's own.
+    let mut saved_cycles: Vec<SavedCycle> = Vec::new();
+    let mut solved = 0;
     let (mut last, cycles, stopped_by) = cycles_from(
         &plain,
         &one_step,
@@ -278,6 +281,18 @@ pub(crate) fn refine_solution(
         parallelism,
         &mut |e| match e {
             AdaptiveEvent::Solve(e) => progress(e),
+            AdaptiveEvent::CycleSolved(sol) => {
+                if s.loading.save_steps && solved > 0 {
+                    saved_cycles.push(SavedCycle {
+                        cycle: solved,
+                        mesh: sol.mesh.clone(),
+                        space: sol.space.clone(),
+                        u: sol.u.clone(),
+                        fields: cell_fields(sol).0,
+                    });
+                }
+                solved += 1;
+            }
             AdaptiveEvent::CycleStarted {
                 cycle,
                 cycles,
@@ -313,6 +328,8 @@ pub(crate) fn refine_solution(
     last.history = history;
     last.saved_steps = saved_steps;
     last.saved_steps_mesh = saved_steps_mesh;
+    saved_cycles.pop();
+    last.saved_cycles = saved_cycles;
     last.initial_guess_evaluations = initial_guess_evaluations;
     last.wall_time_s = before + began.elapsed().as_secs_f64();
     Ok((last, cycles, stopped_by))

@@ -53,7 +53,7 @@ pub use preflight::{RunEstimate, estimate};
 pub use presets::{PRESETS, preset, reference_pair, tether_pair, tether_pair_p1};
 pub use probe::{PointState, line_points, probe, probe_with};
 pub use record::{
-    Event, HistoryRow, QUANTITIES, Quantities, SavedStep, StepMeasures, StepRecord,
+    Event, HistoryRow, QUANTITIES, Quantities, SavedCycle, SavedStep, StepMeasures, StepRecord,
     termination_name,
 };
 pub use run::{Run, admissible_analysis, run};

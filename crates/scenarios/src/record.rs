@@ -99,6 +99,19 @@ pub struct SavedStep {
     pub fields: fem::io::CellFields,
 }
 
+/// With `loading.save_steps` and adaptive cycles: the state a cycle reached, on its own mesh,
+/// for each cycle but the last (whose state is the solution's own).
+#[derive(Debug, Clone)]
+pub struct SavedCycle {
+    /// 1 for the first refinement.
+    pub cycle: usize,
+    pub mesh: fem::Mesh,
+    pub space: fem::Space,
+    /// Full displacement, two entries per node.
+    pub u: Vec<f64>,
+    pub fields: fem::io::CellFields,
+}
+
 /// The measures of one load step, kept for every step (a cycle's path, Fig. 5g): what
 /// [`crate::Analysis`] says of the state at the end of the step.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, serde::Deserialize)]

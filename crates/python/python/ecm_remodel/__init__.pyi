@@ -1,3 +1,4 @@
+import os
 from typing import Any, Sequence
 
 import numpy as np
@@ -33,6 +34,7 @@ class Result:
     lambda1: npt.NDArray[np.float64]
     lambda2: npt.NDArray[np.float64]
     phase: npt.NDArray[np.int32]
+    run_dir: str | None
     @staticmethod
     def load(run_dir: str) -> Result: ...
     def probe(
@@ -43,7 +45,12 @@ class Result:
         samples: int = 201,
     ) -> dict[str, npt.NDArray[Any]]: ...
 
-def run(scenario: Scenario, progress: bool = True, threads: int | None = None) -> Result: ...
+def run(
+    scenario: Scenario,
+    out: str | os.PathLike[str] | None = None,
+    progress: bool = True,
+    threads: int | None = None,
+) -> Result: ...
 def strain_energy(
     f: npt.NDArray[np.float64], preset: str = "bistable"
 ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]: ...
@@ -55,3 +62,4 @@ def landscape(
 def sweep(spec: str, progress: bool = True, threads: int | None = None) -> list[dict[str, Any]]: ...
 def to_frame(rows: list[dict[str, Any]]) -> Any: ...
 def to_meshio(result: Result) -> Any: ...
+def to_pyvista(result: Result, frame: str = "reference") -> Any: ...

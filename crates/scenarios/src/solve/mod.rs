@@ -28,7 +28,7 @@ use crate::checkpoint::{
 };
 use crate::error::ScenarioError;
 use crate::objective::FeObjective;
-use crate::record::{Event, HistoryRow, SavedStep, StepMeasures, StepRecord};
+use crate::record::{Event, HistoryRow, SavedCycle, SavedStep, StepMeasures, StepRecord};
 use crate::scenario::{
     FactorPrecisionName, MethodName, OuterBoundary, PreconditionerName, Scenario,
 };
@@ -54,6 +54,8 @@ pub struct Solution {
     /// The mesh and space of `saved_steps` where they are not this solution's: after adaptive
     /// cycles, the steps' fields are on the first mesh.
     pub saved_steps_mesh: Option<Box<(Mesh, Space)>>,
+    /// With `loading.save_steps` and adaptive cycles: each cycle's state but the last's.
+    pub saved_cycles: Vec<SavedCycle>,
     pub initial_guess_evaluations: usize,
     pub wall_time_s: f64,
 }
@@ -526,6 +528,7 @@ fn solve_from(
         history: done.history,
         saved_steps: done.saved,
         saved_steps_mesh: None,
+        saved_cycles: Vec::new(),
         initial_guess_evaluations,
         wall_time_s: wall_time_before + start.elapsed().as_secs_f64(),
     })
