@@ -90,6 +90,34 @@ fn dir_error(e: &anyhow::Error) -> PyErr {
     }
 }
 
+/// The error of a run into `out` that failed with `e`: its directory abandoned, and where a
+/// checkpoint stays, the message says how to continue it.
+fn abandoned(
+    py: Python<'_>,
+    dir: cli::embed::RunDirectory,
+    s: &Scenario,
+    out: Option<&Path>,
+    e: ScenarioError,
+) -> PyErr {
+    let message = e.chain();
+    let error = scenario_error(e);
+    let Some(kept) = dir.abandon(s, &anyhow::anyhow!("{message}")) else {
+        return error;
+    };
+    let how = format!(
+        "{message}; the last checkpoint is in {}: continue with `ecm-remodel run --resume {}`",
+        kept.display(),
+        out.unwrap_or(Path::new("")).display()
+    );
+    if error.is_instance_of::<pyo3::exceptions::PyKeyboardInterrupt>(py) {
+        pyo3::exceptions::PyKeyboardInterrupt::new_err(how)
+    } else if error.is_instance_of::<InputError>(py) {
+        InputError::new_err(how)
+    } else {
+        RunError::new_err(how)
+    }
+}
+
 /// Runs `scenario` in this process and returns its result. With `out` (a directory) it also
 /// writes what `ecm-remodel run --out OUT` writes, checkpoints included, and the result's
 /// `run_dir` is that directory; without it nothing is written. `progress` shows the load steps
@@ -188,27 +216,7 @@ pub fn run(
             solved
         }
         (Err(e), None) => return Err(scenario_error(e)),
-        (Err(e), Some(d)) => {
-            let message = e.chain();
-            let error = scenario_error(e);
-            let Some(kept) = d.abandon(&s, &anyhow::anyhow!("{message}")) else {
-                return Err(error);
-            };
-            let how = format!(
-                "{message}; the last checkpoint is in {}: continue with `ecm-remodel run --resume {}`",
-                kept.display(),
-                out.as_deref().unwrap_or(Path::new("")).display()
-            );
-            return Err(
-                if error.is_instance_of::<pyo3::exceptions::PyKeyboardInterrupt>(py) {
-                    pyo3::exceptions::PyKeyboardInterrupt::new_err(how)
-                } else if error.is_instance_of::<InputError>(py) {
-                    InputError::new_err(how)
-                } else {
-                    RunError::new_err(how)
-                },
-            );
-        }
+        (Err(e), Some(d)) => return Err(abandoned(py, d, &s, out.as_deref(), e)),
     };
     let fields = Arrays {
         det_f: run.fields.det_f,
