@@ -39,6 +39,7 @@ fn coarse_tether_pair_writes_every_output_and_they_hold_what_they_claim() {
         "steps.csv",
         "centres.csv",
         "centres.png",
+        "tethers.csv",
         "profile_0.csv",
         "profile_0.png",
         "points.csv",
@@ -77,6 +78,33 @@ fn coarse_tether_pair_writes_every_output_and_they_hold_what_they_claim() {
         assert!(summary.get(key).is_some(), "summary lacks {key}");
     }
     assert_eq!(summary["tether"], true);
+    // Every pair's tether, in summary.json and per step in tethers.csv and steps.csv; the
+    // one pair's width is tether_width, a length.
+    let table = summary["tether_table"].as_array().unwrap();
+    assert_eq!(table.len(), 1);
+    assert_eq!(table[0]["pair"], serde_json::json!([0, 1]));
+    assert_eq!(table[0]["present"], true);
+    assert_eq!(table[0]["width"], summary["tether_width"]);
+    let width = summary["tether_width"].as_f64().unwrap();
+    let tethers_csv = std::fs::read_to_string(dir.join("tethers.csv")).unwrap();
+    let rows: Vec<&str> = tethers_csv.lines().collect();
+    assert_eq!(
+        rows[0],
+        "step,contraction_percent,i,j,present,width,narrowest_x,narrowest_y,length"
+    );
+    assert_eq!(rows.len(), 3, "{tethers_csv}");
+    let last: Vec<&str> = rows[2].split(',').collect();
+    assert_eq!(
+        [last[0], last[2], last[3], last[4]],
+        ["2", "0", "1", "true"],
+        "{tethers_csv}"
+    );
+    assert!((last[5].parse::<f64>().unwrap() - width).abs() < 1e-6 * width);
+    let steps_csv = std::fs::read_to_string(dir.join("steps.csv")).unwrap();
+    let header: Vec<&str> = steps_csv.lines().next().unwrap().split(',').collect();
+    let column = header.iter().position(|c| *c == "tethers").unwrap();
+    let last_step: Vec<&str> = steps_csv.lines().last().unwrap().split(',').collect();
+    assert_eq!(last_step[column], "0-1");
     // A mesh scale edits the preset: the ladder's error estimate does not apply to it.
     assert!(
         summary["error_estimate"].is_null(),

@@ -41,6 +41,8 @@ struct Summary<'a> {
     tether: bool,
     tethers: &'a [[usize; 2]],
     tether_width: Option<f64>,
+    /// Every pair of particles: present, narrowest width and where, length.
+    tether_table: &'a [scenarios::PairTether],
     /// The preset's measured discretisation error; null for an edited scenario.
     error_estimate: Option<scenarios::ErrorEstimate>,
     cells: usize,
@@ -412,6 +414,7 @@ fn summary<'a>(s: &'a Scenario, run: &'a Run, provenance: &'a Provenance) -> Sum
         tether: analysis.tether,
         tethers: &analysis.tethers,
         tether_width: analysis.tether_width,
+        tether_table: &analysis.tether_table,
         error_estimate: scenarios::error_estimate(s),
         cells: analysis.cells,
         dofs: analysis.dofs,

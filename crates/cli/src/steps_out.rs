@@ -41,6 +41,11 @@ pub fn write_step_outputs(
         .iter()
         .map(|h| h.centre)
         .collect();
+    if reference.len() >= 2 {
+        write_atomically(&dir.file(files::TETHERS_CSV), |p| {
+            std::fs::write(p, tethers_csv(&sol.steps)).map_err(Into::into)
+        })?;
+    }
     write_atomically(&dir.file(files::CENTRES_CSV), |p| {
         std::fs::write(p, centres_csv(&sol.steps, &reference)).map_err(Into::into)
     })?;
@@ -127,7 +132,7 @@ fn saved_mesh(sol: &Solution) -> (&Mesh, &Space) {
 
 fn steps_csv(steps: &[StepRecord]) -> String {
     let mut t = String::from(
-        "step,contraction_percent,energy,iterations,evaluations,grad_inf_norm,converged,min_j,densified_area_fraction,tether,tether_width,centre_distance,radial_bands,ring_coverage\n",
+        "step,contraction_percent,energy,iterations,evaluations,grad_inf_norm,converged,min_j,densified_area_fraction,tether,tether_width,tethers,centre_distance,radial_bands,ring_coverage\n",
     );
     for r in steps {
         let m = &r.measures;
@@ -138,7 +143,7 @@ fn steps_csv(steps: &[StepRecord]) -> String {
         let join = |v: Vec<String>| v.join(";");
         let _ = writeln!(
             t,
-            "{},{:.6},{:.16e},{},{},{:.6e},{},{:.6},{:.6e},{},{},{},{},{}",
+            "{},{:.6},{:.16e},{},{},{:.6e},{},{:.6},{:.6e},{},{},{},{},{},{}",
             r.step,
             r.contraction_percent,
             r.energy,
@@ -150,10 +155,41 @@ fn steps_csv(steps: &[StepRecord]) -> String {
             m.densified_area_fraction,
             m.tether,
             m.tether_width.map_or(String::new(), |w| format!("{w:.6e}")),
+            scenarios::sweep::pairs_cell(&present_pairs(&m.tethers)),
             distance,
             join(m.radial_bands.iter().map(|b| b.to_string()).collect()),
             join(m.ring_coverage.iter().map(|c| format!("{c:.4}")).collect()),
         );
+    }
+    t
+}
+
+fn present_pairs(table: &[scenarios::PairTether]) -> Vec<[usize; 2]> {
+    table.iter().filter(|r| r.present).map(|r| r.pair).collect()
+}
+
+/// `tethers.csv`: every pair of particles at every load step, long form.
+fn tethers_csv(steps: &[StepRecord]) -> String {
+    let mut t =
+        String::from("step,contraction_percent,i,j,present,width,narrowest_x,narrowest_y,length\n");
+    let opt = |x: Option<f64>| x.map_or(String::new(), |v| format!("{v:.6e}"));
+    for r in steps {
+        for p in &r.measures.tethers {
+            let at = p.narrowest_at;
+            let _ = writeln!(
+                t,
+                "{},{:.6},{},{},{},{},{},{},{}",
+                r.step,
+                r.contraction_percent,
+                p.pair[0],
+                p.pair[1],
+                p.present,
+                opt(p.width),
+                opt(at.map(|a| a[0])),
+                opt(at.map(|a| a[1])),
+                opt(p.length),
+            );
+        }
     }
     t
 }

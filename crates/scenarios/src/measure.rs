@@ -17,6 +17,8 @@ pub enum Measure {
     DensifiedAreaFraction,
     Tether,
     TetherWidth,
+    Tethers,
+    TetherWidths,
     CentreDisplacement,
     DeformedDistanceRadii,
     MaxDensityRatio,
@@ -28,7 +30,7 @@ pub enum Measure {
 }
 
 /// Name, unit, frame and meaning of every measure, in [`Measure::ALL`]'s order.
-const TABLE: [(Measure, &str, &str, Option<Frame>, &str); 13] = [
+const TABLE: [(Measure, &str, &str, Option<Frame>, &str); 15] = [
     (
         Measure::Energy,
         "energy",
@@ -62,7 +64,21 @@ const TABLE: [(Measure, &str, &str, Option<Frame>, &str); 13] = [
         "tether_width",
         "length",
         Some(Frame::Reference),
-        "width of the tether between particles 0 and 1 on the bisector of their centres",
+        "narrowest width of the tether between particles 0 and 1, measured across it; none without one",
+    ),
+    (
+        Measure::Tethers,
+        "tethers",
+        "pairs",
+        Some(Frame::Reference),
+        "every pair of particles joined by a tether, as i-j, separated by ;",
+    ),
+    (
+        Measure::TetherWidths,
+        "tether_widths",
+        "length",
+        Some(Frame::Reference),
+        "narrowest width of every pair's tether, as i-j:width, separated by ;",
     ),
     (
         Measure::CentreDisplacement,
@@ -76,7 +92,7 @@ const TABLE: [(Measure, &str, &str, Option<Frame>, &str); 13] = [
         "deformed_distance_radii",
         "radii",
         Some(Frame::Deformed),
-        "distance between centres 0 and 1 over their mean deformed radius (R_i − u_i)",
+        "distance between centres 0 and 1 over the mean of the radii they reach (each outline's mean distance from its centre)",
     ),
     (
         Measure::MaxDensityRatio,

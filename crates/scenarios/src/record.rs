@@ -125,6 +125,10 @@ pub struct StepMeasures {
     pub tether_width: Option<f64>,
     pub radial_bands: Vec<usize>,
     pub ring_coverage: Vec<f64>,
+    /// Every pair of particles' tether ([`crate::Analysis::tether_table`]); empty in a
+    /// checkpoint written before it was recorded.
+    #[serde(default)]
+    pub tethers: Vec<crate::PairTether>,
 }
 
 /// The scalar quantities compared between levels.
@@ -133,8 +137,7 @@ pub struct Quantities {
     pub energy: f64,
     /// Area of the densified cells (reference configuration).
     pub densified_area: f64,
-    /// Width of the tether between particles 0 and 1 on the perpendicular bisector of their
-    /// centres (0 when there is none).
+    /// Narrowest width of the tether between particles 0 and 1 (0 when there is none).
     pub tether_width: f64,
     /// |z₀ − Z₀|: how far particle 0's centre moved (0 with fixed centres).
     pub centre_displacement: f64,

@@ -4,22 +4,15 @@
 //! where J < the material's [`densified_threshold`]. The measures of structure are built to
 //! survive meshes, noise and the diffuse bands of a regularised (ε > 0) run:
 //!
-//! * **Tethers** ([`tethers`]) are densified paths of a stated minimum width, found
-//!   morphologically. Between particles i and j the width is
-//!   w = max([`TETHER_MIN_WIDTH_CELLS`] · h_t, [`TETHER_MIN_WIDTH_FRACTION`] · min(R_i, R_j)),
-//!   with h_t the size of cell t (the edge of the equilateral triangle of its area). The
-//!   densified set is eroded by ρ_t = w / 2: a densified cell stays when no centroid of a
-//!   non-densified cell lies closer than ρ_t to its centroid (domain and particle boundaries do
-//!   not erode). The particles are joined when one component of the eroded set, connected
-//!   through shared *edges*, has cells whose centroids lie within ρ_t + 0.25 R of both particle
-//!   boundaries. Erosion removes every part narrower than about w, so a line one cell thin, or
-//!   a wide band with a thin neck, joins nothing; the old count, connected through shared
-//!   vertices without erosion, called a 0.06 % densified line a tether.
-//! * **The tether width** ([`tether_width`]) is the length of the densified interval of the
-//!   perpendicular bisector of the centres of particles 0 and 1 that contains the midpoint of
-//!   the centres or, where the midpoint is not densified (a tether split into strands), of the
-//!   nearest interval that holds a cell of the eroded tether; the line is intersected exactly
-//!   with the cells.
+//! * **Tethers** ([`tether_table`]) between every pair of particles are measured as lengths,
+//!   not in cells: J is recovered to a continuous field J_h, the densified set is
+//!   {J_h < threshold}, and of the densified connections between two particles the widest
+//!   (the one whose narrowest section is widest) gives the tether's `width` there, measured
+//!   across the section, where it is (`narrowest_at`), and its `length` between the particles.
+//!   A tether is `present` when that width is at least [`TETHER_MIN_WIDTH_FRACTION`] of the
+//!   smaller radius; within [`TETHER_REACH_FRACTION`] R of a particle (the paper's tethers
+//!   split there into thin strands) the width does not count. A line of single cells, or a
+//!   band with a neck one cell thin, joins nothing. The rule is in the `tethers` module.
 //! * **Radial bands** ([`radial_bands`]) are counted on the angular profile of J on the circle
 //!   r = [`BAND_CIRCLE`] R: runs below the densified threshold, joined with dips of the
 //!   profile smoothed over [`PROFILE_WINDOW_DEG`] below a level between its background and its
@@ -40,17 +33,16 @@ mod bands;
 mod contact;
 #[cfg(test)]
 mod tests;
+#[cfg(test)]
+mod tether_tests;
 mod tethers;
 
 use bands::bands_on_circle;
 pub use bands::radial_bands;
 pub use contact::{Contact, ParticleShape};
 use contact::{contact, shape};
-use tethers::{DensifiedCells, tether_width_in, tethers_in};
-pub use tethers::{tether_width, tethers};
+pub use tethers::{PairTether, tether_table, tether_width, tethers};
 
-/// A tether is at least this many local cell sizes wide.
-pub const TETHER_MIN_WIDTH_CELLS: f64 = 2.0;
 /// A tether is at least this fraction of the smaller particle radius wide.
 pub const TETHER_MIN_WIDTH_FRACTION: f64 = 0.05;
 /// The eroded tether must come within its erosion radius plus this fraction of R of a
@@ -86,22 +78,15 @@ pub struct Analysis {
     /// spinodal interval of the material (between its two stable branches).
     pub densified_below_j: f64,
     pub densified_area_fraction: f64,
-    /// Pairs (i, j), i < j, of particles joined by a densified path at least
-    /// w = max(2 h, 0.05 min(R_i, R_j)) wide ([`TETHER_MIN_WIDTH_CELLS`],
-    /// [`TETHER_MIN_WIDTH_FRACTION`]; h the local cell size, the edge of the equilateral
-    /// triangle of a cell's area): after eroding the densified cells by w / 2 (a densified
-    /// cell stays when no non-densified centroid is closer than w / 2 to its centroid), one
-    /// component of the remaining cells, connected through shared edges, comes within
-    /// w / 2 + 0.25 R of both particle boundaries (centroid distances). See [`tethers`].
+    /// Every pair of particles (i, j), i < j: whether a tether joins them, its narrowest
+    /// width and where, and its length ([`tether_table`]).
+    pub tether_table: Vec<PairTether>,
+    /// The pairs of `tether_table` joined by a tether.
     pub tethers: Vec<[usize; 2]>,
     /// Whether particles 0 and 1 are joined (the pair [0, 1] is in `tethers`).
     pub tether: bool,
-    /// Length, in reference coordinates, of the densified interval of the perpendicular
-    /// bisector of the reference centres of particles 0 and 1 that contains their midpoint
-    /// (tether or not) or, where the midpoint is not densified, of the interval nearest to it
-    /// that holds a cell of the eroded tether joining 0 and 1 (the width of its nearest
-    /// strand); `None` when neither exists or there are fewer than two particles. See
-    /// [`tether_width`].
+    /// The narrowest width of the tether joining particles 0 and 1 (reference
+    /// configuration); `None` when they are not joined by one.
     pub tether_width: Option<f64>,
     pub centres: Vec<[f64; 2]>,
     pub centre_displacements: Vec<[f64; 2]>,
@@ -193,13 +178,12 @@ pub fn analyse_state(
         .map(|t| mesh.area(t))
         .sum::<f64>()
         + 0.0;
-    let cells = DensifiedCells::new(mesh, det_f, threshold);
-    let tethers = tethers_in(
-        &cells,
-        holes,
-        TETHER_MIN_WIDTH_CELLS,
-        TETHER_MIN_WIDTH_FRACTION,
-    );
+    let tether_table = tether_table(mesh, holes, det_f, threshold);
+    let tethers: Vec<[usize; 2]> = tether_table
+        .iter()
+        .filter(|r| r.present)
+        .map(|r| r.pair)
+        .collect();
     let tether = tethers.contains(&[0, 1]);
     let locator = CellLocator::new(mesh);
     let radial_bands = holes
@@ -244,7 +228,11 @@ pub fn analyse_state(
         max_density_ratio: fields.density_ratio.iter().copied().fold(0.0, f64::max),
         densified_below_j: threshold,
         densified_area_fraction: dense_area / area,
-        tether_width: tether_width_in(&cells, holes),
+        tether_width: tether_table
+            .first()
+            .filter(|r| r.present && r.pair == [0, 1])
+            .and_then(|r| r.width),
+        tether_table,
         tethers,
         tether,
         centres,
@@ -270,6 +258,7 @@ impl From<&Analysis> for StepMeasures {
             tether_width: a.tether_width,
             radial_bands: a.radial_bands.clone(),
             ring_coverage: a.ring_coverage.clone(),
+            tethers: a.tether_table.clone(),
         }
     }
 }

@@ -1,17 +1,16 @@
 //! Tests of the measures on constructed fields.
 
 use super::bands::bands_of_profile;
-use super::tethers::line_in_cell;
 use super::*;
 use fem::centroid;
 use fem::{Geometry, LocalSize, MeshSizing, mesh_geometry};
 use std::f64::consts::PI;
 
-const THRESHOLD: f64 = 0.5;
-const DENSE: f64 = 0.3;
+pub(super) const THRESHOLD: f64 = 0.5;
+pub(super) const DENSE: f64 = 0.3;
 
 /// Particles of radius 1 at (∓2.5, 0) in a disk of radius 6; cells of 0.05 between them.
-fn pair() -> (Mesh, Vec<Circle>) {
+pub(super) fn pair() -> (Mesh, Vec<Circle>) {
     let g = Geometry::disk_with_pair(6.0, 2.5, [1.0, 1.0]);
     let sizing = MeshSizing {
         h: 0.8,
@@ -51,15 +50,10 @@ fn single() -> (Mesh, Vec<Circle>) {
 }
 
 /// J per cell from a function of the centroid and the cell.
-fn field(mesh: &Mesh, j: impl Fn(Point, usize) -> f64) -> Vec<f64> {
+pub(super) fn field(mesh: &Mesh, j: impl Fn(Point, usize) -> f64) -> Vec<f64> {
     (0..mesh.triangles.len())
         .map(|t| j(centroid(mesh.corners(t)), t))
         .collect()
-}
-
-/// Whether the x axis passes through cell t (a chain of cells joined by edges, one wide).
-fn on_axis(mesh: &Mesh, t: usize) -> bool {
-    line_in_cell(mesh, t, [0.0, 0.0], [1.0, 0.0]).is_some()
 }
 
 /// Uniform noise in [−amplitude, amplitude] per cell (xorshift, fixed seed).
@@ -78,105 +72,6 @@ fn noise(cells: usize, amplitude: f64) -> Vec<f64> {
 /// 1 − 0.25 cos(4θ)^20: eight narrow dips to 0.75 at θ = kπ/4, never below 0.5.
 fn diffuse_bands(p: Point) -> f64 {
     1.0 - 0.25 * (4.0 * p[1].atan2(p[0])).cos().powi(20)
-}
-
-#[test]
-fn a_wide_band_between_the_particles_is_a_tether_of_its_width() {
-    let (mesh, holes) = pair();
-    let j = field(&mesh, |p, _| if p[1].abs() < 0.3 { DENSE } else { 1.0 });
-    assert_eq!(tethers(&mesh, &holes, &j, THRESHOLD), vec![[0, 1]]);
-    let width = tether_width(&mesh, &holes, &j, THRESHOLD).unwrap();
-    assert!((width - 0.6).abs() < 0.15 * 0.6, "{width}");
-}
-
-#[test]
-fn a_band_one_cell_thin_is_no_tether() {
-    let (mesh, holes) = pair();
-    // Every cell the centre line crosses: joined through edges from particle to particle,
-    // a tether without the minimum width.
-    let line = field(&mesh, |_, t| if on_axis(&mesh, t) { DENSE } else { 1.0 });
-    assert_eq!(
-        tethers_in(
-            &DensifiedCells::new(&mesh, &line, THRESHOLD),
-            &holes,
-            0.0,
-            0.0
-        ),
-        vec![[0, 1]]
-    );
-    assert_eq!(
-        tethers(&mesh, &holes, &line, THRESHOLD),
-        Vec::<[usize; 2]>::new()
-    );
-    // The cells whose centroid lies within 0.3 h of the centre line.
-    let near = field(&mesh, |p, t| {
-        if p[1].abs() < 0.3 * cell_size(&mesh, t) {
-            DENSE
-        } else {
-            1.0
-        }
-    });
-    assert!(near.contains(&DENSE));
-    assert_eq!(
-        tethers(&mesh, &holes, &near, THRESHOLD),
-        Vec::<[usize; 2]>::new()
-    );
-}
-
-#[test]
-fn bands_from_each_particle_that_do_not_meet_are_no_tether() {
-    let (mesh, holes) = pair();
-    let j = field(&mesh, |p, _| {
-        if p[1].abs() < 0.3 && p[0].abs() > 0.2 {
-            DENSE
-        } else {
-            1.0
-        }
-    });
-    assert_eq!(
-        tethers(&mesh, &holes, &j, THRESHOLD),
-        Vec::<[usize; 2]>::new()
-    );
-    assert_eq!(tether_width(&mesh, &holes, &j, THRESHOLD), None);
-}
-
-#[test]
-fn a_tether_split_beside_the_midpoint_is_as_wide_as_its_nearest_strand() {
-    let (mesh, holes) = pair();
-    // Strands 0.4 and 0.5 wide on either side of the centre line, and a line one cell thin
-    // nearer to the midpoint than either, too thin to be part of the tether.
-    let j = field(&mesh, |p, t| {
-        let strand = (0.15..0.55).contains(&p[1]) || (-0.8..-0.3).contains(&p[1]);
-        let thin = line_in_cell(&mesh, t, [0.0, -0.1], [1.0, 0.0]).is_some();
-        if strand || thin { DENSE } else { 1.0 }
-    });
-    assert_eq!(tethers(&mesh, &holes, &j, THRESHOLD), vec![[0, 1]]);
-    let width = tether_width(&mesh, &holes, &j, THRESHOLD).unwrap();
-    assert!((width - 0.4).abs() < 0.15 * 0.4, "{width}");
-}
-
-#[test]
-fn a_wide_band_with_a_neck_one_cell_thin_is_no_tether() {
-    let (mesh, holes) = pair();
-    let j = field(&mesh, |p, t| {
-        let wide = p[1].abs() < 0.3 && p[0].abs() > 0.3;
-        if wide || (p[0].abs() <= 0.3 && on_axis(&mesh, t)) {
-            DENSE
-        } else {
-            1.0
-        }
-    });
-    assert_eq!(
-        tethers_in(&DensifiedCells::new(&mesh, &j, THRESHOLD), &holes, 0.0, 0.0),
-        vec![[0, 1]]
-    );
-    assert_eq!(
-        tethers(&mesh, &holes, &j, THRESHOLD),
-        Vec::<[usize; 2]>::new()
-    );
-    // The bisector crosses the neck: one cell's worth of densified line.
-    let width = tether_width(&mesh, &holes, &j, THRESHOLD).unwrap();
-    assert!(width > 0.0 && width < 0.15, "{width}");
 }
 
 #[test]

@@ -1,13 +1,47 @@
-//! Tethers: densified paths of a stated minimum width between particles, found by erosion,
-//! and the tether's width on the bisector of two centres.
+//! Tethers between every pair of particles, measured as lengths from a continuous field so that
+//! the answer does not depend on the mesh.
+//!
+//! The cell values of J are recovered to the vertices (the area-weighted mean of the cells
+//! around each vertex) and interpolated linearly in each cell: J_h is continuous, and its
+//! level set J_h = threshold is a set of segments, one per cell it crosses. The densified set is
+//! D = {J_h < threshold}; the distance to its edge, d(x), is the distance to those segments
+//! (particle and domain boundaries are not edges: they do not thin a tether).
+//!
+//! Particles i and j are joined through the cells whose centroid lies in D, connected through
+//! shared edges, from the cells near particle i (centroid within `reach_i` of its boundary) to
+//! those near particle j. Of all such paths the one whose smallest d is largest (the widest
+//! path) fixes the tether's narrowest section: its cell v of smallest d. The width there is
+//! measured along the line from the nearest point of the edge of D through v's centroid, to
+//! where that line leaves D (J_h back above the threshold, found by bisection): for a band, the
+//! section across it. The tether is present when that width is at least
+//! [`TETHER_MIN_WIDTH_FRACTION`] of the smaller radius. A line of single densified cells has
+//! J_h above the threshold almost everywhere (each vertex also sees the cells beside it), so it
+//! joins nothing.
 
 use std::collections::HashMap;
 
-use fem::{Circle, Mesh, Point, centroid};
+use fem::{CellLocator, Circle, Mesh, Point, centroid};
+use serde::{Deserialize, Serialize};
 
-use super::{
-    TETHER_MIN_WIDTH_CELLS, TETHER_MIN_WIDTH_FRACTION, TETHER_REACH_FRACTION, cell_size, dist,
-};
+use super::{TETHER_MIN_WIDTH_FRACTION, TETHER_REACH_FRACTION, cell_size, dist};
+
+/// The tether between one pair of particles (reference configuration, lengths in the
+/// scenario's units).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PairTether {
+    /// Particles (i, j), i < j.
+    pub pair: [usize; 2],
+    /// Joined by a densified connection at least [`TETHER_MIN_WIDTH_FRACTION`] · min(R_i, R_j)
+    /// wide at its narrowest section.
+    pub present: bool,
+    /// The width of the widest connection at its narrowest section; `None` where the particles
+    /// are not joined by densified cells at all.
+    pub width: Option<f64>,
+    /// Where that section is (the centroid of its cell).
+    pub narrowest_at: Option<Point>,
+    /// The distance between the points where the connection meets the two particles.
+    pub length: Option<f64>,
+}
 
 /// Union–find with path halving.
 struct Components(Vec<usize>);
@@ -24,284 +58,387 @@ impl Components {
         }
         i
     }
+}
 
-    fn join(&mut self, a: usize, b: usize) {
-        let (ra, rb) = (self.root(a), self.root(b));
-        self.0[ra] = rb;
+/// J recovered to the vertices: the area-weighted mean of the cells around each vertex.
+fn recovered(mesh: &Mesh, det_f: &[f64]) -> Vec<f64> {
+    let mut sum = vec![0.0; mesh.vertices.len()];
+    let mut weight = vec![0.0; mesh.vertices.len()];
+    for (t, tri) in mesh.triangles.iter().enumerate() {
+        let a = mesh.area(t).abs();
+        for &v in tri {
+            sum[v] += a * det_f[t];
+            weight[v] += a;
+        }
+    }
+    sum.iter()
+        .zip(&weight)
+        .map(|(s, w)| if *w > 0.0 { s / w } else { f64::NAN })
+        .collect()
+}
+
+/// The segments of the level set J_h = `threshold`, in a bucket grid for nearest-point
+/// queries.
+struct Edge {
+    segments: Vec<[Point; 2]>,
+    bucket: f64,
+    grid: HashMap<(i64, i64), Vec<usize>>,
+    /// The bucket keys' bounds: no segment lies outside them.
+    lo: (i64, i64),
+    hi: (i64, i64),
+}
+
+impl Edge {
+    fn new(mesh: &Mesh, nodal: &[f64], threshold: f64) -> Self {
+        let mut segments = Vec::new();
+        let mut sizes = Vec::new();
+        for (t, tri) in mesh.triangles.iter().enumerate() {
+            let p = tri.map(|v| mesh.vertices[v]);
+            let f = tri.map(|v| nodal[v] - threshold);
+            let mut crossing = Vec::with_capacity(2);
+            for k in 0..3 {
+                let (a, b) = (k, (k + 1) % 3);
+                if (f[a] < 0.0) != (f[b] < 0.0) {
+                    let s = f[a] / (f[a] - f[b]);
+                    crossing.push([
+                        p[a][0] + s * (p[b][0] - p[a][0]),
+                        p[a][1] + s * (p[b][1] - p[a][1]),
+                    ]);
+                }
+            }
+            if let [a, b] = crossing[..] {
+                segments.push([a, b]);
+                sizes.push(cell_size(mesh, t));
+            }
+        }
+        sizes.sort_by(f64::total_cmp);
+        let bucket = sizes
+            .get(sizes.len() / 2)
+            .copied()
+            .unwrap_or(1.0)
+            .max(1e-12);
+        let key = |p: Point| {
+            (
+                (p[0] / bucket).floor() as i64,
+                (p[1] / bucket).floor() as i64,
+            )
+        };
+        let mut grid: HashMap<(i64, i64), Vec<usize>> = HashMap::new();
+        let (mut lo, mut hi) = ((i64::MAX, i64::MAX), (i64::MIN, i64::MIN));
+        for (s, [a, b]) in segments.iter().enumerate() {
+            let (ka, kb) = (key(*a), key(*b));
+            for x in ka.0.min(kb.0)..=ka.0.max(kb.0) {
+                for y in ka.1.min(kb.1)..=ka.1.max(kb.1) {
+                    grid.entry((x, y)).or_default().push(s);
+                    lo = (lo.0.min(x), lo.1.min(y));
+                    hi = (hi.0.max(x), hi.1.max(y));
+                }
+            }
+        }
+        Self {
+            segments,
+            bucket,
+            grid,
+            lo,
+            hi,
+        }
+    }
+
+    /// The distance from `p` to the nearest segment and the nearest point on it; `None`
+    /// without segments.
+    fn nearest(&self, p: Point) -> Option<(f64, Point)> {
+        if self.segments.is_empty() {
+            return None;
+        }
+        let (bx, by) = (
+            (p[0] / self.bucket).floor() as i64,
+            (p[1] / self.bucket).floor() as i64,
+        );
+        // Rings of buckets around p's: a segment in ring k + 1 or beyond is at least k
+        // buckets away.
+        let rings = (bx - self.lo.0)
+            .abs()
+            .max((self.hi.0 - bx).abs())
+            .max((by - self.lo.1).abs())
+            .max((self.hi.1 - by).abs());
+        let mut best: Option<(f64, Point)> = None;
+        for k in 0..=rings {
+            for x in bx - k..=bx + k {
+                for y in by - k..=by + k {
+                    if (x - bx).abs() != k && (y - by).abs() != k {
+                        continue;
+                    }
+                    for &s in self.grid.get(&(x, y)).into_iter().flatten() {
+                        let (d, q) = to_segment(p, self.segments[s]);
+                        if best.is_none_or(|(b, _)| d < b) {
+                            best = Some((d, q));
+                        }
+                    }
+                }
+            }
+            if best.is_some_and(|(d, _)| d <= k as f64 * self.bucket) {
+                break;
+            }
+        }
+        best
     }
 }
 
-/// The densified cells whose centroid has no non-densified centroid closer than
-/// `radius[t]`. Non-densified centroids go into a sparse bucket grid at the median radius, so
-/// a query looks at a few buckets where cells are fine and the grid costs nothing where the
-/// matrix is not densified.
-fn eroded(centroids: &[Point], densified: &[bool], radius: &[f64]) -> Vec<bool> {
-    let mut radii: Vec<f64> = (0..densified.len())
-        .filter(|&t| densified[t])
-        .map(|t| radius[t])
-        .collect();
-    if radii.is_empty() {
-        return vec![false; densified.len()];
-    }
-    radii.sort_by(f64::total_cmp);
-    if radii[radii.len() - 1] <= 0.0 {
-        return densified.to_vec();
-    }
-    let bucket = radii[radii.len() / 2].max(radii[radii.len() - 1] * 1e-6);
-    let key = |p: Point| {
-        (
-            (p[0] / bucket).floor() as i64,
-            (p[1] / bucket).floor() as i64,
-        )
+/// The distance from `p` to the segment and its nearest point.
+fn to_segment(p: Point, [a, b]: [Point; 2]) -> (f64, Point) {
+    let ab = [b[0] - a[0], b[1] - a[1]];
+    let len2 = ab[0] * ab[0] + ab[1] * ab[1];
+    let s = if len2 > 0.0 {
+        (((p[0] - a[0]) * ab[0] + (p[1] - a[1]) * ab[1]) / len2).clamp(0.0, 1.0)
+    } else {
+        0.0
     };
-    let mut grid: HashMap<(i64, i64), Vec<usize>> = HashMap::new();
-    for (t, &c) in centroids.iter().enumerate() {
-        if !densified[t] {
-            grid.entry(key(c)).or_default().push(t);
+    let q = [a[0] + s * ab[0], a[1] + s * ab[1]];
+    (dist(p, q), q)
+}
+
+/// J_h at `p`: the vertex values interpolated linearly in the cell holding it.
+fn field_at(mesh: &Mesh, locator: &CellLocator, nodal: &[f64], p: Point) -> Option<f64> {
+    let t = locator.find(p)?;
+    let [a, b, c] = mesh.triangles[t].map(|v| mesh.vertices[v]);
+    let det = (b[0] - a[0]) * (c[1] - a[1]) - (c[0] - a[0]) * (b[1] - a[1]);
+    let l1 = ((p[0] - a[0]) * (c[1] - a[1]) - (c[0] - a[0]) * (p[1] - a[1])) / det;
+    let l2 = ((b[0] - a[0]) * (p[1] - a[1]) - (p[0] - a[0]) * (b[1] - a[1])) / det;
+    let [va, vb, vc] = mesh.triangles[t].map(|v| nodal[v]);
+    Some((1.0 - l1 - l2) * va + l1 * vb + l2 * vc)
+}
+
+/// The length of D along the ray from `from` (on the edge of D) in the unit direction `n`:
+/// where J_h rises back to `threshold` (bisected), or where the ray leaves the mesh.
+fn across(
+    mesh: &Mesh,
+    locator: &CellLocator,
+    nodal: &[f64],
+    threshold: f64,
+    from: Point,
+    n: Point,
+    step: f64,
+    limit: f64,
+) -> f64 {
+    let at = |s: f64| [from[0] + s * n[0], from[1] + s * n[1]];
+    let inside = |s: f64| field_at(mesh, locator, nodal, at(s)).map(|j| j < threshold);
+    let mut s_in = 0.0;
+    let mut s = 0.25 * step;
+    while s < limit {
+        match inside(s) {
+            Some(true) => s_in = s,
+            Some(false) | None => break,
+        }
+        s += step;
+    }
+    let mut s_out = s.min(limit);
+    for _ in 0..40 {
+        let mid = 0.5 * (s_in + s_out);
+        if inside(mid) == Some(true) {
+            s_in = mid;
+        } else {
+            s_out = mid;
         }
     }
-    (0..densified.len())
-        .map(|t| {
-            if !densified[t] {
-                return false;
-            }
-            let (c, r) = (centroids[t], radius[t]);
-            let rings = (r / bucket).ceil() as i64;
-            let (bx, by) = key(c);
-            !(bx - rings..=bx + rings).any(|x| {
-                (by - rings..=by + rings).any(|y| {
-                    grid.get(&(x, y))
-                        .is_some_and(|cells| cells.iter().any(|&s| dist(centroids[s], c) < r))
-                })
-            })
+    0.5 * (s_in + s_out)
+}
+
+/// How far from particle i's boundary a cell still meets it: a quarter of R_i (the paper's
+/// tethers split into thin strands near the particle), but never more than a quarter of the
+/// gap to the nearest other particle, so the zones of two particles never touch.
+fn reaches(holes: &[Circle]) -> Vec<f64> {
+    (0..holes.len())
+        .map(|i| {
+            let gap = (0..holes.len())
+                .filter(|&j| j != i)
+                .map(|j| dist(holes[i].centre, holes[j].centre) - holes[i].radius - holes[j].radius)
+                .fold(f64::INFINITY, f64::min);
+            (TETHER_REACH_FRACTION * holes[i].radius).min(0.25 * gap.max(0.0))
         })
         .collect()
 }
 
-/// Pairs (i, j), i < j, of the particles `holes` joined by a tether in the cell field `det_f`
-/// on `mesh`: a densified (J < `threshold`) path at least
-/// w = max([`TETHER_MIN_WIDTH_CELLS`] · h_t, [`TETHER_MIN_WIDTH_FRACTION`] · min(R_i, R_j))
-/// wide. The densified cells are eroded by ρ_t = w / 2 (h_t the size of cell t, the edge of
-/// the equilateral triangle of its area; a densified cell stays when no centroid of a
-/// non-densified cell is closer than ρ_t to its centroid, in straight-line distance, also
-/// across a cut; boundaries do not erode); i and j are joined when one component of the
-/// remaining cells, connected through shared edges, has a cell whose centroid lies within
-/// ρ_t + [`TETHER_REACH_FRACTION`] · R of each particle's boundary. The erosion is done once
-/// per distinct smaller radius of a pair.
-pub fn tethers(mesh: &Mesh, holes: &[Circle], det_f: &[f64], threshold: f64) -> Vec<[usize; 2]> {
-    tethers_in(
-        &DensifiedCells::new(mesh, det_f, threshold),
-        holes,
-        TETHER_MIN_WIDTH_CELLS,
-        TETHER_MIN_WIDTH_FRACTION,
-    )
-}
-
-/// [`tethers`] with the minimum width's constants as arguments (0 and 0: no erosion).
-pub(super) fn tethers_in(
-    cells: &DensifiedCells,
-    holes: &[Circle],
-    width_cells: f64,
-    width_fraction: f64,
-) -> Vec<[usize; 2]> {
-    if holes.len() < 2 || !cells.densified.contains(&true) {
-        return Vec::new();
-    }
-    let mut smaller_radii: Vec<f64> = holes.iter().map(|h| h.radius).collect();
-    smaller_radii.sort_by(f64::total_cmp);
-    smaller_radii.dedup();
-    let mut out = Vec::new();
-    for &smaller in &smaller_radii {
-        let pairs: Vec<[usize; 2]> = (0..holes.len())
-            .flat_map(|i| (i + 1..holes.len()).map(move |j| [i, j]))
-            .filter(|&[i, j]| holes[i].radius.min(holes[j].radius) == smaller)
-            .collect();
-        if pairs.is_empty() {
-            continue;
-        }
-        let eroded = cells.erode(holes, smaller, width_cells, width_fraction);
-        out.extend(pairs.into_iter().filter(|&[i, j]| eroded.joins(i, j)));
-    }
-    out.sort_unstable();
-    out
-}
-
-/// The densified cells of a field on a mesh with what the tether measures need of each cell.
-pub(super) struct DensifiedCells<'a> {
-    mesh: &'a Mesh,
-    densified: Vec<bool>,
-    centroids: Vec<Point>,
-    sizes: Vec<f64>,
-    edges: fem::Edges,
-}
-
-/// The densified cells left by an erosion, labelled by their edge-connected component (the
-/// root of its union–find tree), and the components that reach each particle.
-struct ErodedCells {
-    component: Vec<Option<usize>>,
-    /// Per particle, sorted.
-    reaching: Vec<Vec<usize>>,
-}
-
-impl ErodedCells {
-    fn joins(&self, i: usize, j: usize) -> bool {
-        self.reaching[i]
-            .iter()
-            .any(|r| self.reaching[j].binary_search(r).is_ok())
-    }
-
-    /// Whether cell t is left by the erosion and lies in a component reaching i and j.
-    fn in_tether(&self, t: usize, i: usize, j: usize) -> bool {
-        self.component[t].is_some_and(|r| {
-            self.reaching[i].binary_search(&r).is_ok() && self.reaching[j].binary_search(&r).is_ok()
-        })
-    }
-}
-
-impl<'a> DensifiedCells<'a> {
-    pub(super) fn new(mesh: &'a Mesh, det_f: &[f64], threshold: f64) -> Self {
-        let n = mesh.triangles.len();
-        Self {
-            mesh,
-            densified: det_f.iter().map(|&j| j < threshold).collect(),
-            centroids: (0..n).map(|t| centroid(mesh.corners(t))).collect(),
-            sizes: (0..n).map(|t| cell_size(mesh, t)).collect(),
-            edges: mesh.edges(),
-        }
-    }
-
-    /// The erosion for the minimum width of pairs whose smaller radius is `smaller`.
-    fn erode(
-        &self,
-        holes: &[Circle],
-        smaller: f64,
-        width_cells: f64,
-        width_fraction: f64,
-    ) -> ErodedCells {
-        let n = self.densified.len();
-        let radius: Vec<f64> = self
-            .sizes
-            .iter()
-            .map(|&h| 0.5 * (width_cells * h).max(width_fraction * smaller))
-            .collect();
-        let kept = eroded(&self.centroids, &self.densified, &radius);
-        let mut components = Components::new(n);
-        let edges = &self.edges;
-        for (e, &[(a, _), (b, _)]) in edges.triangles.iter().enumerate() {
-            if edges.multiplicity[e] == 2 && kept[a] && kept[b] {
-                components.join(a, b);
-            }
-        }
-        let component: Vec<Option<usize>> = (0..n)
-            .map(|t| kept[t].then(|| components.root(t)))
-            .collect();
-        let mut reaching: Vec<Vec<usize>> = vec![Vec::new(); holes.len()];
-        for (t, r) in component.iter().enumerate() {
-            let Some(r) = *r else { continue };
-            for (i, h) in holes.iter().enumerate() {
-                let gap = dist(self.centroids[t], h.centre) - h.radius;
-                if gap < radius[t] + TETHER_REACH_FRACTION * h.radius {
-                    reaching[i].push(r);
-                }
-            }
-        }
-        for list in reaching.iter_mut() {
-            list.sort_unstable();
-            list.dedup();
-        }
-        ErodedCells {
-            component,
-            reaching,
-        }
-    }
-}
-
-/// The interval [s0, s1] of the line `origin` + s · `direction` (unit) inside cell t, or
-/// `None` when the line misses it.
-pub(super) fn line_in_cell(
+/// The tether of every pair (i, j), i < j, of the particles `holes` in the cell field `det_f`
+/// on `mesh`, densified where J < `threshold` (the rule is in the module's doc). Up to 128
+/// particles are measured; pairs with a particle beyond are reported absent.
+pub fn tether_table(
     mesh: &Mesh,
-    t: usize,
-    origin: Point,
-    direction: Point,
-) -> Option<[f64; 2]> {
-    let p = mesh.corners(t);
-    let normal = [-direction[1], direction[0]];
-    let rel = p.map(|q| [q[0] - origin[0], q[1] - origin[1]]);
-    let off = rel.map(|q| q[0] * normal[0] + q[1] * normal[1]);
-    let along = rel.map(|q| q[0] * direction[0] + q[1] * direction[1]);
-    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-    for k in 0..3 {
-        let (a, b) = (k, (k + 1) % 3);
-        if off[a] == 0.0 {
-            lo = lo.min(along[a]);
-            hi = hi.max(along[a]);
-        }
-        if (off[a] < 0.0 && off[b] > 0.0) || (off[a] > 0.0 && off[b] < 0.0) {
-            let s = along[a] + off[a] / (off[a] - off[b]) * (along[b] - along[a]);
-            lo = lo.min(s);
-            hi = hi.max(s);
-        }
-    }
-    (lo <= hi).then_some([lo, hi])
-}
-
-/// The length of the densified (J < `threshold`) interval of the perpendicular bisector of the
-/// centres of particles 0 and 1 that contains their midpoint or, where the midpoint is not
-/// densified, of the interval nearest to the midpoint that holds a cell of the tether joining
-/// 0 and 1 ([`tethers`]; the paper's tethers split into strands beside the centre line). The
-/// line is intersected exactly with the cells of `mesh`; intervals of densified cells that
-/// touch are merged. `None` when neither interval exists or there are fewer than two
-/// particles.
-pub fn tether_width(mesh: &Mesh, holes: &[Circle], det_f: &[f64], threshold: f64) -> Option<f64> {
-    tether_width_in(&DensifiedCells::new(mesh, det_f, threshold), holes)
-}
-
-pub(super) fn tether_width_in(cells: &DensifiedCells, holes: &[Circle]) -> Option<f64> {
-    let [a, b] = [holes.first()?, holes.get(1)?];
-    let length = dist(a.centre, b.centre);
-    let midpoint = [
-        0.5 * (a.centre[0] + b.centre[0]),
-        0.5 * (a.centre[1] + b.centre[1]),
-    ];
-    // The bisector runs along the normal of the centre segment.
-    let direction = [
-        -(b.centre[1] - a.centre[1]) / length,
-        (b.centre[0] - a.centre[0]) / length,
-    ];
-    let tether = cells.erode(
-        holes,
-        a.radius.min(b.radius),
-        TETHER_MIN_WIDTH_CELLS,
-        TETHER_MIN_WIDTH_FRACTION,
-    );
-    let mut intervals: Vec<([f64; 2], bool)> = (0..cells.densified.len())
-        .filter(|&t| cells.densified[t])
-        .filter_map(|t| {
-            line_in_cell(cells.mesh, t, midpoint, direction).map(|s| (s, tether.in_tether(t, 0, 1)))
+    holes: &[Circle],
+    det_f: &[f64],
+    threshold: f64,
+) -> Vec<PairTether> {
+    let pairs: Vec<[usize; 2]> = (0..holes.len())
+        .flat_map(|i| (i + 1..holes.len()).map(move |j| [i, j]))
+        .collect();
+    let mut table: Vec<PairTether> = pairs
+        .iter()
+        .map(|&pair| PairTether {
+            pair,
+            present: false,
+            width: None,
+            narrowest_at: None,
+            length: None,
         })
         .collect();
-    intervals.sort_by(|p, q| p.0[0].total_cmp(&q.0[0]));
-    // Neighbouring cells meet the line at the same point up to round-off.
-    let tolerance = 1e-9 * length;
-    let mut merged: Vec<([f64; 2], bool)> = Vec::new();
-    for ([lo, hi], in_tether) in intervals {
-        match merged.last_mut() {
-            Some((last, joined)) if lo <= last[1] + tolerance => {
-                last[1] = last[1].max(hi);
-                *joined |= in_tether;
-            }
-            _ => merged.push(([lo, hi], in_tether)),
+    if holes.len() < 2 || !det_f.iter().any(|&j| j < threshold) {
+        return table;
+    }
+    let nodal = recovered(mesh, det_f);
+    let n = mesh.triangles.len();
+    let centroids: Vec<Point> = (0..n).map(|t| centroid(mesh.corners(t))).collect();
+    let in_d: Vec<bool> = (0..n)
+        .map(|t| mesh.triangles[t].iter().map(|&v| nodal[v]).sum::<f64>() / 3.0 < threshold)
+        .collect();
+    let edge = Edge::new(mesh, &nodal, threshold);
+    let reach = reaches(holes);
+    let measured = holes.len().min(128);
+    // The particle each cell of D meets, if any (the zones do not overlap).
+    let meets: Vec<Option<usize>> = (0..n)
+        .map(|t| {
+            (in_d[t])
+                .then(|| {
+                    (0..measured)
+                        .find(|&i| dist(centroids[t], holes[i].centre) - holes[i].radius < reach[i])
+                })
+                .flatten()
+        })
+        .collect();
+    let depth: Vec<f64> = (0..n)
+        .map(|t| match (in_d[t], meets[t]) {
+            (false, _) => f64::NEG_INFINITY,
+            (true, Some(_)) => f64::INFINITY,
+            (true, None) => edge.nearest(centroids[t]).map_or(f64::INFINITY, |(d, _)| d),
+        })
+        .collect();
+    let edges = mesh.edges();
+    let mut neighbours: Vec<Vec<usize>> = vec![Vec::new(); n];
+    for (e, &[(a, _), (b, _)]) in edges.triangles.iter().enumerate() {
+        if edges.multiplicity[e] == 2 && in_d[a] && in_d[b] {
+            neighbours[a].push(b);
+            neighbours[b].push(a);
         }
     }
-    let from_midpoint = |[lo, hi]: [f64; 2]| (lo - tolerance).max(-hi - tolerance).max(0.0);
-    let at_midpoint = merged.iter().find(|(s, _)| from_midpoint(*s) == 0.0);
-    let nearest_strand = || {
-        merged
-            .iter()
-            .filter(|(_, in_tether)| *in_tether)
-            .min_by(|p, q| from_midpoint(p.0).total_cmp(&from_midpoint(q.0)))
-    };
-    at_midpoint
-        .or_else(nearest_strand)
-        .map(|([lo, hi], _)| hi - lo)
+    // The widest paths: the cells of D from the deepest down, each joined to its neighbours
+    // already in; a pair is joined first by the cell whose depth is its bottleneck.
+    let mut order: Vec<usize> = (0..n).filter(|&t| in_d[t]).collect();
+    order.sort_by(|&a, &b| depth[b].total_cmp(&depth[a]).then(a.cmp(&b)));
+    let mut components = Components::new(n);
+    let mut mask = vec![0u128; n];
+    let mut added = vec![false; n];
+    let mut bottleneck: HashMap<[usize; 2], usize> = HashMap::new();
+    for &v in &order {
+        added[v] = true;
+        mask[v] = meets[v].map_or(0, |i| 1u128 << i);
+        for &w in &neighbours[v] {
+            if !added[w] {
+                continue;
+            }
+            let (rv, rw) = (components.root(v), components.root(w));
+            if rv == rw {
+                continue;
+            }
+            let (mv, mw) = (mask[rv], mask[rw]);
+            for i in bits(mv) {
+                for j in bits(mw) {
+                    if i != j {
+                        bottleneck.entry([i.min(j), i.max(j)]).or_insert(v);
+                    }
+                }
+            }
+            components.0[rv] = rw;
+            mask[rw] = mv | mw;
+        }
+    }
+    let locator = CellLocator::new(mesh);
+    for row in &mut table {
+        let Some(&v) = bottleneck.get(&row.pair) else {
+            continue;
+        };
+        let [i, j] = row.pair;
+        let c = centroids[v];
+        // No edge at all: D is everything (the width is unbounded).
+        let width = edge.nearest(c).map(|(d, foot)| {
+            if d == 0.0 {
+                return 0.0;
+            }
+            let normal = [(c[0] - foot[0]) / d, (c[1] - foot[1]) / d];
+            let h = cell_size(mesh, v);
+            let limit = 20.0 * d + 10.0 * h;
+            across(
+                mesh,
+                &locator,
+                &nodal,
+                threshold,
+                foot,
+                normal,
+                0.25 * h,
+                limit,
+            )
+        });
+        let smaller = holes[i].radius.min(holes[j].radius);
+        row.present = width.is_none_or(|w| w >= TETHER_MIN_WIDTH_FRACTION * smaller);
+        row.width = width;
+        row.narrowest_at = Some(c);
+        let level = depth[v];
+        let contact = |p: usize| {
+            nearest_meeting(&neighbours, &depth, &meets, level, v, p).map(|t| {
+                let (o, r) = (holes[p].centre, holes[p].radius);
+                let d = dist(centroids[t], o);
+                [
+                    o[0] + r * (centroids[t][0] - o[0]) / d,
+                    o[1] + r * (centroids[t][1] - o[1]) / d,
+                ]
+            })
+        };
+        row.length = contact(i).zip(contact(j)).map(|(a, b)| dist(a, b));
+    }
+    table
+}
+
+/// The set bits of `m`.
+fn bits(m: u128) -> impl Iterator<Item = usize> {
+    (0..128).filter(move |&i| m & (1u128 << i) != 0)
+}
+
+/// The cell meeting particle `p` nearest (in steps through shared edges) to `from`, through
+/// cells at least `level` deep.
+fn nearest_meeting(
+    neighbours: &[Vec<usize>],
+    depth: &[f64],
+    meets: &[Option<usize>],
+    level: f64,
+    from: usize,
+    p: usize,
+) -> Option<usize> {
+    let mut seen = std::collections::HashSet::from([from]);
+    let mut queue = std::collections::VecDeque::from([from]);
+    while let Some(t) = queue.pop_front() {
+        if meets[t] == Some(p) {
+            return Some(t);
+        }
+        for &w in &neighbours[t] {
+            if depth[w] >= level && seen.insert(w) {
+                queue.push_back(w);
+            }
+        }
+    }
+    None
+}
+
+/// The pairs (i, j), i < j, joined by a tether ([`tether_table`]'s `present`).
+pub fn tethers(mesh: &Mesh, holes: &[Circle], det_f: &[f64], threshold: f64) -> Vec<[usize; 2]> {
+    tether_table(mesh, holes, det_f, threshold)
+        .into_iter()
+        .filter(|r| r.present)
+        .map(|r| r.pair)
+        .collect()
+}
+
+/// The narrowest width of the tether joining particles 0 and 1 ([`tether_table`]); `None` when
+/// they are not joined by one.
+pub fn tether_width(mesh: &Mesh, holes: &[Circle], det_f: &[f64], threshold: f64) -> Option<f64> {
+    tether_table(mesh, holes, det_f, threshold)
+        .first()
+        .filter(|r| r.present && r.pair == [0, 1])
+        .and_then(|r| r.width)
 }

@@ -9,11 +9,16 @@ use crate::run::Run;
 /// What a sweep records of a solved point.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PointMeasures {
-    /// Deformed distance between centres 0 and 1 over their mean deformed radius (R − u0);
-    /// `None` with fewer than two particles.
+    /// Deformed distance between centres 0 and 1 over the mean of the deformed radii they
+    /// reach (each outline's mean distance from its centre); `None` with fewer than two
+    /// particles.
     pub deformed_distance_radii: Option<f64>,
     pub tether: bool,
     pub tether_width: Option<f64>,
+    /// Every pair joined by a tether.
+    pub tethers: Vec<[usize; 2]>,
+    /// The narrowest width of each of their tethers.
+    pub tether_widths: Vec<([usize; 2], f64)>,
     pub densified_area_fraction: f64,
     pub max_density_ratio: f64,
     pub energy: f64,
@@ -26,20 +31,24 @@ impl PointMeasures {
     pub fn of(run: &Run) -> Self {
         let (sol, a) = (&run.solution, &run.analysis);
         let holes = &sol.scenario.geometry.holes;
-        // Each particle's contraction at the last load step (a reverse leg ends below the
-        // full one): its deformed radius is R_i − u_i.
-        let path = crate::solve::load_path(&sol.scenario);
-        let last = path.last().cloned().unwrap_or_default();
-        let deformed_distance_radii = (holes.len() >= 2 && a.centres.len() >= 2 && last.len() >= 2)
-            .then(|| {
+        // The radii reached, not R_i − u_i: soft clusters (k small) stay up to a fifth wider.
+        let deformed_distance_radii =
+            (holes.len() >= 2 && a.centres.len() >= 2 && a.shapes.len() >= 2).then(|| {
                 let (z0, z1) = (a.centres[0], a.centres[1]);
-                let radius = |i: usize| holes[i].radius - last[i];
-                (z1[0] - z0[0]).hypot(z1[1] - z0[1]) / (0.5 * (radius(0) + radius(1)))
+                let mean = 0.5 * (a.shapes[0].mean_radius + a.shapes[1].mean_radius);
+                (z1[0] - z0[0]).hypot(z1[1] - z0[1]) / mean
             });
         Self {
             deformed_distance_radii,
             tether: a.tether,
             tether_width: a.tether_width,
+            tethers: a.tethers.clone(),
+            tether_widths: a
+                .tether_table
+                .iter()
+                .filter(|r| r.present)
+                .filter_map(|r| r.width.map(|w| (r.pair, w)))
+                .collect(),
             densified_area_fraction: a.densified_area_fraction,
             max_density_ratio: a.max_density_ratio,
             energy: a.energy.total,
@@ -52,10 +61,12 @@ impl PointMeasures {
 
 impl PointMeasures {
     /// The columns of `sweep.csv` after the swept fields, in order.
-    pub const COLUMNS: [Measure; 9] = [
+    pub const COLUMNS: [Measure; 11] = [
         Measure::DeformedDistanceRadii,
         Measure::Tether,
         Measure::TetherWidth,
+        Measure::Tethers,
+        Measure::TetherWidths,
         Measure::DensifiedAreaFraction,
         Measure::MaxDensityRatio,
         Measure::Energy,
@@ -94,6 +105,13 @@ impl PointMeasures {
             Measure::Converged => self.converged.to_string(),
             Measure::Evaluations => self.evaluations.to_string(),
             Measure::Cells => self.cells.to_string(),
+            Measure::Tethers => pairs_cell(&self.tethers),
+            Measure::TetherWidths => self
+                .tether_widths
+                .iter()
+                .map(|([i, j], w)| format!("{i}-{j}:{}", energy::number(*w)))
+                .collect::<Vec<_>>()
+                .join(";"),
             other => opt(self.number(other)),
         }
     }
@@ -110,6 +128,11 @@ impl PointMeasures {
             deformed_distance_radii: optional(Measure::DeformedDistanceRadii)?,
             tether: cell(Measure::Tether).parse().ok()?,
             tether_width: optional(Measure::TetherWidth)?,
+            tethers: parse_pairs(cell(Measure::Tethers))?,
+            tether_widths: parse_list(cell(Measure::TetherWidths), |item| {
+                let (pair, width) = item.split_once(':')?;
+                Some((parse_pair(pair)?, width.parse().ok()?))
+            })?,
             densified_area_fraction: number(Measure::DensifiedAreaFraction)?,
             max_density_ratio: number(Measure::MaxDensityRatio)?,
             energy: number(Measure::Energy)?,
@@ -118,4 +141,30 @@ impl PointMeasures {
             cells: cell(Measure::Cells).parse().ok()?,
         })
     }
+}
+
+/// Pairs as `i-j`, separated by `;` (empty for none).
+pub fn pairs_cell(pairs: &[[usize; 2]]) -> String {
+    pairs
+        .iter()
+        .map(|[i, j]| format!("{i}-{j}"))
+        .collect::<Vec<_>>()
+        .join(";")
+}
+
+fn parse_pair(s: &str) -> Option<[usize; 2]> {
+    let (i, j) = s.split_once('-')?;
+    Some([i.parse().ok()?, j.parse().ok()?])
+}
+
+fn parse_pairs(s: &str) -> Option<Vec<[usize; 2]>> {
+    parse_list(s, parse_pair)
+}
+
+/// The `;`-separated items of a cell, each parsed; `None` if one does not parse.
+fn parse_list<T>(s: &str, item: impl Fn(&str) -> Option<T>) -> Option<Vec<T>> {
+    if s.is_empty() {
+        return Some(Vec::new());
+    }
+    s.split(';').map(item).collect()
 }

@@ -18,7 +18,7 @@ mod checks;
 mod measures;
 
 use checks::{axis_values, check_field_name, check_name, check_refine, grid, listed_points};
-pub use measures::PointMeasures;
+pub use measures::{PointMeasures, pairs_cell};
 
 use std::collections::BTreeMap;
 
