@@ -285,7 +285,8 @@ fn a_rerun_killed_midway_leaves_the_previous_run_whole_and_the_next_run_cleans_u
             "history.csv",
             "scenario.toml",
             "steps.csv",
-            "summary.json"
+            "summary.json",
+            "tethers.csv"
         ]
     );
 }

@@ -179,7 +179,7 @@ pub(crate) fn progress_printer(quiet: bool) -> impl FnMut(Event) {
                 cells,
             } => writeln!(
                 err,
-                "[{t:7.1}s] adaptive refinement {cycle}/{cycles}: {cells} triangles (the cells carrying the largest gradient jumps bisected)"
+                "[{t:7.1}s] adaptive refinement {cycle}/{cycles}: {cells} triangles (the marked cells bisected)"
             ),
             Event::StepFinished { step, record } => writeln!(
                 err,

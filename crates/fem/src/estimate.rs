@@ -9,6 +9,8 @@
 //! * [`interface_cells`]: cells in a different phase from some neighbour (the paper's "local mesh
 //!   refinement close to the areas of phase transition"), grown by a number of layers.
 //! * [`dorfler_marking`]: the smallest set of cells carrying a fraction θ of Σ η_T².
+//! * [`coarse_cells_near`]: the cells larger than a size within a distance of a set of cells
+//!   (refining ahead of a phase interface, so that it never meets a coarse cell).
 
 use crate::mesh::Mesh;
 use crate::quadrature::line_rule;
@@ -93,6 +95,52 @@ pub fn interface_cells(space: &Space, phase: &[bool], layers: usize) -> Vec<bool
     marked
 }
 
+/// The cells of `mesh` larger than `size` (the edge of the equilateral triangle of their area)
+/// whose centroid lies within `distance` of the centroid of a cell of `source`, or which are
+/// in `source`. The source centroids go into a bucket grid at `distance`, so each query looks
+/// at nine buckets.
+pub fn coarse_cells_near(mesh: &Mesh, source: &[bool], distance: f64, size: f64) -> Vec<bool> {
+    use std::collections::HashMap;
+    let n = mesh.triangles.len();
+    let centroid = |t: usize| {
+        let [a, b, c] = mesh.corners(t);
+        [(a[0] + b[0] + c[0]) / 3.0, (a[1] + b[1] + c[1]) / 3.0]
+    };
+    let bucket = distance.max(f64::MIN_POSITIVE);
+    let key = |p: [f64; 2]| {
+        (
+            (p[0] / bucket).floor() as i64,
+            (p[1] / bucket).floor() as i64,
+        )
+    };
+    let mut grid: HashMap<(i64, i64), Vec<[f64; 2]>> = HashMap::new();
+    for t in (0..n).filter(|&t| source[t]) {
+        let c = centroid(t);
+        grid.entry(key(c)).or_default().push(c);
+    }
+    (0..n)
+        .map(|t| {
+            let h = (4.0 * mesh.area(t).abs() / 3f64.sqrt()).sqrt();
+            if h <= size {
+                return false;
+            }
+            if source[t] {
+                return true;
+            }
+            let c = centroid(t);
+            let (bx, by) = key(c);
+            (bx - 1..=bx + 1).any(|x| {
+                (by - 1..=by + 1).any(|y| {
+                    grid.get(&(x, y)).is_some_and(|ps| {
+                        ps.iter()
+                            .any(|p| (p[0] - c[0]).hypot(p[1] - c[1]) < distance)
+                    })
+                })
+            })
+        })
+        .collect()
+}
+
 /// The fewest cells, largest indicator first, whose η² sum to at least `theta` (in (0, 1]) of
 /// the total (Dörfler's bulk criterion). All false when the total is zero.
 pub fn dorfler_marking(eta2: &[f64], theta: f64) -> Vec<bool> {
@@ -139,6 +187,56 @@ mod tests {
         ] {
             let eta2 = gradient_jumps(&m, &space, &interpolate(&space, f));
             assert!(eta2.iter().all(|&e| e < 1e-24), "{:?}", space.degree);
+        }
+    }
+
+    /// Cells larger than the size are marked within the distance of the source and nowhere
+    /// else; refining them until none is marked leaves every cell near the source that fine.
+    #[test]
+    fn coarse_cells_near_a_band_are_marked_until_they_are_fine() {
+        let g = Geometry::disk_with_pair(4.0, 1.5, [0.5, 0.5]);
+        let mut m = mesh_geometry(&g, &MeshSizing::uniform(0.4)).unwrap();
+        let centre = |m: &Mesh, t: usize| {
+            let [a, b, c] = m.corners(t);
+            [(a[0] + b[0] + c[0]) / 3.0, (a[1] + b[1] + c[1]) / 3.0]
+        };
+        let size = |m: &Mesh, t: usize| (4.0 * m.area(t).abs() / 3f64.sqrt()).sqrt();
+        // The source: the cells whose centroid is in the band |y| < 0.2, x > 0.
+        let band = |p: [f64; 2]| p[1].abs() < 0.2 && p[0] > 0.0;
+        let (distance, target) = (0.5, 0.1);
+        for _ in 0..12 {
+            let source: Vec<bool> = (0..m.triangles.len())
+                .map(|t| band(centre(&m, t)))
+                .collect();
+            let marked = coarse_cells_near(&m, &source, distance, target);
+            for t in (0..m.triangles.len()).filter(|&t| marked[t]) {
+                let c = centre(&m, t);
+                assert!(size(&m, t) > target);
+                assert!(
+                    c[0] > -distance - 0.4 && c[1].abs() < 0.2 + distance + 0.4,
+                    "{c:?}"
+                );
+            }
+            if !marked.contains(&true) {
+                break;
+            }
+            m = m.refine_with_parents(&marked, Some(&g)).0;
+        }
+        let source: Vec<bool> = (0..m.triangles.len())
+            .map(|t| band(centre(&m, t)))
+            .collect();
+        assert!(!coarse_cells_near(&m, &source, distance, target).contains(&true));
+        for t in 0..m.triangles.len() {
+            let c = centre(&m, t);
+            if c[1].abs() < 0.2 + 0.5 * distance && c[0] > 0.3 - 0.5 * distance {
+                assert!(size(&m, t) <= target, "{c:?}");
+            }
+            if c[0] < -1.5 {
+                assert!(
+                    size(&m, t) > 2.0 * target,
+                    "{c:?} refined far from the band"
+                );
+            }
         }
     }
 

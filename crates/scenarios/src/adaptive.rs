@@ -19,7 +19,7 @@
 
 use std::time::Instant;
 
-use fem::estimate::{dorfler_marking, gradient_jumps, interface_cells};
+use fem::estimate::{coarse_cells_near, dorfler_marking, gradient_jumps, interface_cells};
 use fem::{Degree, Parallelism};
 use serde::Serialize;
 
@@ -39,6 +39,11 @@ pub enum Marker {
     GradientJump { fraction: f64 },
     /// Cells at a phase interface, and one ring around them.
     PhaseInterface,
+    /// Every cell larger than `size` within `buffer` of a cell whose J is below the middle of
+    /// the densified threshold and 1 (densified, or a diffuse band's tip on its way there):
+    /// the interfaces get cells of `size`, and a growing band meets no coarse cell. Ends with
+    /// nothing to mark once every such cell is that fine.
+    Bands { size: f64, buffer: f64 },
 }
 
 impl Marker {
@@ -46,6 +51,7 @@ impl Marker {
         match self {
             Marker::GradientJump { .. } => "gradient_jump",
             Marker::PhaseInterface => "phase_interface",
+            Marker::Bands { .. } => "bands",
         }
     }
 }
@@ -234,6 +240,35 @@ pub fn run_adaptive(
     })
 }
 
+/// The marker a scenario's adaptive cycles use: band-following where
+/// `discretisation.band_cell_size` > 0, Dörfler marking on the gradient jumps otherwise.
+pub fn marker_of(s: &Scenario) -> Marker {
+    let d = &s.discretisation;
+    if d.band_cell_size > 0.0 {
+        let smallest = s
+            .geometry
+            .holes
+            .iter()
+            .map(|h| h.radius)
+            .fold(f64::INFINITY, f64::min);
+        let buffer = if d.band_buffer > 0.0 {
+            d.band_buffer
+        } else if smallest.is_finite() {
+            0.25 * smallest
+        } else {
+            10.0 * d.band_cell_size
+        };
+        Marker::Bands {
+            size: d.band_cell_size,
+            buffer,
+        }
+    } else {
+        Marker::GradientJump {
+            fraction: d.marking_fraction,
+        }
+    }
+}
+
 /// Refines the solution of a scenario whose `discretisation.adaptive_cycles` > 0 (what
 /// [`crate::run`] does after the load steps): that many cycles with the gradient-jump
 /// marker at its `marking_fraction`, no mesh above `max_cells`. `stop` is asked between
@@ -254,9 +289,7 @@ pub(crate) fn refine_solution(
         max_cells,
         degree: s.discretisation.degree,
         method: s.solver.method,
-        marker: Marker::GradientJump {
-            fraction: s.discretisation.marking_fraction,
-        },
+        marker: marker_of(s),
     };
     let (plain, one_step) = prepare(s, &spec)?;
     let began = Instant::now();
@@ -370,6 +403,11 @@ fn cycles_from(
                     let threshold = densified_threshold(sol.functional.density());
                     let phase: Vec<bool> = fields.det_f.iter().map(|&j| j < threshold).collect();
                     interface_cells(&sol.space, &phase, 1)
+                }
+                Marker::Bands { size, buffer } => {
+                    let lead = 0.5 * (densified_threshold(sol.functional.density()) + 1.0);
+                    let near: Vec<bool> = fields.det_f.iter().map(|&j| j < lead).collect();
+                    coarse_cells_near(&sol.mesh, &near, buffer, size)
                 }
             }
         };

@@ -87,7 +87,7 @@ pub(super) fn adaptive_csv(
                 run.marker.name().to_string(),
                 match run.marker {
                     Marker::GradientJump { .. } => fmt(fraction),
-                    Marker::PhaseInterface => String::new(),
+                    Marker::PhaseInterface | Marker::Bands { .. } => String::new(),
                 },
                 c.cycle.to_string(),
                 c.cells.to_string(),

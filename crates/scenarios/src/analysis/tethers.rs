@@ -197,50 +197,52 @@ fn to_segment(p: Point, [a, b]: [Point; 2]) -> (f64, Point) {
     (dist(p, q), q)
 }
 
-/// J_h at `p`: the vertex values interpolated linearly in the cell holding it.
-fn field_at(mesh: &Mesh, locator: &CellLocator, nodal: &[f64], p: Point) -> Option<f64> {
-    let t = locator.find(p)?;
-    let [a, b, c] = mesh.triangles[t].map(|v| mesh.vertices[v]);
-    let det = (b[0] - a[0]) * (c[1] - a[1]) - (c[0] - a[0]) * (b[1] - a[1]);
-    let l1 = ((p[0] - a[0]) * (c[1] - a[1]) - (c[0] - a[0]) * (p[1] - a[1])) / det;
-    let l2 = ((b[0] - a[0]) * (p[1] - a[1]) - (p[0] - a[0]) * (b[1] - a[1])) / det;
-    let [va, vb, vc] = mesh.triangles[t].map(|v| nodal[v]);
-    Some((1.0 - l1 - l2) * va + l1 * vb + l2 * vc)
+/// J_h, the recovered field, where the densified set is J_h < `threshold`.
+struct Recovered<'a> {
+    mesh: &'a Mesh,
+    locator: CellLocator<'a>,
+    nodal: &'a [f64],
+    threshold: f64,
 }
 
-/// The length of D along the ray from `from` (on the edge of D) in the unit direction `n`:
-/// where J_h rises back to `threshold` (bisected), or where the ray leaves the mesh.
-fn across(
-    mesh: &Mesh,
-    locator: &CellLocator,
-    nodal: &[f64],
-    threshold: f64,
-    from: Point,
-    n: Point,
-    step: f64,
-    limit: f64,
-) -> f64 {
-    let at = |s: f64| [from[0] + s * n[0], from[1] + s * n[1]];
-    let inside = |s: f64| field_at(mesh, locator, nodal, at(s)).map(|j| j < threshold);
-    let mut s_in = 0.0;
-    let mut s = 0.25 * step;
-    while s < limit {
-        match inside(s) {
-            Some(true) => s_in = s,
-            Some(false) | None => break,
-        }
-        s += step;
+impl Recovered<'_> {
+    /// Whether `p` is in the densified set: J_h there, the vertex values interpolated
+    /// linearly in the cell holding it, below the threshold; `None` outside the mesh.
+    fn inside(&self, p: Point) -> Option<bool> {
+        let t = self.locator.find(p)?;
+        let [a, b, c] = self.mesh.triangles[t].map(|v| self.mesh.vertices[v]);
+        let det = (b[0] - a[0]) * (c[1] - a[1]) - (c[0] - a[0]) * (b[1] - a[1]);
+        let l1 = ((p[0] - a[0]) * (c[1] - a[1]) - (c[0] - a[0]) * (p[1] - a[1])) / det;
+        let l2 = ((b[0] - a[0]) * (p[1] - a[1]) - (p[0] - a[0]) * (b[1] - a[1])) / det;
+        let [va, vb, vc] = self.mesh.triangles[t].map(|v| self.nodal[v]);
+        Some((1.0 - l1 - l2) * va + l1 * vb + l2 * vc < self.threshold)
     }
-    let mut s_out = s.min(limit);
-    for _ in 0..40 {
-        let mid = 0.5 * (s_in + s_out);
-        if inside(mid) == Some(true) {
-            s_in = mid;
-        } else {
-            s_out = mid;
+
+    /// The length of the densified set along the ray from `from` (on its edge) in the unit
+    /// direction `n`, walked in steps of `step` up to `limit`: where J_h rises back to the
+    /// threshold (bisected), or where the ray leaves the mesh.
+    fn across(&self, from: Point, n: Point, step: f64, limit: f64) -> f64 {
+        let inside = |s: f64| self.inside([from[0] + s * n[0], from[1] + s * n[1]]);
+        let mut s_in = 0.0;
+        let mut s = 0.25 * step;
+        while s < limit {
+            match inside(s) {
+                Some(true) => s_in = s,
+                Some(false) | None => break,
+            }
+            s += step;
         }
+        let mut s_out = s.min(limit);
+        for _ in 0..40 {
+            let mid = 0.5 * (s_in + s_out);
+            if inside(mid) == Some(true) {
+                s_in = mid;
+            } else {
+                s_out = mid;
+            }
+        }
+        0.5 * (s_in + s_out)
     }
-    0.5 * (s_in + s_out)
 }
 
 /// How far from particle i's boundary a cell still meets it: a quarter of R_i (the paper's
@@ -318,8 +320,59 @@ pub fn tether_table(
             neighbours[b].push(a);
         }
     }
-    // The widest paths: the cells of D from the deepest down, each joined to its neighbours
-    // already in; a pair is joined first by the cell whose depth is its bottleneck.
+    let bottleneck = bottlenecks(&in_d, &depth, &meets, &neighbours);
+    let field = Recovered {
+        mesh,
+        locator: CellLocator::new(mesh),
+        nodal: &nodal,
+        threshold,
+    };
+    for row in &mut table {
+        let Some(&v) = bottleneck.get(&row.pair) else {
+            continue;
+        };
+        let [i, j] = row.pair;
+        let c = centroids[v];
+        // No edge at all: D is everything (the width is unbounded).
+        let width = edge.nearest(c).map(|(d, foot)| {
+            if d == 0.0 {
+                return 0.0;
+            }
+            let normal = [(c[0] - foot[0]) / d, (c[1] - foot[1]) / d];
+            let h = cell_size(mesh, v);
+            let limit = 20.0 * d + 10.0 * h;
+            field.across(foot, normal, 0.25 * h, limit)
+        });
+        let smaller = holes[i].radius.min(holes[j].radius);
+        row.present = width.is_none_or(|w| w >= TETHER_MIN_WIDTH_FRACTION * smaller);
+        row.width = width;
+        row.narrowest_at = Some(c);
+        let level = depth[v];
+        let contact = |p: usize| {
+            nearest_meeting(&neighbours, &depth, &meets, level, v, p).map(|t| {
+                let (o, r) = (holes[p].centre, holes[p].radius);
+                let d = dist(centroids[t], o);
+                [
+                    o[0] + r * (centroids[t][0] - o[0]) / d,
+                    o[1] + r * (centroids[t][1] - o[1]) / d,
+                ]
+            })
+        };
+        row.length = contact(i).zip(contact(j)).map(|(a, b)| dist(a, b));
+    }
+    table
+}
+
+/// The widest paths: the cells of D from the deepest down, each joined to its neighbours
+/// already in; a pair (i, j) is joined first by the cell whose depth is its bottleneck, which
+/// this returns per joined pair.
+fn bottlenecks(
+    in_d: &[bool],
+    depth: &[f64],
+    meets: &[Option<usize>],
+    neighbours: &[Vec<usize>],
+) -> HashMap<[usize; 2], usize> {
+    let n = in_d.len();
     let mut order: Vec<usize> = (0..n).filter(|&t| in_d[t]).collect();
     order.sort_by(|&a, &b| depth[b].total_cmp(&depth[a]).then(a.cmp(&b)));
     let mut components = Components::new(n);
@@ -349,50 +402,7 @@ pub fn tether_table(
             mask[rw] = mv | mw;
         }
     }
-    let locator = CellLocator::new(mesh);
-    for row in &mut table {
-        let Some(&v) = bottleneck.get(&row.pair) else {
-            continue;
-        };
-        let [i, j] = row.pair;
-        let c = centroids[v];
-        // No edge at all: D is everything (the width is unbounded).
-        let width = edge.nearest(c).map(|(d, foot)| {
-            if d == 0.0 {
-                return 0.0;
-            }
-            let normal = [(c[0] - foot[0]) / d, (c[1] - foot[1]) / d];
-            let h = cell_size(mesh, v);
-            let limit = 20.0 * d + 10.0 * h;
-            across(
-                mesh,
-                &locator,
-                &nodal,
-                threshold,
-                foot,
-                normal,
-                0.25 * h,
-                limit,
-            )
-        });
-        let smaller = holes[i].radius.min(holes[j].radius);
-        row.present = width.is_none_or(|w| w >= TETHER_MIN_WIDTH_FRACTION * smaller);
-        row.width = width;
-        row.narrowest_at = Some(c);
-        let level = depth[v];
-        let contact = |p: usize| {
-            nearest_meeting(&neighbours, &depth, &meets, level, v, p).map(|t| {
-                let (o, r) = (holes[p].centre, holes[p].radius);
-                let d = dist(centroids[t], o);
-                [
-                    o[0] + r * (centroids[t][0] - o[0]) / d,
-                    o[1] + r * (centroids[t][1] - o[1]) / d,
-                ]
-            })
-        };
-        row.length = contact(i).zip(contact(j)).map(|(a, b)| dist(a, b));
-    }
-    table
+    bottleneck
 }
 
 /// The set bits of `m`.

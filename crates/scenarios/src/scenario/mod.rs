@@ -115,6 +115,21 @@ pub struct Discretisation {
         skip_serializing_if = "is_default_adaptive_max_cells"
     )]
     pub adaptive_max_cells: usize,
+    /// With `adaptive_cycles`: > 0 replaces the gradient-jump marker by the band-following one,
+    /// which bisects every cell larger than this (the edge of the equilateral triangle of its
+    /// area) within `band_buffer` of the densified or nearly densified matrix, so interfaces
+    /// get cells of this size and bands never stop at coarse cells; the cycles end when none is
+    /// left to bisect ([`crate::adaptive::Marker::Bands`]). 0 (default): Dörfler marking.
+    #[serde(default, skip_serializing_if = "is_zero_f64")]
+    pub band_cell_size: f64,
+    /// How far ahead of the (nearly) densified matrix `band_cell_size` is reached; 0
+    /// (default): a quarter of the smallest particle radius.
+    #[serde(default, skip_serializing_if = "is_zero_f64")]
+    pub band_buffer: f64,
+}
+
+fn is_zero_f64(x: &f64) -> bool {
+    *x == 0.0
 }
 
 fn default_adaptive_max_cells() -> usize {
@@ -153,6 +168,8 @@ impl Default for Discretisation {
             adaptive_cycles: 0,
             marking_fraction: default_marking_fraction(),
             adaptive_max_cells: default_adaptive_max_cells(),
+            band_cell_size: 0.0,
+            band_buffer: 0.0,
         }
     }
 }

@@ -209,6 +209,20 @@ impl Scenario {
             f > 0.0 && f <= 1.0,
             "(0, 1]",
         )?;
+        let b = self.discretisation.band_cell_size;
+        range(
+            "discretisation.band_cell_size",
+            b,
+            b.is_finite() && b >= 0.0,
+            "0 (the gradient-jump marker) or a length > 0",
+        )?;
+        let b = self.discretisation.band_buffer;
+        range(
+            "discretisation.band_buffer",
+            b,
+            b.is_finite() && b >= 0.0,
+            "0 (a quarter of the smallest radius) or a length > 0",
+        )?;
         let m = self.discretisation.adaptive_max_cells as f64;
         range(
             "discretisation.adaptive_max_cells",
