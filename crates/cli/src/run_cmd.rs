@@ -62,9 +62,13 @@ struct Summary<'a> {
     /// are those of the last.
     #[serde(skip_serializing_if = "<[_]>::is_empty")]
     adaptive_cycles: &'a [scenarios::adaptive::Cycle],
-    /// Why the cycles ended: "cycles" (as many as asked), "cell budget" or "nothing to mark".
+    /// Why the cycles ended: "cycles" (as many as asked), "cell budget", "nothing to mark" or
+    /// "error estimate".
     #[serde(skip_serializing_if = "Option::is_none")]
     adaptive_stopped_by: Option<scenarios::adaptive::AdaptiveStop>,
+    /// The error estimated from the cycles (the last cycle's `estimate`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    adaptive_estimate: Option<scenarios::cycle_estimate::CycleEstimate>,
 }
 
 /// When to checkpoint: every this many iterations (0: not by count), and by time.
@@ -368,6 +372,38 @@ pub(crate) fn write_outputs(
             analysis.max_density_ratio,
             dir.target.display()
         );
+        if let Some(e) = summary.adaptive_estimate {
+            let show = |q: &scenarios::cycle_estimate::QuantityEstimate, percent: bool| {
+                let v = if percent {
+                    100.0 * q.relative
+                } else {
+                    q.relative
+                };
+                let text = if percent {
+                    format!("{v:.1} %")
+                } else {
+                    format!("{v:.1e}")
+                };
+                if q.bound {
+                    format!("at least {text}")
+                } else {
+                    text
+                }
+            };
+            eprintln!(
+                "error estimated from the adaptive cycles ({}): energy {} relative, densified area {}{}",
+                if e.converged {
+                    "converged"
+                } else {
+                    "not converged"
+                },
+                show(&e.energy, false),
+                show(&e.densified_area, true),
+                e.tether_width
+                    .map(|w| format!(", tether width {}", show(&w, true)))
+                    .unwrap_or_default()
+            );
+        }
         if let Some(e) = summary.error_estimate {
             eprintln!(
                 "{} (summary.json error_estimate): energy {:.1e} relative, densified area {:.1} %, tether width {:.2}",
@@ -430,6 +466,7 @@ fn summary<'a>(s: &'a Scenario, run: &'a Run, provenance: &'a Provenance) -> Sum
         steps: &sol.steps,
         adaptive_cycles: &run.cycles,
         adaptive_stopped_by: run.adaptive_stopped_by,
+        adaptive_estimate: run.cycles.last().and_then(|c| c.estimate),
     }
 }
 
@@ -495,7 +532,9 @@ fn warn_of_shortfalls(s: &Scenario, run: &Run, probes_outside: &crate::probe_cmd
         );
     }
     let asked = s.discretisation.adaptive_cycles;
-    if asked > 0 && run.cycles.len() < asked {
+    // Ending on the error estimate is the band-following run's aim, not a shortfall.
+    let estimated = run.adaptive_stopped_by == Some(scenarios::adaptive::AdaptiveStop::Estimate);
+    if asked > 0 && run.cycles.len() < asked && !estimated {
         eprintln!(
             "warning: adaptive refinement ran {} of {asked} cycles, stopped by '{}' (discretisation.adaptive_max_cells = {})",
             run.cycles.len(),

@@ -26,6 +26,7 @@ use serde::Serialize;
 use optim::TerminationReason;
 
 use crate::analysis::densified_threshold;
+use crate::cycle_estimate::{CycleEstimate, cycle_estimate};
 use crate::error::ScenarioError;
 use crate::record::{Event, QUANTITIES, Quantities, SavedCycle, termination_name};
 use crate::scenario::{MethodName, Scenario};
@@ -40,10 +41,15 @@ pub enum Marker {
     /// Cells at a phase interface, and one ring around them.
     PhaseInterface,
     /// Every cell larger than `size` within `buffer` of a cell whose J is below the middle of
-    /// the densified threshold and 1 (densified, or a diffuse band's tip on its way there):
-    /// the interfaces get cells of `size`, and a growing band meets no coarse cell. Ends with
-    /// nothing to mark once every such cell is that fine.
-    Bands { size: f64, buffer: f64 },
+    /// the densified threshold and 1 (densified, or a diffuse band's tip on its way there),
+    /// so the interfaces get cells of `size` and a growing band meets no coarse cell; and,
+    /// for the error of the smooth field elsewhere, Dörfler's set at `fraction` of the
+    /// gradient-jump indicator.
+    Bands {
+        size: f64,
+        buffer: f64,
+        fraction: f64,
+    },
 }
 
 impl Marker {
@@ -94,6 +100,9 @@ pub struct Cycle {
     pub marked: usize,
     /// |Q − Q_ref| per quantity once measured against a reference.
     pub error_to_reference: Option<[f64; QUANTITIES]>,
+    /// The error estimated from the cycles up to this one ([`crate::cycle_estimate`]);
+    /// `None` on cycle 0.
+    pub estimate: Option<CycleEstimate>,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -115,10 +124,18 @@ pub enum AdaptiveStop {
     CellBudget,
     /// The marker marked no cell.
     NothingToMark,
+    /// The band-following marker's run reached its error estimate's targets
+    /// ([`crate::cycle_estimate::TARGETS`]).
+    Estimate,
 }
 
 impl AdaptiveStop {
-    pub const ALL: [AdaptiveStop; 3] = [Self::Cycles, Self::CellBudget, Self::NothingToMark];
+    pub const ALL: [AdaptiveStop; 4] = [
+        Self::Cycles,
+        Self::CellBudget,
+        Self::NothingToMark,
+        Self::Estimate,
+    ];
 
     /// The name in files and messages.
     pub fn name(self) -> &'static str {
@@ -126,6 +143,7 @@ impl AdaptiveStop {
             Self::Cycles => "cycles",
             Self::CellBudget => "cell budget",
             Self::NothingToMark => "nothing to mark",
+            Self::Estimate => "error estimate",
         }
     }
 }
@@ -261,6 +279,7 @@ pub fn marker_of(s: &Scenario) -> Marker {
         Marker::Bands {
             size: d.band_cell_size,
             buffer,
+            fraction: d.marking_fraction,
         }
     } else {
         Marker::GradientJump {
@@ -404,10 +423,16 @@ fn cycles_from(
                     let phase: Vec<bool> = fields.det_f.iter().map(|&j| j < threshold).collect();
                     interface_cells(&sol.space, &phase, 1)
                 }
-                Marker::Bands { size, buffer } => {
+                Marker::Bands {
+                    size,
+                    buffer,
+                    fraction,
+                } => {
                     let lead = 0.5 * (densified_threshold(sol.functional.density()) + 1.0);
                     let near: Vec<bool> = fields.det_f.iter().map(|&j| j < lead).collect();
-                    coarse_cells_near(&sol.mesh, &near, buffer, size)
+                    let bands = coarse_cells_near(&sol.mesh, &near, buffer, size);
+                    let jumps = dorfler_marking(&eta2, fraction);
+                    bands.iter().zip(&jumps).map(|(a, b)| *a || *b).collect()
                 }
             }
         };
@@ -434,7 +459,13 @@ fn cycles_from(
             jump_estimate: eta2.iter().sum::<f64>().sqrt(),
             marked: n_marked,
             error_to_reference: None,
+            estimate: None,
         };
+        let mut so_far: Vec<Quantities> = cycles.iter().map(|c| c.quantities).collect();
+        so_far.push(record.quantities);
+        record.estimate = cycle_estimate(&so_far);
+        let estimated = matches!(spec.marker, Marker::Bands { .. })
+            && record.estimate.is_some_and(|e| e.converged);
         let mut finish = |record: &mut Cycle, cycles: &mut Vec<Cycle>| {
             record.cumulative_time_s = began.elapsed().as_secs_f64();
             progress(AdaptiveEvent::CycleFinished(record));
@@ -443,6 +474,11 @@ fn cycles_from(
         if last {
             finish(&mut record, &mut cycles);
             break AdaptiveStop::Cycles;
+        }
+        if estimated {
+            record.marked = 0;
+            finish(&mut record, &mut cycles);
+            break AdaptiveStop::Estimate;
         }
         if n_marked == 0 {
             finish(&mut record, &mut cycles);

@@ -18,6 +18,7 @@ pub mod adaptive;
 mod analysis;
 mod checkpoint;
 pub mod convergence;
+pub mod cycle_estimate;
 mod error;
 mod measure;
 mod measured_errors;

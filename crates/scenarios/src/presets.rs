@@ -23,7 +23,7 @@ use crate::scenario::{
 };
 
 /// (name, one-line description) of every preset.
-pub const PRESETS: [(&str, &str); 23] = [
+pub const PRESETS: [(&str, &str); 24] = [
     (
         "tether-pair",
         "Fig. 3a,b: two active particles (75.8 and 72.6 µm, 227.7 µm apart) contract to 52 and 49.6 µm; bistable, k = 10, free centres; P2 on curved cells, ε = 0.01 R",
@@ -116,6 +116,10 @@ pub const PRESETS: [(&str, &str); 23] = [
         "tether-pair-0.02R",
         "the tether pair with ε = 0.02 R, where its refinement ladder converges: a diffuse densified band across the middle of the gap, about 1.0 wide (max rho/rho0 2.05), that does not reach the particles (the tether flag is false), no radial bands; energy within 1e-4 and densified area within 1 % of the refined state",
     ),
+    (
+        "tether-pair-banded",
+        "the tether pair refined adaptively ahead of its bands (cells of 0.035 near the densified matrix) until the error estimated from its cycles is within 1e-3 in energy and 5 % in densified area and tether width: about 10 min on 2 cores, the bands reach 2.7 R",
+    ),
 ];
 
 /// Micrometres to model units: the mean initial particle radius becomes 2 (MODEL.md §6).
@@ -148,6 +152,7 @@ pub fn preset(name: &str) -> Result<Scenario, ScenarioError> {
         "acini" => Ok(acini()),
         "epsilon-rectangle" => Ok(epsilon_rectangle()),
         "tether-pair-0.02R" => Ok(tether_pair_converged()),
+        "tether-pair-banded" => Ok(tether_pair_banded()),
         other => Err(ScenarioError::UnknownPreset {
             name: other.to_string(),
             suggestion: crate::suggest::nearest(other, PRESETS.iter().map(|(p, _)| *p)),
@@ -241,6 +246,20 @@ pub fn tether_pair_adaptive() -> Scenario {
     s.description = PRESETS[1].1.into();
     s.mesh.scale(2.0);
     s.discretisation.adaptive_cycles = 13;
+    s
+}
+
+/// [`tether_pair`] refined by the band-following marker (`band_cell_size` 0.035, half the
+/// preset's finest cells, within R/4 of the (nearly) densified matrix, and Dörfler's set of the
+/// gradient jumps) until its cycle estimate says converged: measured 2026-12-24, 11 cycles,
+/// 115 515 cells, 577 s, energy 0.805453, densified area 6.55, tether width 0.437, estimated
+/// within 2.3·10⁻⁴, 3.8 % and 3·10⁻⁶ (docs/guide/accuracy.md, band-following refinement).
+pub fn tether_pair_banded() -> Scenario {
+    let mut s = tether_pair();
+    s.name = PRESETS[23].0.into();
+    s.description = PRESETS[23].1.into();
+    s.discretisation.adaptive_cycles = 20;
+    s.discretisation.band_cell_size = 0.035;
     s
 }
 

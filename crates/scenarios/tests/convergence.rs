@@ -192,3 +192,53 @@ fn a_scenario_with_adaptive_cycles_solves_then_refines_as_run_adaptive_does() {
         );
     }
 }
+
+/// The band-following loop on the smooth case (nothing is densified, so its marker is
+/// Dörfler's on the gradient jumps) stops on its own error estimate, and the estimate follows
+/// the true error, against a uniform run on cells an eighth the size (its own error is about
+/// 2·10⁻⁷, relative), within a factor 2 (measured: effectivities 1.18 and 1.18 at cycles 2 and
+/// 3, where it stopped at a true error of 7·10⁻⁶).
+#[test]
+fn the_cycle_estimate_stops_the_loop_and_follows_the_true_error_on_the_smooth_case() {
+    use scenarios::adaptive::AdaptiveStop;
+    let s = scenarios::preset("smooth-pair").unwrap();
+    let mut fine = s.clone();
+    fine.mesh.scale(0.125);
+    let reference = scenarios::run(&fine, Parallelism::Rayon, &mut |_| {}, None, None)
+        .unwrap()
+        .analysis
+        .energy
+        .total;
+    let mut adaptive = s.clone();
+    adaptive.discretisation.adaptive_cycles = 12;
+    adaptive.discretisation.band_cell_size = 0.01;
+    adaptive.validate().unwrap();
+    let run = scenarios::run(&adaptive, Parallelism::Rayon, &mut |_| {}, None, None).unwrap();
+    assert_eq!(run.adaptive_stopped_by, Some(AdaptiveStop::Estimate));
+    assert!(run.cycles.len() < 12);
+    let mut checked = 0;
+    for c in &run.cycles {
+        let truth = (c.quantities.energy - reference).abs() / c.quantities.energy;
+        let e = c.estimate.unwrap().energy;
+        eprintln!(
+            "cycle {}: {} cells, true {truth:.2e}, estimated {:.2e}{}",
+            c.cycle,
+            c.cells,
+            e.relative,
+            if e.bound { " (bound)" } else { "" }
+        );
+        if !e.bound {
+            let effectivity = e.relative / truth;
+            assert!(
+                (0.5..2.0).contains(&effectivity),
+                "cycle {}: {effectivity}",
+                c.cycle
+            );
+            checked += 1;
+        }
+    }
+    assert!(checked >= 2);
+    let last = run.cycles.last().unwrap();
+    assert!(last.estimate.unwrap().converged);
+    assert!((last.quantities.energy - reference).abs() / reference < 1e-3);
+}
