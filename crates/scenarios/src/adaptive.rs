@@ -387,6 +387,31 @@ pub(crate) fn refine_solution(
     Ok((last, cycles, stopped_by))
 }
 
+/// The cells `marker` marks on the solution `sol`, with its cell J and gradient-jump
+/// indicator η².
+fn marked_cells(marker: Marker, sol: &Solution, det_f: &[f64], eta2: &[f64]) -> Vec<bool> {
+    let threshold = || densified_threshold(sol.functional.density());
+    match marker {
+        Marker::GradientJump { fraction } => dorfler_marking(eta2, fraction),
+        Marker::PhaseInterface => {
+            let threshold = threshold();
+            let phase: Vec<bool> = det_f.iter().map(|&j| j < threshold).collect();
+            interface_cells(&sol.space, &phase, 1)
+        }
+        Marker::Bands {
+            size,
+            buffer,
+            fraction,
+        } => {
+            let lead = 0.5 * (threshold() + 1.0);
+            let near: Vec<bool> = det_f.iter().map(|&j| j < lead).collect();
+            let bands = coarse_cells_near(&sol.mesh, &near, buffer, size);
+            let jumps = dorfler_marking(eta2, fraction);
+            bands.iter().zip(&jumps).map(|(a, b)| *a || *b).collect()
+        }
+    }
+}
+
 /// The cycles from `first`, the solution on the scenario's own mesh that took `first_time`
 /// seconds: its record, then refine, prolong and solve `one_step` until `spec` stops it.
 #[allow(clippy::too_many_arguments)]
@@ -416,25 +441,7 @@ fn cycles_from(
         let marked = if last {
             vec![false; eta2.len()]
         } else {
-            match spec.marker {
-                Marker::GradientJump { fraction } => dorfler_marking(&eta2, fraction),
-                Marker::PhaseInterface => {
-                    let threshold = densified_threshold(sol.functional.density());
-                    let phase: Vec<bool> = fields.det_f.iter().map(|&j| j < threshold).collect();
-                    interface_cells(&sol.space, &phase, 1)
-                }
-                Marker::Bands {
-                    size,
-                    buffer,
-                    fraction,
-                } => {
-                    let lead = 0.5 * (densified_threshold(sol.functional.density()) + 1.0);
-                    let near: Vec<bool> = fields.det_f.iter().map(|&j| j < lead).collect();
-                    let bands = coarse_cells_near(&sol.mesh, &near, buffer, size);
-                    let jumps = dorfler_marking(&eta2, fraction);
-                    bands.iter().zip(&jumps).map(|(a, b)| *a || *b).collect()
-                }
-            }
+            marked_cells(spec.marker, &sol, &fields.det_f, &eta2)
         };
         let n_marked = marked.iter().filter(|&&m| m).count();
         let final_step = sol

@@ -24,6 +24,7 @@ mod measure;
 mod measured_errors;
 mod objective;
 mod preflight;
+mod preset_names;
 mod presets;
 mod probe;
 mod record;
