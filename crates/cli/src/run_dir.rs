@@ -74,17 +74,33 @@ const NOT_A_RUN: &str = "a run replaces its directory as a whole, so give an emp
 const LOCK: &str = files::RUN_LOCK;
 pub const CHECKPOINT: &str = files::CHECKPOINT_JSON;
 
-/// The process id in `staging/run.lock` if that process is alive.
+/// When process `pid` started (`/proc/PID/stat`'s field 22, in clock ticks since boot):
+/// with the pid, it names one process, whatever program it runs (the command line, or Python
+/// with the package), and a reused pid has another start.
+fn start_time(pid: u32) -> Option<u64> {
+    let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).ok()?;
+    // The command name, in parentheses, may hold spaces: count fields after its last ')'.
+    let after = &stat[stat.rfind(')')? + 1..];
+    after.split_whitespace().nth(19)?.parse().ok()
+}
+
+/// The process id in `staging/run.lock` if that process is alive: the same pid and start
+/// time as the lock records. This process's own lock counts: it is held by a run of its own
+/// (the Python package can run two into one target), since a finished or abandoned run
+/// removes it.
 fn live_writer(staging: &Path) -> Option<u32> {
-    let pid: u32 = std::fs::read_to_string(staging.join(LOCK))
-        .ok()?
-        .trim()
-        .parse()
-        .ok()?;
-    // A pid can be reused by another program: only a live process of this binary counts.
-    let ours = std::env::current_exe().ok()?;
-    let theirs = std::fs::read_link(format!("/proc/{pid}/exe")).ok()?;
-    (pid != std::process::id() && theirs == ours).then_some(pid)
+    let lock = std::fs::read_to_string(staging.join(LOCK)).ok()?;
+    let mut fields = lock.split_whitespace();
+    let pid: u32 = fields.next()?.parse().ok()?;
+    match fields.next().and_then(|s| s.parse::<u64>().ok()) {
+        Some(started) => (start_time(pid) == Some(started)).then_some(pid),
+        // A lock of an older build, the pid alone: only a live process of this binary counts.
+        None => {
+            let ours = std::env::current_exe().ok()?;
+            let theirs = std::fs::read_link(format!("/proc/{pid}/exe")).ok()?;
+            (pid != std::process::id() && theirs == ours).then_some(pid)
+        }
+    }
 }
 
 fn refuse_if_busy(staging: &Path, target: &Path) -> anyhow::Result<()> {
@@ -186,7 +202,9 @@ fn foreign_entry(dir: &Path) -> Option<String> {
 }
 
 fn write_lock(staging: &Path) -> std::io::Result<()> {
-    std::fs::write(staging.join(LOCK), format!("{}\n", std::process::id()))
+    let pid = std::process::id();
+    let started = start_time(pid).map_or(String::new(), |s| format!(" {s}"));
+    std::fs::write(staging.join(LOCK), format!("{pid}{started}\n"))
 }
 
 impl RunDir {

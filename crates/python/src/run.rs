@@ -168,9 +168,10 @@ pub fn run(
             Some(d) => d.save_checkpoint(c).map_err(Into::into),
             None => Ok(()),
         };
+        // Into a directory, as the command line by default: a checkpoint every 60 s too.
         let mut checkpointing = scenarios::Checkpointing {
             every_iterations: 0,
-            every: None,
+            every: dir.is_some().then(|| std::time::Duration::from_secs(60)),
             save: &mut save,
             stop: Some(&stop),
         };

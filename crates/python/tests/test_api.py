@@ -306,3 +306,22 @@ def test_paraview_reads_every_time_of_a_run_with_adaptive_cycles(tmp_path):
          "--every-time", "--out", str(tmp_path / "d.png")], capture_output=True, text=True, timeout=300)
     assert pictures.returncode == 0, pictures.stderr
     assert sorted(p.name for p in tmp_path.glob("d.*.png")) == [f"d.{k:04d}.png" for k in range(4)]
+
+
+def test_a_second_run_into_a_directory_being_written_is_refused(tmp_path):
+    import threading
+    import time
+
+    out = tmp_path / "run"
+    s = ecm.Scenario.preset("tether-pair", mesh_scale=2.0).set("loading.steps", 4)
+    first = threading.Thread(target=lambda: ecm.run(s, out=out, progress=False))
+    first.start()
+    lock = tmp_path / ".run.partial" / "run.lock"
+    deadline = time.monotonic() + 60
+    while not lock.exists() and time.monotonic() < deadline:
+        time.sleep(0.01)
+    # The lock is this process's own, held by the run on the other thread.
+    with pytest.raises(ecm.InputError, match="another run .* is writing there"):
+        ecm.run(coarse(), out=out, progress=False)
+    first.join()
+    assert json.loads((out / "summary.json").read_text())["converged"]

@@ -4,13 +4,15 @@
 //!
 //! Cycle 0 is the scenario's own run on its own mesh (the first level of a uniform ladder);
 //! every later cycle starts from the previous solution, prolonged through the parent map
-//! ([`fem::transfer::prolong_to_children`]), under the final load in one step. Two markers
+//! ([`fem::transfer::prolong_to_children`]), under the final load in one step. Three markers
 //! ([`fem::estimate`]):
 //! - [`Marker::GradientJump`]: Dörfler marking (bulk fraction θ) on the Kelly-type indicator of
 //!   the gradient jumps across edges, which is large where the strain jumps across a phase
 //!   interface the mesh does not resolve and where a smooth solution is under-resolved;
 //! - [`Marker::PhaseInterface`]: the paper's strategy, every cell in another phase (J below or
-//!   above the densified threshold) than a neighbour, and one ring of cells around those.
+//!   above the densified threshold) than a neighbour, and one ring of cells around those;
+//! - [`Marker::Bands`]: every coarse cell near the (nearly) densified matrix, with Dörfler's set;
+//!   its runs stop on the error estimated from their cycles ([`crate::cycle_estimate`]).
 //!
 //! A cycle's cost is the time of its own solve, and the cumulative time of all cycles up to it
 //! (its mesh cannot be had without them); its errors are against a reference the caller
@@ -111,7 +113,8 @@ pub struct AdaptiveRun {
     pub method: MethodName,
     pub marker: Marker,
     pub cycles: Vec<Cycle>,
-    /// Why the run stopped: the cycle count, the cell budget, or nothing left to mark.
+    /// Why the run stopped: the cycle count, the cell budget, nothing left to mark, or the
+    /// error estimate.
     pub stopped_by: AdaptiveStop,
 }
 
@@ -289,8 +292,8 @@ pub fn marker_of(s: &Scenario) -> Marker {
 }
 
 /// Refines the solution of a scenario whose `discretisation.adaptive_cycles` > 0 (what
-/// [`crate::run`] does after the load steps): that many cycles with the gradient-jump
-/// marker at its `marking_fraction`, no mesh above `max_cells`. `stop` is asked between
+/// [`crate::run`] does after the load steps): that many cycles with the scenario's marker
+/// ([`marker_of`]), no mesh above `max_cells`. `stop` is asked between
 /// cycles; when it says so the run ends with [`ScenarioError::InterruptedInCycle`] (the load
 /// steps' last checkpoint resumes it, cycles and all). The returned solution is the last
 /// cycle's, with the scenario, load steps and history of `first`; with it come the cycles

@@ -42,7 +42,7 @@ pub struct CycleEstimate {
     /// `None` without a tether in the last two cycles.
     pub tether_width: Option<QuantityEstimate>,
     /// Every quantity within its target of [`TARGETS`] (a bound within a tenth of it), after
-    /// at least [`MIN_CYCLES`] cycles.
+    /// at least [`MIN_CYCLES`] cycles, and the tether neither appeared nor went in the last.
     pub converged: bool,
     pub basis: &'static str,
 }
@@ -65,6 +65,15 @@ pub fn quantity_estimate(values: &[f64]) -> Option<QuantityEstimate> {
             f64::INFINITY
         }
     });
+    // A change of exactly zero (a measure that did not move in one cycle) says nothing of the
+    // ones before it: the previous change is a bound instead.
+    if last == 0.0 && k >= 2 && change(k - 1) > 0.0 {
+        return Some(QuantityEstimate {
+            relative: change(k - 1) / scale,
+            rate,
+            bound: true,
+        });
+    }
     Some(match rate {
         Some(r) if r < 1.0 => QuantityEstimate {
             relative: last * r / (1.0 - r) / scale,
@@ -91,10 +100,16 @@ pub fn cycle_estimate(cycles: &[Quantities]) -> Option<CycleEstimate> {
     let tether_width = (with_tether >= 2)
         .then(|| quantity_estimate(&widths[widths.len() - with_tether..]))
         .flatten();
+    // A tether that appeared or went in the last cycle is the least converged state of all.
+    let tether_changed = match widths[..] {
+        [.., a, b] => (a > 0.0) != (b > 0.0),
+        _ => false,
+    };
     let within = |e: &QuantityEstimate, target: f64| {
         e.relative <= if e.bound { 0.1 * target } else { target }
     };
     let converged = cycles.len() > MIN_CYCLES
+        && !tether_changed
         && within(&energy, TARGETS[0])
         && within(&densified_area, TARGETS[1])
         && tether_width.as_ref().is_none_or(|e| within(e, TARGETS[2]));
@@ -139,9 +154,40 @@ mod tests {
             (e.relative - 0.004 * r / (1.0 - r) / 1.184).abs() < 1e-9,
             "{e:?}"
         );
+        // One change of exactly zero: the change before it, as a bound.
+        let e = quantity_estimate(&[1.0, 1.1, 1.15, 1.15]).unwrap();
+        assert!(e.bound && (e.relative - 0.05 / 1.15).abs() < 1e-12, "{e:?}");
         let growing = [1.0, 1.01, 1.03, 1.07];
         let e = quantity_estimate(&growing).unwrap();
         assert!(e.bound && (e.relative - 0.04 / 1.07).abs() < 1e-12, "{e:?}");
         assert_eq!(quantity_estimate(&[1.0]), None);
+    }
+}
+
+#[cfg(test)]
+mod cycle_tests {
+    use super::*;
+
+    fn cycle(energy: f64, tether_width: f64) -> Quantities {
+        Quantities {
+            energy,
+            densified_area: 1.0,
+            tether_width,
+            centre_displacement: 0.0,
+            max_density_ratio: 2.0,
+            radial_bands: 0.0,
+        }
+    }
+
+    /// Converging energies and a steady area converge, unless the tether just appeared.
+    #[test]
+    fn a_tether_that_appears_in_the_last_cycle_is_not_converged() {
+        let energies = [1.0, 0.999, 0.9995, 0.99975, 0.999875];
+        let steady: Vec<Quantities> = energies.iter().map(|&e| cycle(e, 0.4)).collect();
+        assert!(cycle_estimate(&steady).unwrap().converged);
+        let mut appeared: Vec<Quantities> = energies.iter().map(|&e| cycle(e, 0.0)).collect();
+        appeared[4].tether_width = 0.4;
+        let e = cycle_estimate(&appeared).unwrap();
+        assert!(!e.converged && e.tether_width.is_none(), "{e:?}");
     }
 }

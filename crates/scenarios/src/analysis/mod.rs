@@ -45,9 +45,9 @@ pub use tethers::{PairTether, tether_table, tether_width, tethers};
 
 /// A tether is at least this fraction of the smaller particle radius wide.
 pub const TETHER_MIN_WIDTH_FRACTION: f64 = 0.05;
-/// The eroded tether must come within its erosion radius plus this fraction of R of a
-/// particle boundary: the paper's tethers split into thin bands close to the particle, and
-/// those bands erode away.
+/// Cells within this fraction of R of a particle's boundary meet it, and their width does not
+/// count toward a tether's narrowest section: the paper's tethers split into thin strands close
+/// to the particle (capped at a quarter of the gap to the nearest other particle).
 pub const TETHER_REACH_FRACTION: f64 = 0.25;
 /// Radial bands are counted on the circle r = `BAND_CIRCLE` · R around each particle.
 pub const BAND_CIRCLE: f64 = 1.5;

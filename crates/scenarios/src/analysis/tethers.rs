@@ -14,7 +14,10 @@
 //! measured along the line from the nearest point of the edge of D through v's centroid, to
 //! where that line leaves D (J_h back above the threshold, found by bisection): for a band, the
 //! section across it. The tether is present when that width is at least
-//! [`TETHER_MIN_WIDTH_FRACTION`] of the smaller radius. A line of single densified cells has
+//! [`TETHER_MIN_WIDTH_FRACTION`] of the smaller radius. With three or more particles a path
+//! from i to j may pass through the cells near a third particle k (a densified ring around k
+//! joins the bands that meet it): i and j are then reported joined, through k, and `length`
+//! is still the distance between where the path meets i and j. A line of single densified cells has
 //! J_h above the threshold almost everywhere (each vertex also sees the cells beside it), so it
 //! joins nothing.
 
@@ -163,16 +166,15 @@ impl Edge {
             .max((self.hi.1 - by).abs());
         let mut best: Option<(f64, Point)> = None;
         for k in 0..=rings {
-            for x in bx - k..=bx + k {
-                for y in by - k..=by + k {
-                    if (x - bx).abs() != k && (y - by).abs() != k {
-                        continue;
-                    }
-                    for &s in self.grid.get(&(x, y)).into_iter().flatten() {
-                        let (d, q) = to_segment(p, self.segments[s]);
-                        if best.is_none_or(|(b, _)| d < b) {
-                            best = Some((d, q));
-                        }
+            // The ring's buckets only: its top and bottom rows, then its sides between them.
+            let rows: &[i64] = if k == 0 { &[by] } else { &[by - k, by + k] };
+            let top_and_bottom = (bx - k..=bx + k).flat_map(|x| rows.iter().map(move |&y| (x, y)));
+            let sides = (by - k + 1..by + k).flat_map(|y| [(bx - k, y), (bx + k, y)]);
+            for key in top_and_bottom.chain(sides) {
+                for &s in self.grid.get(&key).into_iter().flatten() {
+                    let (d, q) = to_segment(p, self.segments[s]);
+                    if best.is_none_or(|(b, _)| d < b) {
+                        best = Some((d, q));
                     }
                 }
             }

@@ -118,8 +118,9 @@ pub struct Discretisation {
     /// With `adaptive_cycles`: > 0 replaces the gradient-jump marker by the band-following one,
     /// which bisects every cell larger than this (the edge of the equilateral triangle of its
     /// area) within `band_buffer` of the densified or nearly densified matrix, so interfaces
-    /// get cells of this size and bands never stop at coarse cells; the cycles end when none is
-    /// left to bisect ([`crate::adaptive::Marker::Bands`]). 0 (default): Dörfler marking.
+    /// get cells of this size and bands never stop at coarse cells, together with Dörfler's set
+    /// at `marking_fraction`; the cycles end on the error estimated from them, or when nothing
+    /// is marked ([`crate::adaptive::Marker::Bands`]). 0 (default): Dörfler marking alone.
     #[serde(default, skip_serializing_if = "is_zero_f64")]
     pub band_cell_size: f64,
     /// How far ahead of the (nearly) densified matrix `band_cell_size` is reached; 0
