@@ -155,17 +155,13 @@ fn steps_csv(steps: &[StepRecord]) -> String {
             m.densified_area_fraction,
             m.tether,
             m.tether_width.map_or(String::new(), |w| format!("{w:.6e}")),
-            scenarios::sweep::pairs_cell(&present_pairs(&m.tethers)),
+            scenarios::sweep::pairs_cell(&scenarios::present_pairs(&m.tethers)),
             distance,
             join(m.radial_bands.iter().map(|b| b.to_string()).collect()),
             join(m.ring_coverage.iter().map(|c| format!("{c:.4}")).collect()),
         );
     }
     t
-}
-
-fn present_pairs(table: &[scenarios::PairTether]) -> Vec<[usize; 2]> {
-    table.iter().filter(|r| r.present).map(|r| r.pair).collect()
 }
 
 /// `tethers.csv`: every pair of particles at every load step, long form.

@@ -102,10 +102,7 @@ pub fn interface_cells(space: &Space, phase: &[bool], layers: usize) -> Vec<bool
 pub fn coarse_cells_near(mesh: &Mesh, source: &[bool], distance: f64, size: f64) -> Vec<bool> {
     use std::collections::HashMap;
     let n = mesh.triangles.len();
-    let centroid = |t: usize| {
-        let [a, b, c] = mesh.corners(t);
-        [(a[0] + b[0] + c[0]) / 3.0, (a[1] + b[1] + c[1]) / 3.0]
-    };
+    let centroid = |t: usize| crate::centroid(mesh.corners(t));
     let bucket = distance.max(f64::MIN_POSITIVE);
     let key = |p: [f64; 2]| {
         (
@@ -120,8 +117,7 @@ pub fn coarse_cells_near(mesh: &Mesh, source: &[bool], distance: f64, size: f64)
     }
     (0..n)
         .map(|t| {
-            let h = (4.0 * mesh.area(t).abs() / 3f64.sqrt()).sqrt();
-            if h <= size {
+            if mesh.cell_size(t) <= size {
                 return false;
             }
             if source[t] {

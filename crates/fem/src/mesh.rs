@@ -217,6 +217,12 @@ impl Mesh {
         self.refine_marked(marked, geometry, false).0
     }
 
+    /// The size of cell t: the edge of the equilateral triangle of its area (a sliver's longest
+    /// edge would overstate it).
+    pub fn cell_size(&self, t: usize) -> f64 {
+        (4.0 * self.area(t).abs() / 3f64.sqrt()).sqrt()
+    }
+
     /// [`Mesh::refine`], and for each cell of the refined mesh the cell of `self` it lies in
     /// (what [`crate::transfer::prolong_to_children`] needs to move a solution onto it).
     pub fn refine_with_parents(

@@ -41,7 +41,9 @@ use bands::bands_on_circle;
 pub use bands::radial_bands;
 pub use contact::{Contact, ParticleShape};
 use contact::{contact, shape};
-pub use tethers::{PairTether, tether_table, tether_width, tethers};
+pub use tethers::{
+    PairTether, first_pair_width, present_pairs, tether_table, tether_width, tethers,
+};
 
 /// A tether is at least this fraction of the smaller particle radius wide.
 pub const TETHER_MIN_WIDTH_FRACTION: f64 = 0.05;
@@ -134,12 +136,6 @@ fn on_circle(locator: &CellLocator, hole: &Circle, factor: f64, k: usize) -> Opt
     locator.find([hole.centre[0] + r * t.cos(), hole.centre[1] + r * t.sin()])
 }
 
-/// The size of cell t: the edge of the equilateral triangle of its area (a sliver's longest
-/// edge would overstate it).
-fn cell_size(mesh: &Mesh, t: usize) -> f64 {
-    (4.0 * mesh.area(t).abs() / 3f64.sqrt()).sqrt()
-}
-
 /// The wells (λ1, λ2) of `density` that phase fields refer to.
 pub fn wells_of(density: &energy::FibreDensity) -> Vec<(f64, f64)> {
     find_wells(density, &WellSearch::default())
@@ -179,11 +175,7 @@ pub fn analyse_state(
         .sum::<f64>()
         + 0.0;
     let tether_table = tether_table(mesh, holes, det_f, threshold);
-    let tethers: Vec<[usize; 2]> = tether_table
-        .iter()
-        .filter(|r| r.present)
-        .map(|r| r.pair)
-        .collect();
+    let tethers = present_pairs(&tether_table);
     let tether = tethers.contains(&[0, 1]);
     let locator = CellLocator::new(mesh);
     let radial_bands = holes
@@ -228,10 +220,7 @@ pub fn analyse_state(
         max_density_ratio: fields.density_ratio.iter().copied().fold(0.0, f64::max),
         densified_below_j: threshold,
         densified_area_fraction: dense_area / area,
-        tether_width: tether_table
-            .first()
-            .filter(|r| r.present && r.pair == [0, 1])
-            .and_then(|r| r.width),
+        tether_width: first_pair_width(&tether_table),
         tether_table,
         tethers,
         tether,

@@ -26,7 +26,7 @@ use std::collections::HashMap;
 use fem::{CellLocator, Circle, Mesh, Point, centroid};
 use serde::{Deserialize, Serialize};
 
-use super::{TETHER_MIN_WIDTH_FRACTION, TETHER_REACH_FRACTION, cell_size, dist};
+use super::{TETHER_MIN_WIDTH_FRACTION, TETHER_REACH_FRACTION, dist};
 
 /// The tether between one pair of particles (reference configuration, lengths in the
 /// scenario's units).
@@ -111,7 +111,7 @@ impl Edge {
             }
             if let [a, b] = crossing[..] {
                 segments.push([a, b]);
-                sizes.push(cell_size(mesh, t));
+                sizes.push(mesh.cell_size(t));
             }
         }
         sizes.sort_by(f64::total_cmp);
@@ -341,7 +341,7 @@ pub fn tether_table(
                 return 0.0;
             }
             let normal = [(c[0] - foot[0]) / d, (c[1] - foot[1]) / d];
-            let h = cell_size(mesh, v);
+            let h = mesh.cell_size(v);
             let limit = 20.0 * d + 10.0 * h;
             field.across(foot, normal, 0.25 * h, limit)
         });
@@ -437,20 +437,27 @@ fn nearest_meeting(
     None
 }
 
+/// The pairs of `table` joined by a tether (`present`).
+pub fn present_pairs(table: &[PairTether]) -> Vec<[usize; 2]> {
+    table.iter().filter(|r| r.present).map(|r| r.pair).collect()
+}
+
+/// The narrowest width of the tether joining particles 0 and 1 in `table`; `None` when they
+/// are not joined by one.
+pub fn first_pair_width(table: &[PairTether]) -> Option<f64> {
+    table
+        .first()
+        .filter(|r| r.present && r.pair == [0, 1])
+        .and_then(|r| r.width)
+}
+
 /// The pairs (i, j), i < j, joined by a tether ([`tether_table`]'s `present`).
 pub fn tethers(mesh: &Mesh, holes: &[Circle], det_f: &[f64], threshold: f64) -> Vec<[usize; 2]> {
-    tether_table(mesh, holes, det_f, threshold)
-        .into_iter()
-        .filter(|r| r.present)
-        .map(|r| r.pair)
-        .collect()
+    present_pairs(&tether_table(mesh, holes, det_f, threshold))
 }
 
 /// The narrowest width of the tether joining particles 0 and 1 ([`tether_table`]); `None` when
 /// they are not joined by one.
 pub fn tether_width(mesh: &Mesh, holes: &[Circle], det_f: &[f64], threshold: f64) -> Option<f64> {
-    tether_table(mesh, holes, det_f, threshold)
-        .first()
-        .filter(|r| r.present && r.pair == [0, 1])
-        .and_then(|r| r.width)
+    first_pair_width(&tether_table(mesh, holes, det_f, threshold))
 }
