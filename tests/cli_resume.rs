@@ -283,6 +283,7 @@ fn a_rerun_killed_midway_leaves_the_previous_run_whole_and_the_next_run_cleans_u
             "fields.h5",
             "fields.xdmf",
             "history.csv",
+            "radial_bands.csv",
             "scenario.toml",
             "steps.csv",
             "summary.json",

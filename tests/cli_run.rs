@@ -40,6 +40,7 @@ fn coarse_tether_pair_writes_every_output_and_they_hold_what_they_claim() {
         "centres.csv",
         "centres.png",
         "tethers.csv",
+        "radial_bands.csv",
         "profile_0.csv",
         "profile_0.png",
         "points.csv",
@@ -105,6 +106,30 @@ fn coarse_tether_pair_writes_every_output_and_they_hold_what_they_claim() {
     let column = header.iter().position(|c| *c == "tethers").unwrap();
     let last_step: Vec<&str> = steps_csv.lines().last().unwrap().split(',').collect();
     assert_eq!(last_step[column], "0-1");
+    // Every band the count finds is followed: a row each in summary.json and, per step, in
+    // radial_bands.csv, with a length.
+    let counted: u64 = summary["radial_bands"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| c.as_u64().unwrap())
+        .sum();
+    let bands = summary["radial_band_table"].as_array().unwrap();
+    assert_eq!(bands.len() as u64, counted, "{bands:?}");
+    let bands_csv = std::fs::read_to_string(dir.join("radial_bands.csv")).unwrap();
+    let last_rows: Vec<Vec<&str>> = bands_csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').collect::<Vec<_>>())
+        .filter(|r| r[0] == "2")
+        .collect();
+    assert_eq!(last_rows.len() as u64, counted, "{bands_csv}");
+    assert!(
+        last_rows
+            .iter()
+            .all(|r| r[5].parse::<f64>().is_ok_and(|l| l > 0.0)),
+        "{bands_csv}"
+    );
     // A mesh scale edits the preset: the ladder's error estimate does not apply to it.
     assert!(
         summary["error_estimate"].is_null(),

@@ -14,6 +14,8 @@ pub const STEPS_CSV: &str = "steps.csv";
 pub const CENTRES_CSV: &str = "centres.csv";
 /// Every pair of particles' tether at every load step (two or more particles).
 pub const TETHERS_CSV: &str = "tethers.csv";
+/// Every radial band about every particle at every load step: where it starts, its length.
+pub const RADIAL_BANDS_CSV: &str = "radial_bands.csv";
 pub const CENTRES_PNG: &str = "centres.png";
 /// The directory of every step's fields (`loading.save_steps`): `steps/NNN/fields.{h5,xdmf}`.
 pub const RUN_STEPS_DIR: &str = "steps";
@@ -38,7 +40,7 @@ pub const CHECKPOINT_JSON: &str = "checkpoint.json";
 
 /// The files a run writes besides the probes' ([`is_probe_file`]) and the steps' directory; a
 /// directory holding anything else is not a run's and is never replaced.
-pub const RUN_FILES: [&str; 11] = [
+pub const RUN_FILES: [&str; 12] = [
     RUN_MARKER,
     FIELDS_H5,
     FIELDS_XDMF,
@@ -50,6 +52,7 @@ pub const RUN_FILES: [&str; 11] = [
     CENTRES_CSV,
     CENTRES_PNG,
     TETHERS_CSV,
+    RADIAL_BANDS_CSV,
 ];
 
 /// Whether `name` is one of the files the scenario's probes write: [`POINTS_CSV`],

@@ -53,6 +53,8 @@ struct Summary<'a> {
     centre_displacements: &'a [[f64; 2]],
     centre_distance_change: Option<f64>,
     radial_bands: &'a [usize],
+    /// Each radial band followed: particle, angle, start, length, the particle it joins.
+    radial_band_table: &'a [scenarios::RadialBand],
     ring_coverage: &'a [f64],
     tether_contact: &'a [scenarios::Contact],
     shapes: &'a [scenarios::ParticleShape],
@@ -460,6 +462,7 @@ fn summary<'a>(s: &'a Scenario, run: &'a Run, provenance: &'a Provenance) -> Sum
         centre_displacements: &analysis.centre_displacements,
         centre_distance_change: analysis.centre_distance_change,
         radial_bands: &analysis.radial_bands,
+        radial_band_table: &analysis.radial_band_table,
         ring_coverage: &analysis.ring_coverage,
         tether_contact: &analysis.tether_contact,
         shapes: &analysis.shapes,

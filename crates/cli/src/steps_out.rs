@@ -46,6 +46,9 @@ pub fn write_step_outputs(
             std::fs::write(p, tethers_csv(&sol.steps)).map_err(Into::into)
         })?;
     }
+    write_atomically(&dir.file(files::RADIAL_BANDS_CSV), |p| {
+        std::fs::write(p, radial_bands_csv(&sol.steps)).map_err(Into::into)
+    })?;
     write_atomically(&dir.file(files::CENTRES_CSV), |p| {
         std::fs::write(p, centres_csv(&sol.steps, &reference)).map_err(Into::into)
     })?;
@@ -184,6 +187,27 @@ fn tethers_csv(steps: &[StepRecord]) -> String {
                 opt(at.map(|a| a[0])),
                 opt(at.map(|a| a[1])),
                 opt(p.length),
+            );
+        }
+    }
+    t
+}
+
+/// `radial_bands.csv`: every radial band about every particle at every load step, long form.
+fn radial_bands_csv(steps: &[StepRecord]) -> String {
+    let mut t = String::from("step,contraction_percent,particle,angle_deg,start,length,joins\n");
+    for r in steps {
+        for b in &r.measures.radial_band_table {
+            let _ = writeln!(
+                t,
+                "{},{:.6},{},{:.2},{:.6e},{:.6e},{}",
+                r.step,
+                r.contraction_percent,
+                b.particle,
+                b.angle_deg,
+                b.start,
+                b.length,
+                b.joins.map_or(String::new(), |j| j.to_string()),
             );
         }
     }

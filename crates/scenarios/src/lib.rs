@@ -36,10 +36,10 @@ pub mod sweep;
 
 pub use analysis::{
     Analysis, BACKGROUND_QUANTILE, BAND_CIRCLE, BAND_HYSTERESIS, BAND_MIN_DEPTH,
-    CONTACT_HALF_ANGLE_DEG, Contact, PROFILE_SAMPLES, PROFILE_WINDOW_DEG, PairTether,
-    ParticleShape, RING_CIRCLE, TETHER_MIN_WIDTH_FRACTION, TETHER_REACH_FRACTION, analyse_state,
-    densified_threshold, present_pairs, radial_bands, state_fields, tether_table, tether_width,
-    tethers, wells_of,
+    BAND_STEP_FRACTION, CONTACT_HALF_ANGLE_DEG, Contact, PROFILE_SAMPLES, PROFILE_WINDOW_DEG,
+    PairTether, ParticleShape, RING_CIRCLE, RadialBand, TETHER_MIN_WIDTH_FRACTION,
+    TETHER_REACH_FRACTION, analyse_state, densified_threshold, present_pairs, radial_band_table,
+    radial_bands, state_fields, tether_table, tether_width, tethers, wells_of,
 };
 pub use checkpoint::{CHECKPOINT_FORMAT, Checkpoint, Checkpointing};
 pub use error::{SaveError, ScenarioError};

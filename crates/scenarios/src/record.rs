@@ -32,7 +32,8 @@ pub enum Event {
     },
     StepFinished {
         step: usize,
-        record: StepRecord,
+        /// Boxed: a step's measures (every tether and band) would make every event as large.
+        record: Box<StepRecord>,
     },
     /// Adaptive refinement (`discretisation.adaptive_cycles`): cycle `cycle` of `cycles` starts
     /// on a mesh of `cells` cells.
@@ -124,6 +125,10 @@ pub struct StepMeasures {
     pub tether: bool,
     pub tether_width: Option<f64>,
     pub radial_bands: Vec<usize>,
+    /// Each radial band followed ([`crate::Analysis::radial_band_table`]); empty in a
+    /// checkpoint written before it was recorded.
+    #[serde(default)]
+    pub radial_band_table: Vec<crate::RadialBand>,
     pub ring_coverage: Vec<f64>,
     /// Every pair of particles' tether ([`crate::Analysis::tether_table`]); empty in a
     /// checkpoint written before it was recorded.

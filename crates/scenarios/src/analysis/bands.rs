@@ -42,15 +42,40 @@ pub(super) fn bands_on_circle(
     det_f: &[f64],
     threshold: f64,
 ) -> usize {
-    let profile: Vec<Option<f64>> = (0..PROFILE_SAMPLES)
+    bands_of_profile(&profile_around(locator, hole, det_f), threshold)
+}
+
+/// J of the cell holding each of the [`PROFILE_SAMPLES`] points on the circle r =
+/// [`BAND_CIRCLE`] R around `hole`.
+pub(super) fn profile_around(
+    locator: &CellLocator,
+    hole: &Circle,
+    det_f: &[f64],
+) -> Vec<Option<f64>> {
+    (0..PROFILE_SAMPLES)
         .map(|k| on_circle(locator, hole, BAND_CIRCLE, k).map(|t| det_f[t]))
-        .collect();
-    bands_of_profile(&profile, threshold)
+        .collect()
 }
 
 /// The band count of a circular profile sampled at equal angles (the rule is on
 /// [`radial_bands`]).
 pub(super) fn bands_of_profile(profile: &[Option<f64>], threshold: f64) -> usize {
+    match band_runs(profile, threshold) {
+        ProfileBands::Ring => 1,
+        ProfileBands::Runs(runs) => runs.len(),
+    }
+}
+
+/// The bands of a circular profile: the whole circle (a ring), or runs of samples.
+pub(super) enum ProfileBands {
+    Ring,
+    /// Each run's samples in circular order, and the level J stays below along the band: the
+    /// threshold for a run that reaches it, the dip level L otherwise.
+    Runs(Vec<(Vec<usize>, f64)>),
+}
+
+/// The bands of a circular profile sampled at equal angles (the rule is on [`radial_bands`]).
+pub(super) fn band_runs(profile: &[Option<f64>], threshold: f64) -> ProfileBands {
     let n = profile.len();
     let half = (0.5 * PROFILE_WINDOW_DEG / 360.0 * n as f64).round() as usize;
     let smoothed: Vec<Option<f64>> = (0..n)
@@ -62,28 +87,41 @@ pub(super) fn bands_of_profile(profile: &[Option<f64>], threshold: f64) -> usize
         .collect();
     let mut values: Vec<f64> = smoothed.iter().flatten().copied().collect();
     if values.is_empty() {
-        return 0;
+        return ProfileBands::Runs(Vec::new());
     }
     values.sort_by(f64::total_cmp);
     let background = values[(BACKGROUND_QUANTILE * (values.len() - 1) as f64) as usize];
     let dip = background - values[0];
     let exit_above = |level: f64| level + BAND_HYSTERESIS * (background - level).max(0.0);
     let mut band = runs_below(profile, threshold, exit_above(threshold));
+    let dip_level = threshold.max(background - 0.5 * dip);
     if dip >= BAND_MIN_DEPTH {
-        let level = threshold.max(background - 0.5 * dip);
-        let exit = exit_above(level);
-        let dips = runs_below(&smoothed, level, exit);
+        let exit = exit_above(dip_level);
+        let dips = runs_below(&smoothed, dip_level, exit);
         // The average bridges a gap one cell wide between two bands; the gap's own J does not.
         for ((b, d), j) in band.iter_mut().zip(dips).zip(profile) {
             *b |= d && j.is_some_and(|j| j <= exit);
         }
     }
-    if band.iter().all(|&b| b) {
-        return 1;
+    let Some(start) = (0..n).find(|&k| !band[k]) else {
+        return ProfileBands::Ring;
+    };
+    let mut runs: Vec<(Vec<usize>, f64)> = Vec::new();
+    for step in 1..=n {
+        let k = (start + step) % n;
+        if !band[k] {
+            continue;
+        }
+        if !band[(k + n - 1) % n] {
+            runs.push((Vec::new(), dip_level));
+        }
+        let run = runs.last_mut().expect("a run starts at its first sample");
+        run.0.push(k);
+        if profile[k].is_some_and(|j| j < threshold) {
+            run.1 = threshold;
+        }
     }
-    (0..n)
-        .filter(|&k| band[k] && !band[(k + n - 1) % n])
-        .count()
+    ProfileBands::Runs(runs)
 }
 
 /// Which samples of a circular profile lie in a run that starts below `enter` and lasts until

@@ -18,7 +18,9 @@
 //!   profile smoothed over [`PROFILE_WINDOW_DEG`] below a level between its background and its
 //!   deepest point, each with hysteresis (the rule is on [`radial_bands`]). Diffuse bands that
 //!   never reach the threshold count, bands one cell wide still count (the average alone
-//!   washes them out), one band split by noise counts once.
+//!   washes them out), one band split by noise counts once. Each band is then followed
+//!   inward and outward ([`radial_band_table`]): where it starts, its length, and the
+//!   particle it joins, if any.
 
 use std::f64::consts::TAU;
 
@@ -29,6 +31,9 @@ use serde::Serialize;
 
 use crate::record::{Quantities, StepMeasures};
 
+#[cfg(test)]
+mod band_path_tests;
+mod band_paths;
 mod bands;
 mod contact;
 #[cfg(test)]
@@ -37,6 +42,7 @@ mod tests;
 mod tether_tests;
 mod tethers;
 
+pub use band_paths::{BAND_STEP_FRACTION, RadialBand, radial_band_table};
 use bands::bands_on_circle;
 pub use bands::radial_bands;
 pub use contact::{Contact, ParticleShape};
@@ -100,6 +106,10 @@ pub struct Analysis {
     /// each with hysteresis; the rule is on [`radial_bands`]. A fully densified ring counts
     /// as 1.
     pub radial_bands: Vec<usize>,
+    /// Each of those bands followed inward and outward from the circle: its particle, angle,
+    /// where it starts, its length (reference configuration) and the particle it joins, if
+    /// any ([`radial_band_table`]). Empty for a ring.
+    pub radial_band_table: Vec<RadialBand>,
     /// Fraction of a circle of radius 1.1 R around each particle that is densified: near 1 for
     /// the ring around an expanding particle, small for the bands of a contracting one.
     pub ring_coverage: Vec<f64>,
@@ -182,6 +192,7 @@ pub fn analyse_state(
         .iter()
         .map(|h| bands_on_circle(&locator, h, det_f, threshold))
         .collect();
+    let radial_band_table = radial_band_table(&locator, holes, det_f, threshold);
     let ring_coverage = holes
         .iter()
         .map(|h| {
@@ -228,6 +239,7 @@ pub fn analyse_state(
         centre_displacements,
         centre_distance_change,
         radial_bands,
+        radial_band_table,
         ring_coverage,
         tether_contact,
         shapes,
@@ -246,6 +258,7 @@ impl From<&Analysis> for StepMeasures {
             tether: a.tether,
             tether_width: a.tether_width,
             radial_bands: a.radial_bands.clone(),
+            radial_band_table: a.radial_band_table.clone(),
             ring_coverage: a.ring_coverage.clone(),
             tethers: a.tether_table.clone(),
         }

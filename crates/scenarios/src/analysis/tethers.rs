@@ -250,7 +250,7 @@ impl Recovered<'_> {
 /// How far from particle i's boundary a cell still meets it: a quarter of R_i (the paper's
 /// tethers split into thin strands near the particle), but never more than a quarter of the
 /// gap to the nearest other particle, so the zones of two particles never touch.
-fn reaches(holes: &[Circle]) -> Vec<f64> {
+pub(super) fn reaches(holes: &[Circle]) -> Vec<f64> {
     (0..holes.len())
         .map(|i| {
             let gap = (0..holes.len())

@@ -156,7 +156,7 @@ pub fn load_steps_from(
         };
         progress(Event::StepFinished {
             step,
-            record: record.clone(),
+            record: Box::new(record.clone()),
         });
         steps.push(record);
         if s.loading.save_steps {
