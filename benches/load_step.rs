@@ -5,13 +5,13 @@
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use fem::{Degree, Space};
-use scenarios::{functional, load_at, mesh, tether_pair};
+use scenarios::{functional, load_at, mesh, tether_pair_fixed};
 
 fn bench(c: &mut Criterion) {
     let mut group = c.benchmark_group("load step");
     group.sample_size(10);
     for (degree, epsilon) in [(Degree::P1, 0.0), (Degree::P2, 0.05)] {
-        let mut s = tether_pair();
+        let mut s = tether_pair_fixed();
         s.discretisation.degree = degree;
         s.epsilon = epsilon;
         let mesh = mesh(&s).unwrap();

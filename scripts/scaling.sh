@@ -1,10 +1,10 @@
 #!/usr/bin/env bash
 # Cost of the default tether pair against its cell count (issue 8, item 9): runs
-# `ecm-remodel run tether-pair --mesh-scale S` for each S given (default: 2 1.4 1 0.7 0.5 0.35), one at
+# `ecm-remodel run tether-pair-fixed --mesh-scale S` for each S given (default: 2 1.4 1 0.7 0.5 0.35), one at
 # a time, under /usr/bin/time, and writes OUT/scaling.csv (cells, unknowns, wall time,
 # evaluations, peak memory, energy) and OUT/scaling.svg (log-log, with the fitted exponents).
 # Usage: scripts/scaling.sh OUT [SCALE...]   (needs python3 and GNU time; not part of CI)
-# SCENARIO (default tether-pair) runs another preset or scenario file; RUN_ARGS adds flags to
+# SCENARIO (default tether-pair-fixed) runs another preset or scenario file; RUN_ARGS adds flags to
 # each run (e.g. RUN_ARGS="--max-cells 1200000" for the largest meshes).
 set -euo pipefail
 out=${1:?usage: scripts/scaling.sh OUT [SCALE...]}
@@ -14,7 +14,7 @@ scales=("$@")
 mkdir -p "$out"
 cargo build --release -p cli >&2
 cli=target/release/ecm-remodel
-scenario=${SCENARIO:-tether-pair}
+scenario=${SCENARIO:-tether-pair-fixed}
 read -r -a run_args <<<"${RUN_ARGS:-}"
 echo "mesh_scale,cells,unknowns,wall_time_s,evaluations,iterations,peak_rss_bytes,energy,converged" >"$out/scaling.csv"
 for s in "${scales[@]}"; do
@@ -54,7 +54,7 @@ px = lambda x: L + (math.log10(x) - x0) / (x1 - x0) * (W - L - R)
 py = lambda y: H - B - (math.log10(y) - y0) / (y1 - y0) * (H - T - B)
 svg = [f'<svg xmlns="http://www.w3.org/2000/svg" width="{W}" height="{H}" font-family="sans-serif" font-size="12">',
        f'<rect width="{W}" height="{H}" fill="white"/>',
-       f'<text x="{L}" y="18">{os.environ.get("SCENARIO", "tether-pair")}: cost against P2 cells (--mesh-scale {rows[0]["mesh_scale"]} to {rows[-1]["mesh_scale"]})</text>']
+       f'<text x="{L}" y="18">{os.environ.get("SCENARIO", "tether-pair-fixed")}: cost against P2 cells (--mesh-scale {rows[0]["mesh_scale"]} to {rows[-1]["mesh_scale"]})</text>']
 for e in range(y0, y1 + 1):
     y = py(10 ** e)
     svg.append(f'<line x1="{L}" y1="{y:.1f}" x2="{W-R}" y2="{y:.1f}" stroke="#ddd"/><text x="{L-8}" y="{y+4:.1f}" text-anchor="end">1e{e}</text>')

@@ -15,7 +15,8 @@ fn coarse_tether_pair_writes_every_output_and_they_hold_what_they_claim() {
     let dir = scratch("pair");
     let d = dir.to_str().unwrap();
     let out = cli(&[
-        "tether-pair",
+        "run",
+        "tether-pair-fixed",
         "--mesh-scale",
         "2.5",
         "--steps",
@@ -308,7 +309,7 @@ fn run_edited_preset(
 #[test]
 fn a_run_that_stops_early_says_so() {
     let (out, summary) = run_edited_preset(
-        "tether-pair",
+        "tether-pair-fixed",
         "early",
         &[("max_iterations = 200000", "max_iterations = 3")],
         &["--mesh-scale", "2.5", "--steps", "1"],
@@ -396,7 +397,7 @@ fn check_validates_estimates_and_prints_the_resolved_scenario() {
 fn bad_input_exits_with_code_2_and_writes_nothing() {
     let dir = scratch("bad");
     let d = dir.to_str().unwrap();
-    let cases: [(&[&str], &str); 7] = [
+    let cases: [(&[&str], &str); 8] = [
         (
             &["run", "no-such-scenario"],
             "unknown scenario 'no-such-scenario'",
@@ -419,6 +420,10 @@ fn bad_input_exits_with_code_2_and_writes_nothing() {
             "solver.gradient_tolerance = -1",
         ),
         (&["tether-pair", "--steps", "0"], "loading.steps = 0"),
+        (
+            &["tether-pair", "--adaptive-cycles", "31"],
+            "discretisation.adaptive_cycles = 31 is out of range: allowed 0 to 30",
+        ),
     ];
     for (args, needle) in cases {
         let mut args = args.to_vec();

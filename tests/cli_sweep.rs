@@ -239,14 +239,14 @@ fn a_killed_sweep_resumes_with_only_its_unfinished_points() {
 #[test]
 fn bisection_halves_the_bracket_where_the_tether_appears() {
     let dir = scratch("sweep", "refine");
-    // The tether pair (P2, ε = 0.01 R) at three times its mesh sizes and centres 5 apart: no
+    // The tether pair on its own mesh (P2, ε = 0.01 R) at three times its sizes and centres 5 apart: no
     // tether at 20 % contraction, one at 45 % (a 4-point study of about 20 s).
     let spec = write_spec(
         &dir,
         "refine.toml",
         r#"
         name = "refine"
-        base = "tether-pair"
+        base = "tether-pair-fixed"
         set = { mesh_scale = 3.0 }
         [[axis]]
         field = "centre_distance"

@@ -1,8 +1,8 @@
 """Fig. 3a from Python: the tether pair solved in this process, ρ/ρ0 on the deformed
 configuration, and the energy and densified area along the load steps.
 
-    python examples/python/fig3a.py                      # the default resolution
-    python examples/python/fig3a.py --mesh-scale 2       # coarse, as CI runs it
+    python examples/python/fig3a.py                      # converged: refined ahead of the bands (about 10 min)
+    python examples/python/fig3a.py --preset tether-pair-fixed --mesh-scale 2   # coarse, as CI runs it
 
 Writes fig3a.png and fig3a_steps.png into --out (default: out/python-fig3a).
 """
@@ -22,13 +22,15 @@ import ecm_remodel as ecm  # noqa: E402
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--preset", default="tether-pair",
+                        help="tether-pair (adaptive, converged) or tether-pair-fixed (its own mesh)")
     parser.add_argument("--mesh-scale", type=float, default=1.0)
     parser.add_argument("--out", default="out/python-fig3a")
     a = parser.parse_args()
     out = pathlib.Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
 
-    s = ecm.Scenario.preset("tether-pair", mesh_scale=a.mesh_scale)
+    s = ecm.Scenario.preset(a.preset, mesh_scale=a.mesh_scale)
     r = ecm.run(s)
     summary = r.summary
     print(

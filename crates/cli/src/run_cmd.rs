@@ -102,6 +102,7 @@ pub fn reject_overrides_on_resume(a: &RunArgs) -> anyhow::Result<()> {
         ("--steps", a.steps.is_some()),
         ("--method", a.method.is_some()),
         ("--tolerance", a.tolerance.is_some()),
+        ("--adaptive-cycles", a.adaptive_cycles.is_some()),
     ];
     if let Some((name, _)) = given.iter().find(|(_, g)| *g) {
         return Err(input_error(format!(

@@ -39,6 +39,10 @@ pub struct RunArgs {
     /// Stop each step when max |∂Π/∂x| is below this (> 0).
     #[arg(long, allow_negative_numbers = true)]
     pub tolerance: Option<f64>,
+    /// Adaptive refinement cycles after the load steps, at most (0: none, the scenario's own
+    /// mesh only; `discretisation.adaptive_cycles`).
+    #[arg(long, value_name = "CYCLES", allow_negative_numbers = true)]
+    pub adaptive_cycles: Option<usize>,
     /// Worker threads for assembly (default: all cores), 1 to 256.
     #[arg(long, allow_negative_numbers = true)]
     pub threads: Option<usize>,
@@ -97,6 +101,9 @@ pub fn apply_overrides(s: &mut Scenario, a: &RunArgs) -> anyhow::Result<()> {
     }
     if let Some(t) = a.tolerance {
         s.solver.gradient_tolerance = t;
+    }
+    if let Some(c) = a.adaptive_cycles {
+        s.discretisation.adaptive_cycles = c;
     }
     if let Some(t) = a.threads {
         if t == 0 || t > 256 {

@@ -128,7 +128,7 @@ def test_ctrl_c_stops_a_run_with_keyboard_interrupt():
     code = (
         "import ecm_remodel as e\n"
         "try:\n"
-        "    e.run(e.Scenario.preset('tether-pair'), progress=False)\n"
+        "    e.run(e.Scenario.preset('tether-pair-fixed'), progress=False)\n"
         "except KeyboardInterrupt as k:\n"
         "    print('interrupted:', k)\n"
     )
@@ -215,7 +215,7 @@ def test_ctrl_c_with_out_leaves_a_checkpoint_the_command_line_resumes(tmp_path):
     out = tmp_path / "run"
     code = (
         "import sys, ecm_remodel as e\n"
-        "s = e.Scenario.preset('tether-pair', mesh_scale=2.0).set('loading.steps', 4)\n"
+        "s = e.Scenario.preset('tether-pair-fixed', mesh_scale=2.0).set('loading.steps', 4)\n"
         "try:\n"
         "    e.run(s, out=sys.argv[1], progress=False)\n"
         "except KeyboardInterrupt as k:\n"
@@ -313,7 +313,7 @@ def test_a_second_run_into_a_directory_being_written_is_refused(tmp_path):
     import time
 
     out = tmp_path / "run"
-    s = ecm.Scenario.preset("tether-pair", mesh_scale=2.0).set("loading.steps", 4)
+    s = ecm.Scenario.preset("tether-pair-fixed", mesh_scale=2.0).set("loading.steps", 4)
     first = threading.Thread(target=lambda: ecm.run(s, out=out, progress=False))
     first.start()
     lock = tmp_path / ".run.partial" / "run.lock"

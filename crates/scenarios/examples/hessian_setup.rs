@@ -6,7 +6,7 @@
 //! cargo run --release -p scenarios --example hessian_setup -- 0.35   # about 1.7·10⁵ cells
 //! ```
 
-use scenarios::{functional, mesh, preconditioner, space, tether_pair};
+use scenarios::{functional, mesh, preconditioner, space, tether_pair_fixed};
 
 fn main() {
     let scale: f64 = match std::env::args().nth(1).map(|a| a.parse()) {
@@ -17,7 +17,7 @@ fn main() {
             std::process::exit(2)
         }
     };
-    let mut s = tether_pair();
+    let mut s = tether_pair_fixed();
     s.mesh.scale(scale);
     let mesh = mesh(&s).unwrap();
     let space = space(&s, &mesh);

@@ -9,7 +9,7 @@
 //! ```
 
 use optim::{FactorPrecision, FillOrdering, Preconditioner, SparseCholeskyPreconditioner};
-use scenarios::{functional, mesh, space, tether_pair};
+use scenarios::{functional, mesh, space, tether_pair_fixed};
 
 fn main() {
     let scale: f64 = match std::env::args().nth(1).map(|a| a.parse()) {
@@ -20,7 +20,7 @@ fn main() {
             std::process::exit(2)
         }
     };
-    let mut s = tether_pair();
+    let mut s = tether_pair_fixed();
     s.mesh.scale(scale);
     let mesh = mesh(&s).unwrap();
     let space = space(&s, &mesh);

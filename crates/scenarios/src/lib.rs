@@ -37,9 +37,10 @@ pub mod sweep;
 pub use analysis::{
     Analysis, BACKGROUND_QUANTILE, BAND_CIRCLE, BAND_HYSTERESIS, BAND_MIN_DEPTH,
     BAND_STEP_FRACTION, CONTACT_HALF_ANGLE_DEG, Contact, PROFILE_SAMPLES, PROFILE_WINDOW_DEG,
-    PairTether, ParticleShape, RING_CIRCLE, RadialBand, TETHER_MIN_WIDTH_FRACTION,
-    TETHER_REACH_FRACTION, analyse_state, densified_threshold, present_pairs, radial_band_table,
-    radial_bands, state_fields, tether_table, tether_width, tethers, wells_of,
+    PairTether, ParticleShape, RING_CIRCLE, RadialBand, SHORT_BAND_CIRCLE,
+    TETHER_MIN_WIDTH_FRACTION, TETHER_REACH_FRACTION, analyse_state, densified_threshold,
+    present_pairs, radial_band_table, radial_bands, state_fields, tether_table, tether_width,
+    tethers, wells_of,
 };
 pub use checkpoint::{CHECKPOINT_FORMAT, Checkpoint, Checkpointing};
 pub use error::{SaveError, ScenarioError};
@@ -52,7 +53,9 @@ pub use objective::FeObjective;
 /// Why a minimisation stopped: the enum of `optim`, kept as it is in every record.
 pub use optim::TerminationReason;
 pub use preflight::{RunEstimate, estimate};
-pub use presets::{PRESETS, preset, reference_pair, tether_pair, tether_pair_p1};
+pub use presets::{
+    PRESETS, preset, reference_pair, tether_pair, tether_pair_fixed, tether_pair_p1,
+};
 pub use probe::{PointState, line_points, probe, probe_with};
 pub use record::{
     Event, HistoryRow, QUANTITIES, Quantities, SavedCycle, SavedStep, StepMeasures, StepRecord,

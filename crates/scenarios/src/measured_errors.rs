@@ -28,18 +28,16 @@ pub fn error_estimate(s: &Scenario) -> Option<ErrorEstimate> {
         return None;
     }
     match s.name.as_str() {
-        // Level 1 of the cold ladder in docs/convergence/tether-pair (the preset's sizes) against
-        // the best state measured, the last cycle of the adaptive run in
-        // docs/convergence/adaptive-tether-pair (78 641 cells): energy 0.810902 against
-        // 0.805600, densified area 4.04 against 6.42, tether width 0.485 against 0.511. That
-        // run was still changing (energy -8.7e-5 and area +0.8 % in its last cycle), so these
-        // are lower bounds.
-        "tether-pair" => Some(ErrorEstimate {
-            energy_relative: 6.6e-3,
-            densified_area_relative: 0.37,
-            tether_width: 0.026,
-            converged: false,
-            basis: "refinement studies (docs/convergence/README.md): distance of the preset's sizes to the best-resolved state measured, an adaptive mesh of 78 641 cells; that state was still changing, so a lower bound",
+        // Cycle 0 of the converged tether-pair (docs/convergence/band-following-tether-pair,
+        // its cycles.csv: the preset's own mesh, 21 757 cells, energy 0.810847, densified area
+        // 3.928, tether width 0.4279) against its last cycle (115 515 cells: 0.805453, 6.551,
+        // 0.4369), which its cycles estimate to be within 2.3e-4, 3.8 % and 3e-6.
+        "tether-pair-fixed" => Some(ErrorEstimate {
+            energy_relative: 6.7e-3,
+            densified_area_relative: 0.40,
+            tether_width: 0.009,
+            converged: true,
+            basis: "the converged tether-pair (docs/convergence/band-following-tether-pair): this mesh is its cycle 0; the numbers are its distance to the last cycle, which the cycles estimate within 2.3e-4 in energy, 3.8 % in densified area and 3e-6 in tether width",
         }),
         // Its last cycle (22 270 cells: energy 0.806794, densified area 5.881, tether width
         // 0.520) against the last of the adaptive run in docs/convergence/adaptive-tether-pair
@@ -64,6 +62,26 @@ pub fn error_estimate(s: &Scenario) -> Option<ErrorEstimate> {
             converged: true,
             basis: "refinement ladder (docs/convergence/README.md, tether-pair-0.02R): the preset's sizes against the Richardson extrapolation of the energy and the finest of four levels (361 664 cells) for area and width, the latter widened by that level's last difference; every difference shrank on the last three levels",
         }),
+        // Cycle 0 of each band-following run of docs/convergence/fig1d-epsilon-study (the
+        // preset's own mesh and solver) against its last cycle, which the cycles estimate within
+        // 3e-5, 1.5e-5 and 4e-5 in energy: energy 4.252215 against 4.252043 (0.01 R), 4.319265
+        // against 4.319097 (0.05 R), 4.500595 against 4.500117 (0.1 R); densified area 10.040
+        // against 10.162, 7.436 against 7.465, 6.532 against 6.509; tether width 1.9772 against
+        // 1.9801, 1.7768 against 1.7697, 1.5103 against 1.5131.
+        "epsilon-pair-0.01R" => Some(fig1d_estimate(4.0e-5, 0.012, 0.0029)),
+        "epsilon-pair-0.05R" => Some(fig1d_estimate(3.9e-5, 0.004, 0.0071)),
+        "epsilon-pair-0.1R" => Some(fig1d_estimate(1.1e-4, 0.004, 0.0028)),
         _ => None,
+    }
+}
+
+/// A Fig. 1d preset's error, as its band-following run measured it.
+fn fig1d_estimate(energy: f64, area: f64, width: f64) -> ErrorEstimate {
+    ErrorEstimate {
+        energy_relative: energy,
+        densified_area_relative: area,
+        tether_width: width,
+        converged: true,
+        basis: "the ε-study (docs/convergence/fig1d-epsilon-study): this mesh is cycle 0 of the preset refined ahead of its bands; the numbers are its distance to the last cycle, which the cycles estimate within 5e-5 in energy, 0.3 % in densified area and 2 % in tether width",
     }
 }

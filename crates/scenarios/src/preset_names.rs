@@ -5,7 +5,7 @@
 pub const PRESETS: [(&str, &str); 24] = [
     (
         "tether-pair",
-        "Fig. 3a,b: two active particles (75.8 and 72.6 µm, 227.7 µm apart) contract to 52 and 49.6 µm; bistable, k = 10, free centres; P2 on curved cells, ε = 0.01 R",
+        "Fig. 3a,b: two active particles (75.8 and 72.6 µm, 227.7 µm apart) contract to 52 and 49.6 µm; bistable, k = 10, free centres; P2 on curved cells, ε = 0.01 R, refined ahead of the bands (cells of 0.035 near the densified matrix) until the error estimated from its cycles is within 1e-3 in energy and 5 % in densified area and tether width: about 10 min on 2 cores",
     ),
     (
         "tether-pair-adaptive",
@@ -96,7 +96,7 @@ pub const PRESETS: [(&str, &str); 24] = [
         "the tether pair with ε = 0.02 R, where its refinement ladder converges: a diffuse densified band across the middle of the gap, about 1.0 wide (max rho/rho0 2.05), that does not reach the particles (the tether flag is false), no radial bands; energy within 1e-4 and densified area within 1 % of the refined state",
     ),
     (
-        "tether-pair-banded",
-        "the tether pair refined adaptively ahead of its bands (cells of 0.035 near the densified matrix) until the error estimated from its cycles is within 1e-3 in energy and 5 % in densified area and tether width: about 10 min on 2 cores, the bands reach 2.7 R",
+        "tether-pair-fixed",
+        "the tether pair on its own mesh (21 757 cells), no adaptive cycles: about 15 s, but not converged (energy 0.7 % and densified area 40 % from the converged tether-pair)",
     ),
 ];

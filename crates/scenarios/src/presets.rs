@@ -53,7 +53,7 @@ pub fn preset(name: &str) -> Result<Scenario, ScenarioError> {
         "acini" => Ok(acini()),
         "epsilon-rectangle" => Ok(epsilon_rectangle()),
         "tether-pair-0.02R" => Ok(tether_pair_converged()),
-        "tether-pair-banded" => Ok(tether_pair_banded()),
+        "tether-pair-fixed" => Ok(tether_pair_fixed()),
         other => Err(ScenarioError::UnknownPreset {
             name: other.to_string(),
             suggestion: crate::suggest::nearest(other, PRESETS.iter().map(|(p, _)| *p)),
@@ -97,31 +97,47 @@ fn active_particles(
     }
 }
 
+/// Table S2, Fig. 3a,b: [`tether_pair_fixed`] refined by the band-following marker
+/// (`band_cell_size` 0.035, half the preset's finest cells, within R/4 of the (nearly)
+/// densified matrix, and Dörfler's set of the gradient jumps) until its cycle estimate says
+/// converged: measured 2026-12-24, 11 cycles, 115 515 cells, 577 s on 2 cores, energy
+/// 0.805453, densified area 6.55, tether width 0.437, estimated within 2.3·10⁻⁴, 3.8 % and
+/// 3·10⁻⁶ (docs/guide/accuracy.md, band-following refinement).
+pub fn tether_pair() -> Scenario {
+    let mut s = tether_pair_fixed();
+    s.name = PRESETS[0].0.into();
+    s.description = PRESETS[0].1.into();
+    s.discretisation.adaptive_cycles = 20;
+    s.discretisation.band_cell_size = 0.035;
+    s
+}
+
 /// Table S2, Fig. 3a,b: radii 75.8 and 72.6 µm, centre distance 227.7 µm, contracted radii 52
 /// and 49.6 µm, scaled so that the mean radius is 2; the paper's discretisation, P2 on cells
 /// curved along the circles, with the higher-gradient term at ε = 0.01 R = 0.02 (R = 2, the mean
 /// radius), and a gradient tolerance of 10⁻⁶: at the authors' 10⁻⁵ the last load step stops on
 /// a slow stretch of the descent, 5.6·10⁻³ (relative) above the state that 10⁻⁶ and 10⁻⁷ both
-/// reach (their energies agree to 3·10⁻⁹), with less than half its densified area. Not yet a
-/// converged discretisation: on a refinement ladder the energy and densified area still move by
-/// 0.2–0.3 % and 12–24 % per level ([`error_estimate`]).
-pub fn tether_pair() -> Scenario {
+/// reach (their energies agree to 3·10⁻⁹), with less than half its densified area. On its own
+/// mesh, with no adaptive cycles: not a converged discretisation (on a refinement ladder the
+/// energy and densified area still move by 0.2–0.3 % and 12–24 % per level,
+/// [`error_estimate`]); [`tether_pair`] refines it until it is.
+pub fn tether_pair_fixed() -> Scenario {
     let mut s = tether_pair_p1();
-    s.name = PRESETS[0].0.into();
-    s.description = PRESETS[0].1.into();
+    s.name = PRESETS[23].0.into();
+    s.description = PRESETS[23].1.into();
     regularised(s)
 }
 
-/// [`tether_pair`] with ε = 0.02 R = 0.04: on the refinement ladder of
+/// [`tether_pair_fixed`] with ε = 0.02 R = 0.04: on the refinement ladder of
 /// docs/convergence/tether-pair-0.02R (P2, curved cells, 5 651 to 361 664 cells) every
 /// quantity's differences between levels shrink, the energy's at order 2.1–2.2, and at the
 /// preset's sizes the energy is within 7·10⁻⁵ (relative) and the densified area within 0.4 %
 /// of the finest level. The price is the figure's look: a diffuse densified band across the
 /// middle of the gap, about 1.0 wide with ρ/ρ0 up to 2.05, that reaches neither particle (the
 /// run's `tether` flag is false), and no radial bands, where ε = 0.01 R gives a tether of two
-/// strands and four bands that keep moving under refinement.
+/// strands and four bands.
 pub fn tether_pair_converged() -> Scenario {
-    let mut s = tether_pair();
+    let mut s = tether_pair_fixed();
     s.name = PRESETS[22].0.into();
     s.description = PRESETS[22].1.into();
     s.epsilon = 0.04;
@@ -133,7 +149,7 @@ pub fn tether_pair_converged() -> Scenario {
     s
 }
 
-/// [`tether_pair`] on its mesh at twice the sizes (5 651 cells), refined adaptively in 13
+/// [`tether_pair_fixed`] on its mesh at twice the sizes (5 651 cells), refined adaptively in 13
 /// cycles (Dörfler marking of half the gradient-jump indicator; docs/convergence, adaptive
 /// refinement): 22 270 cells, energy 0.806794, below the uniform ladder's 361 664-cell level
 /// (0.806884). Which cells are marked
@@ -142,25 +158,11 @@ pub fn tether_pair_converged() -> Scenario {
 /// 22 270, 22 322 and 22 995 cells, energies within 2.7·10⁻⁵. One whose load steps stopped on
 /// a slow stretch (before the plateau check) ended 3·10⁻⁴ higher.
 pub fn tether_pair_adaptive() -> Scenario {
-    let mut s = tether_pair();
+    let mut s = tether_pair_fixed();
     s.name = PRESETS[1].0.into();
     s.description = PRESETS[1].1.into();
     s.mesh.scale(2.0);
     s.discretisation.adaptive_cycles = 13;
-    s
-}
-
-/// [`tether_pair`] refined by the band-following marker (`band_cell_size` 0.035, half the
-/// preset's finest cells, within R/4 of the (nearly) densified matrix, and Dörfler's set of the
-/// gradient jumps) until its cycle estimate says converged: measured 2026-12-24, 11 cycles,
-/// 115 515 cells, 577 s, energy 0.805453, densified area 6.55, tether width 0.437, estimated
-/// within 2.3·10⁻⁴, 3.8 % and 3·10⁻⁶ (docs/guide/accuracy.md, band-following refinement).
-pub fn tether_pair_banded() -> Scenario {
-    let mut s = tether_pair();
-    s.name = PRESETS[23].0.into();
-    s.description = PRESETS[23].1.into();
-    s.discretisation.adaptive_cycles = 20;
-    s.discretisation.band_cell_size = 0.035;
     s
 }
 

@@ -1,7 +1,9 @@
 //! Scenarios as data, their validation, and the physics the paper reports for a pair.
 
 use fem::Parallelism;
-use scenarios::{Scenario, ScenarioError, analyse, preset, solve, tether_pair, tether_pair_p1};
+use scenarios::{
+    Scenario, ScenarioError, analyse, preset, solve, tether_pair, tether_pair_fixed, tether_pair_p1,
+};
 
 /// The P1, ε = 0 tether pair on a mesh 1.7 times as coarse (7 765 cells), in two load steps:
 /// seconds, and the physics of Fig. 3a,b with bands one cell wide. With ε = 0 which bands
@@ -36,12 +38,12 @@ fn tether_forms_between_two_contracting_particles() {
     assert!(a.centre_displacements[0][0] > 0.0 && a.centre_displacements[1][0] < 0.0);
 }
 
-/// The default tether pair (P2 on curved cells, ε = 0.01 R) on a mesh twice as coarse: the
+/// The tether pair on its own mesh (P2 on curved cells, ε = 0.01 R) twice as coarse: the
 /// tether is two strands beside the centre line about 0.48 wide, and the regularised bands are
 /// few (the P1, ε = 0 pair has five or more per particle on a coarser mesh still).
 #[test]
 fn the_regularised_tether_pair_forms_a_tether_of_two_strands() {
-    let mut s = tether_pair();
+    let mut s = tether_pair_fixed();
     s.mesh.scale(2.0);
     let sol = solve(&s, Parallelism::Rayon, &mut |_| {}).unwrap();
     assert!(sol.steps.iter().all(|s| s.converged), "{:?}", sol.steps);
@@ -55,8 +57,11 @@ fn the_regularised_tether_pair_forms_a_tether_of_two_strands() {
         "{:?}",
         a.radial_bands
     );
-    // The ladder's estimate belongs to the preset as it is, not to this coarser mesh.
-    assert!(scenarios::error_estimate(&tether_pair()).is_some());
+    // The measured estimate belongs to the preset as it is, not to this coarser mesh; the
+    // default tether pair estimates its own error from its adaptive cycles.
+    assert!(scenarios::error_estimate(&tether_pair_fixed()).is_some());
+    assert!(scenarios::error_estimate(&tether_pair()).is_none());
+    assert!(tether_pair().discretisation.adaptive_cycles > 0);
     assert!(scenarios::error_estimate(&s).is_none());
 }
 
@@ -188,7 +193,7 @@ fn every_validation_error_names_its_field() {
         ),
     ];
     for (needle, change) in cases {
-        let mut s = tether_pair();
+        let mut s = tether_pair_fixed();
         change(&mut s);
         let e = s.validate().unwrap_err();
         assert!(e.is_input());

@@ -5,7 +5,7 @@ fibrous extracellular matrix", J. R. Soc. Interface 18: 20200823 (2021), minimis
 elements; the same library as the ``ecm-remodel`` command line.
 
     >>> import ecm_remodel as ecm
-    >>> s = ecm.Scenario.preset("tether-pair", mesh_scale=2.0)
+    >>> s = ecm.Scenario.preset("tether-pair-fixed", mesh_scale=2.0)
     >>> r = ecm.run(s)                       # solved in this process, nothing written
     >>> r.summary["tether"], r.density_ratio.shape
 

@@ -135,3 +135,27 @@ fn a_tether_is_a_band_that_joins_the_other_particle() {
         "{table:?}"
     );
 }
+
+#[test]
+fn bands_too_short_to_reach_the_counting_circle_are_found_closer_in() {
+    // Four bands from the particle out to r = 1.4 (0.4 long; the count on r = 1.5 misses
+    // them) between four out to r = 2.2.
+    let (mesh, holes) = single_at(0.02);
+    let j = field(&mesh, |p, _| {
+        let hit = (0..8).any(|k| {
+            let t = k as f64 * PI / 4.0;
+            let r1 = if k % 2 == 0 { 2.2 } else { 1.4 };
+            in_strip(p, [t.cos(), t.sin()], [t.cos(), t.sin()], r1 - 1.0)
+        });
+        if hit { DENSE } else { 1.0 }
+    });
+    assert_eq!(radial_bands(&mesh, &holes, &j, THRESHOLD), vec![4]);
+    let table = radial_band_table(&CellLocator::new(&mesh), &holes, &j, THRESHOLD);
+    assert_eq!(table.len(), 8, "{table:?}");
+    for band in &table {
+        let k = (band.angle_deg / 45.0).round() as usize % 8;
+        let length = if k % 2 == 0 { 1.2 } else { 0.4 };
+        assert!(band.start < 0.03, "{band:?}");
+        assert!((band.length - length).abs() < 0.04, "{band:?}");
+    }
+}

@@ -2,7 +2,11 @@
 //! outward to where they fade: where each starts, how long it is, and whether it ends at
 //! another particle.
 //!
-//! From the middle of a band's run of samples on the circle r = [`BAND_CIRCLE`] R, the path steps by
+//! The bands are those of [`super::radial_bands`] on the circle r = [`BAND_CIRCLE`] R, and
+//! those found the same way on the circle r = [`SHORT_BAND_CIRCLE`] R whose path ends before
+//! it reaches the first (short bands: at converged resolution the diffuse bands of a
+//! regularised run may end at 1.3–1.45 R, unseen at 1.5 R). From the middle of a band's run of
+//! samples on its circle, the path steps by
 //! [`BAND_STEP_FRACTION`] R in radius, outward and inward. At each radius it looks at the
 //! points within two steps' length either side of the path's last angle (a band may lean up to
 //! 63° off the radial direction) whose cell J is below the band's level (the densified
@@ -22,6 +26,9 @@ use super::bands::{ProfileBands, band_runs, profile_around};
 use super::tethers::reaches;
 use super::{BAND_CIRCLE, PROFILE_SAMPLES, dist};
 
+/// Bands too short to reach the counting circle ([`BAND_CIRCLE`]) are found on the circle
+/// r = `SHORT_BAND_CIRCLE` R.
+pub const SHORT_BAND_CIRCLE: f64 = 1.2;
 /// A band's path advances by this fraction of the particle's radius per step.
 pub const BAND_STEP_FRACTION: f64 = 0.01;
 /// Bisection steps for the radius where a band ends.
@@ -39,8 +46,9 @@ const MAX_STEPS: usize = 4000;
 pub struct RadialBand {
     /// The particle it grows from.
     pub particle: usize,
-    /// The angle of the middle of its run on the circle r = 1.5 R, in degrees from the x axis about
-    /// the particle's reference centre, 0 to 360.
+    /// The angle of the middle of its run on the circle where it was found, r = 1.5 R (or
+    /// 1.2 R for a band too short to reach 1.5 R), in degrees from the x axis about the
+    /// particle's reference centre, 0 to 360.
     pub angle_deg: f64,
     /// How far from the particle's boundary it starts (0 when it reaches the particle;
     /// reference configuration).
@@ -62,33 +70,42 @@ pub fn radial_band_table(
     let reach = reaches(holes);
     let mut table = Vec::new();
     for (i, hole) in holes.iter().enumerate() {
-        let profile = profile_around(locator, hole, det_f);
-        let ProfileBands::Runs(runs) = band_runs(&profile, threshold) else {
-            continue;
-        };
         let others: Vec<(usize, &Circle, f64)> = (0..holes.len())
             .filter(|&j| j != i)
             .map(|j| (j, &holes[j], reach[j]))
             .collect();
-        for (samples, level) in runs {
-            // The run's middle: a band's deepest sample may be any of a flat bottom's.
-            let middle = samples[samples.len() / 2];
-            let path = Path {
-                locator,
-                det_f,
-                hole,
-                level,
+        for circle in [BAND_CIRCLE, SHORT_BAND_CIRCLE] {
+            let profile = profile_around(locator, hole, det_f, circle);
+            let ProfileBands::Runs(runs) = band_runs(&profile, threshold) else {
+                continue;
             };
-            let angle = TAU * middle as f64 / PROFILE_SAMPLES as f64;
-            let out = path.follow(angle, 1.0, &others);
-            let inward = path.follow(angle, -1.0, &[]);
-            table.push(RadialBand {
-                particle: i,
-                angle_deg: angle.to_degrees(),
-                start: (inward.end_radius - hole.radius).max(0.0),
-                length: out.length + inward.length,
-                joins: out.joins,
-            });
+            for (samples, level) in runs {
+                // The run's middle: a band's deepest sample may be any of a flat bottom's.
+                let middle = samples[samples.len() / 2];
+                let path = Path {
+                    locator,
+                    det_f,
+                    hole,
+                    level,
+                    from: circle * hole.radius,
+                };
+                let angle = TAU * middle as f64 / PROFILE_SAMPLES as f64;
+                let out = path.follow(angle, 1.0, &others);
+                let short = out.joins.is_none()
+                    && out.end_radius < (BAND_CIRCLE - BAND_STEP_FRACTION) * hole.radius;
+                if circle == SHORT_BAND_CIRCLE && !short {
+                    // It reaches the counting circle: found there already.
+                    continue;
+                }
+                let inward = path.follow(angle, -1.0, &[]);
+                table.push(RadialBand {
+                    particle: i,
+                    angle_deg: angle.to_degrees(),
+                    start: (inward.end_radius - hole.radius).max(0.0),
+                    length: out.length + inward.length,
+                    joins: out.joins,
+                });
+            }
         }
     }
     table
@@ -100,6 +117,8 @@ struct Path<'a> {
     det_f: &'a [f64],
     hole: &'a Circle,
     level: f64,
+    /// The radius the path starts from.
+    from: f64,
 }
 
 /// Where one direction of a path ended.
@@ -148,7 +167,7 @@ impl Path<'_> {
     fn follow(&self, angle: f64, sign: f64, others: &[(usize, &Circle, f64)]) -> Followed {
         let radius = self.hole.radius;
         let dr = BAND_STEP_FRACTION * radius;
-        let (mut r, mut a) = (BAND_CIRCLE * radius, angle);
+        let (mut r, mut a) = (self.from, angle);
         let mut length = 0.0;
         let mut joins = None;
         for _ in 0..MAX_STEPS {

@@ -42,18 +42,22 @@ pub(super) fn bands_on_circle(
     det_f: &[f64],
     threshold: f64,
 ) -> usize {
-    bands_of_profile(&profile_around(locator, hole, det_f), threshold)
+    bands_of_profile(
+        &profile_around(locator, hole, det_f, BAND_CIRCLE),
+        threshold,
+    )
 }
 
-/// J of the cell holding each of the [`PROFILE_SAMPLES`] points on the circle r =
-/// [`BAND_CIRCLE`] R around `hole`.
+/// J of the cell holding each of the [`PROFILE_SAMPLES`] points on the circle r = `factor` R
+/// around `hole`.
 pub(super) fn profile_around(
     locator: &CellLocator,
     hole: &Circle,
     det_f: &[f64],
+    factor: f64,
 ) -> Vec<Option<f64>> {
     (0..PROFILE_SAMPLES)
-        .map(|k| on_circle(locator, hole, BAND_CIRCLE, k).map(|t| det_f[t]))
+        .map(|k| on_circle(locator, hole, factor, k).map(|t| det_f[t]))
         .collect()
 }
 

@@ -42,7 +42,7 @@ mod tests;
 mod tether_tests;
 mod tethers;
 
-pub use band_paths::{BAND_STEP_FRACTION, RadialBand, radial_band_table};
+pub use band_paths::{BAND_STEP_FRACTION, RadialBand, SHORT_BAND_CIRCLE, radial_band_table};
 use bands::bands_on_circle;
 pub use bands::radial_bands;
 pub use contact::{Contact, ParticleShape};
