@@ -62,15 +62,16 @@ pub fn error_estimate(s: &Scenario) -> Option<ErrorEstimate> {
             converged: true,
             basis: "refinement ladder (docs/convergence/README.md, tether-pair-0.02R): the preset's sizes against the Richardson extrapolation of the energy and the finest of four levels (361 664 cells) for area and width, the latter widened by that level's last difference; every difference shrank on the last three levels",
         }),
-        // Cycle 0 of each band-following run of docs/convergence/fig1d-epsilon-study (the
-        // preset's own mesh and solver) against its last cycle, which the cycles estimate within
-        // 3e-5, 1.5e-5 and 4e-5 in energy: energy 4.252215 against 4.252043 (0.01 R), 4.319265
-        // against 4.319097 (0.05 R), 4.500595 against 4.500117 (0.1 R); densified area 10.040
-        // against 10.162, 7.436 against 7.465, 6.532 against 6.509; tether width 1.9772 against
-        // 1.9801, 1.7768 against 1.7697, 1.5103 against 1.5131.
-        "epsilon-pair-0.01R" => Some(fig1d_estimate(4.0e-5, 0.012, 0.0029)),
-        "epsilon-pair-0.05R" => Some(fig1d_estimate(3.9e-5, 0.004, 0.0071)),
-        "epsilon-pair-0.1R" => Some(fig1d_estimate(1.1e-4, 0.004, 0.0028)),
+        // The load steps of each band-following run of docs/convergence/fig1d-epsilon-study
+        // (the preset's own mesh and solver, before its first cycle) against its last cycle,
+        // which the cycles estimate within 3e-5, 1.5e-5 and 4e-5 in energy: energy 4.2523182
+        // against 4.2520432 (0.01 R), 4.3194647 against 4.3190967 (0.05 R), 4.5013013 against
+        // 4.5001175 (0.1 R); densified area 10.040 against 10.162, 7.467 against 7.465, 6.511
+        // against 6.509; tether width 2.0178 against 1.9801, 1.7984 against 1.7697, 1.5159
+        // against 1.5131.
+        "epsilon-pair-0.01R" => Some(fig1d_estimate(6.5e-5, 0.012, 0.038)),
+        "epsilon-pair-0.05R" => Some(fig1d_estimate(8.5e-5, 0.0002, 0.029)),
+        "epsilon-pair-0.1R" => Some(fig1d_estimate(2.6e-4, 0.0003, 0.0028)),
         _ => None,
     }
 }
@@ -82,6 +83,6 @@ fn fig1d_estimate(energy: f64, area: f64, width: f64) -> ErrorEstimate {
         densified_area_relative: area,
         tether_width: width,
         converged: true,
-        basis: "the ε-study (docs/convergence/fig1d-epsilon-study): this mesh is cycle 0 of the preset refined ahead of its bands; the numbers are its distance to the last cycle, which the cycles estimate within 5e-5 in energy, 0.3 % in densified area and 2 % in tether width",
+        basis: "the ε-study (docs/convergence/fig1d-epsilon-study): this mesh is where the preset refined ahead of its bands starts; the numbers are its distance to the last cycle, which the cycles estimate within 5e-5 in energy, 0.3 % in densified area and 2 % in tether width",
     }
 }

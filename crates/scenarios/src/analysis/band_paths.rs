@@ -5,7 +5,7 @@
 //! The bands are those of [`super::radial_bands`] on the circle r = [`BAND_CIRCLE`] R, and
 //! those found the same way on the circle r = [`SHORT_BAND_CIRCLE`] R whose path ends before
 //! it reaches the first (short bands: at converged resolution the diffuse bands of a
-//! regularised run may end at 1.3–1.45 R, unseen at 1.5 R). From the middle of a band's run of
+//! regularised run may end at about 1.37 R, unseen at 1.5 R). From the middle of a band's run of
 //! samples on its circle, the path steps by
 //! [`BAND_STEP_FRACTION`] R in radius, outward and inward. At each radius it looks at the
 //! points within two steps' length either side of the path's last angle (a band may lean up to
