@@ -72,7 +72,29 @@ pub fn error_estimate(s: &Scenario) -> Option<ErrorEstimate> {
         "epsilon-pair-0.01R" => Some(fig1d_estimate(6.5e-5, 0.012, 0.038)),
         "epsilon-pair-0.05R" => Some(fig1d_estimate(8.5e-5, 0.0002, 0.029)),
         "epsilon-pair-0.1R" => Some(fig1d_estimate(2.6e-4, 0.0003, 0.0028)),
+        // The load steps of each band-following run of docs/convergence/gallery-errors (the
+        // preset's own mesh and solver) against its last cycle (cycle 5, 6 and 6; 178 617,
+        // 182 044 and 145 238 cells), which the cycles estimate within 7.8e-4, 7.3e-4 and
+        // 2e-5 in energy and 4.1 %, 1.8 % and 0.05 % in densified area: energy 2.1079582
+        // against 2.0975915, 1.0268477 against 1.0170930, 3.9837468 against 3.9825440;
+        // densified area 20.18 against 23.50, 12.20 against 15.22, 6.447 against 6.587; tether
+        // width 2.651 against 1.740, none (crack-pair's tether is split by the cut), 3.559
+        // against 1.339.
+        "full-contact-pair" => Some(gallery_estimate(4.9e-3, 0.14, 0.91)),
+        "crack-pair" => Some(gallery_estimate(9.6e-3, 0.20, 0.0)),
+        "epsilon-rectangle" => Some(gallery_estimate(3.0e-4, 0.021, 2.22)),
         _ => None,
+    }
+}
+
+/// A figure preset's error, as its band-following run measured it.
+fn gallery_estimate(energy: f64, area: f64, width: f64) -> ErrorEstimate {
+    ErrorEstimate {
+        energy_relative: energy,
+        densified_area_relative: area,
+        tether_width: width,
+        converged: true,
+        basis: "docs/convergence/gallery-errors: this mesh is where the preset refined ahead of its bands starts; the numbers are its distance to the last cycle, which the cycles estimate within 8e-4 in energy and 4 % in densified area",
     }
 }
 
