@@ -109,6 +109,40 @@ fn print_report(l: &Landscape, s: &dyn StrainEnergy) {
         );
     }
     println!();
+    println!(
+        "Second variation at each well, over all 2×2 perturbations of F (eigenvalues of ∂²W/∂F∂F):"
+    );
+    println!(
+        "  {:>8} {:>8} {:>10} {:>44} {:>10} {:>11} {:>11}",
+        "λ1", "λ2", "|P|", "eigenvalues", "α", "KS margin", "shear t⁴"
+    );
+    for (w, v) in l.wells.iter().zip(&l.well_second_variations) {
+        let Some(v) = v else { continue };
+        let e = v.hessian_eigenvalues;
+        // With λ1 = λ2 the shear costs energy at second order (α = μ): no quartic to report.
+        let quartic = if (w.lambda2 - w.lambda1).abs() > 1e-6 {
+            format!("{:.3e}", v.shear_quartic)
+        } else {
+            "—".to_string()
+        };
+        println!(
+            "  {:>8.4} {:>8.4} {:>10.2e} {:>10.2e} {:>10.2e} {:>10.2e} {:>10.2e} {:>10.2e} {:>11.2e} {:>11}",
+            w.lambda1,
+            w.lambda2,
+            v.stress_norm,
+            e[0],
+            e[1],
+            e[2],
+            e[3],
+            v.alpha,
+            v.ellipticity_margin,
+            quartic
+        );
+    }
+    println!(
+        "  (at a stress-free well with λ1 ≠ λ2 the rotation and the shear along the principal axes both cost nothing at second order; \"shear t⁴\" is the quartic coefficient of W along that shear)"
+    );
+    println!();
     let (lo, hi) = UNIAXIAL_RANGE;
     println!("Uniaxial λ1 ↦ W(λ1, 1), {lo} < λ1 ≤ {hi}, S1 = ∂W/∂λ1:");
     if l.uniaxial.unstable.is_empty() {

@@ -12,6 +12,7 @@ use crate::fibre::{CubicLaw, EvenPolynomial, FibreLaw, PaperLaw, collapse_law, s
 use crate::invariant::{ClosedFormAverage, Penalised, VolumePenalty};
 use crate::kinematics::rotation;
 use crate::presets::{Preset, small_strain_shear_modulus};
+use crate::stability::{SecondVariation, second_variation};
 use crate::uniaxial::{UniaxialAnalysis, standard_uniaxial_analysis};
 use crate::wells::{Well, WellSearch, find_wells};
 
@@ -187,6 +188,9 @@ pub struct Landscape {
     pub parameters: DensityParameters,
     pub small_strain_shear_modulus: f64,
     pub wells: Vec<Well>,
+    /// The second variation over all 2×2 perturbations of F at each well, in `wells`' order
+    /// (`None` where the energy is +∞).
+    pub well_second_variations: Vec<Option<SecondVariation>>,
     pub uniaxial: UniaxialAnalysis,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub ellipticity: Option<Vec<EllipticityPoint>>,
@@ -220,11 +224,17 @@ pub fn landscape(
                 .collect()
         })
         .transpose()?;
+    let wells = find_wells(s, &WellSearch::default());
+    let well_second_variations = wells
+        .iter()
+        .map(|w| second_variation(s, w.lambda1, w.lambda2))
+        .collect();
     Ok(Landscape {
         description: density.description.clone(),
         parameters: density.parameters.clone(),
         small_strain_shear_modulus: small_strain_shear_modulus(s),
-        wells: find_wells(s, &WellSearch::default()),
+        wells,
+        well_second_variations,
         uniaxial: standard_uniaxial_analysis(s),
         ellipticity,
     })

@@ -26,6 +26,7 @@ mod landscape;
 pub mod lanes;
 mod orientation;
 pub mod presets;
+mod stability;
 mod uniaxial;
 mod wells;
 
@@ -51,6 +52,7 @@ pub use landscape::{
 pub use lanes::{LANES, Lanes, Real};
 pub use orientation::fibre_orientation_density;
 pub use presets::{FibreDensity, FibreParameters, Preset};
+pub use stability::{SecondVariation, second_variation};
 pub use uniaxial::{
     Maxwell, UNIAXIAL_RANGE, UNIAXIAL_SAMPLES, UniaxialAnalysis, UniaxialPoint, analyse_uniaxial,
     standard_uniaxial_analysis, uniaxial_point,
