@@ -7,7 +7,8 @@
 //! densities W(F) with analytic first Piola stress and tangent ([`StrainEnergy`]), the Table S1
 //! presets ([`presets`]), principal stretches ([`principal_stretches`]), strong ellipticity
 //! ([`knowles_sternberg`], [`min_acoustic_eigenvalue`]), energy wells and their rank-one
-//! compatibility with the undeformed state ([`find_wells`]), the uniaxial stress–stretch
+//! compatibility with the undeformed state ([`find_wells`]), the second variation at a state
+//! over every perturbation of F ([`second_variation`]), the uniaxial stress–stretch
 //! analysis ([`analyse_uniaxial`]), the deformed fibre orientation density
 //! ([`fibre_orientation_density`]), and densities built from their parts with the landscape
 //! report of them ([`DensitySpec`], [`landscape`]).
