@@ -1,0 +1,86 @@
+"""A straight band in a laminate: y = x + g(x·n), F = I + v(s)⊗n with v = g' free in the plane
+(issue 31, item 1; docs/fig5). Needs numpy and scipy (not the project's dependencies):
+
+    python3 scripts/fig5_laminate.py EPS W0[,W0...]     # e.g. 0.02 0.5,1.0,2.0
+
+
+Energy per unit length: E[v] = ∫ W(I + v⊗n) + (ε²/2)|v'|² ds on [-L, L], v(±L) = 0, the
+bistable density of Table S1 (exact average, penalty). Minimised by L-BFGS from a band of
+width w0 (v = a inside, a the rank-one connection of the densified well).
+"""
+import sys
+import numpy as np
+from scipy.optimize import minimize
+
+A_PAR, A, B = 0.4696, 80.0, 0.11
+a = np.array([0.8369679493694878, 0.05073304270988627])
+n = np.array([-0.9558114938544743, 0.293980251404203])
+
+def W_and_grad(v):
+    # v: (N, 2); F = I + v⊗n
+    F11 = 1 + v[:, 0] * n[0]; F12 = v[:, 0] * n[1]
+    F21 = v[:, 1] * n[0];     F22 = 1 + v[:, 1] * n[1]
+    I1 = F11**2 + F12**2 + F21**2 + F22**2
+    J = F11 * F22 - F12 * F21
+    bad = J <= 0
+    Jc = np.where(bad, 1.0, J)
+    Wt = (5*I1**3 - 12*I1*Jc**2 - (1+A_PAR)*(9*I1**2 - 12*Jc**2) + 24*A_PAR*I1 + 8)/96 - A_PAR/4
+    phi = np.exp(A*(B - Jc))
+    W = Wt + phi
+    WI = (15*I1**2 - 12*Jc**2 - 18*(1+A_PAR)*I1 + 24*A_PAR)/96
+    WJ = (-24*I1*Jc + 24*(1+A_PAR)*Jc)/96 - A*phi
+    # P = 2 WI F + WJ cof F ; dV/dv = P n
+    P11 = 2*WI*F11 + WJ*F22; P12 = 2*WI*F12 - WJ*F21
+    P21 = 2*WI*F21 - WJ*F12; P22 = 2*WI*F22 + WJ*F11
+    g = np.stack([P11*n[0] + P12*n[1], P21*n[0] + P22*n[1]], axis=1)
+    W = np.where(bad, np.inf, W)
+    return W, g
+
+def energy(x, h, eps):
+    v = x.reshape(-1, 2)
+    full = np.vstack([np.zeros(2), v, np.zeros(2)])
+    W, g = W_and_grad(v)
+    d = np.diff(full, axis=0) / h
+    E = h * W.sum() + 0.5 * eps**2 * h * (d**2).sum()
+    grad = h * g + eps**2 * (d[:-1] - d[1:])
+    return E, grad.ravel()
+
+def run(eps, w0, L=3.0, N=3000, tol=1e-12, maxiter=200000):
+    s = np.linspace(-L, L, N + 2)[1:-1]; h = s[1] - s[0]
+    prof = 0.5 * (np.tanh((s + w0/2) / (2*eps)) - np.tanh((s - w0/2) / (2*eps)))
+    x0 = (prof[:, None] * a[None, :]).ravel()
+    r = minimize(energy, x0, args=(h, eps), jac=True, method="L-BFGS-B",
+                 options={"maxiter": maxiter, "maxfun": 4*maxiter, "gtol": tol, "ftol": 0, "maxcor": 30})
+    v = r.x.reshape(-1, 2)
+    J = 1 + v @ n
+    width = h * np.sum(J < 0.6)
+    return r, width, J.min(), h
+
+if __name__ == "__main__":
+    eps = float(sys.argv[1]) if len(sys.argv) > 1 else 0.02
+    for w0 in [float(w) for w in (sys.argv[2].split(",") if len(sys.argv) > 2 else ["0.5", "1.0"])]:
+        s = np.linspace(-3.0, 3.0, 3002)[1:-1]; h0 = s[1] - s[0]
+        prof = 0.5 * (np.tanh((s + w0/2) / (2*eps)) - np.tanh((s - w0/2) / (2*eps)))
+        e0, _ = energy((prof[:, None] * a[None, :]).ravel(), h0, eps)
+        r, width, jmin, h = run(eps, w0)
+        print(f"start E {e0:.6e}; ", end="")
+        print(f"eps {eps} w0 {w0}: E {r.fun:.10e} width(J<0.6) {width:.4f} minJ {jmin:.4f} "
+              f"iters {r.nit} |grad|inf {np.abs(r.jac).max():.2e} msg {r.message}")
+
+
+def path(eps=0.02, w0=1.0):
+    """The energy, band width (J < 0.6) and smallest J along the L-BFGS path from a band w0 wide."""
+    s = np.linspace(-3.0, 3.0, 3002)[1:-1]
+    h = s[1] - s[0]
+    prof = 0.5 * (np.tanh((s + w0 / 2) / (2 * eps)) - np.tanh((s - w0 / 2) / (2 * eps)))
+    x0 = (prof[:, None] * a[None, :]).ravel()
+    hist = []
+
+    def cb(x):
+        v = x.reshape(-1, 2)
+        J = 1 + v @ n
+        hist.append((energy(x, h, eps)[0], h * np.sum(J < 0.6), J.min()))
+
+    minimize(energy, x0, args=(h, eps), jac=True, method="L-BFGS-B", callback=cb,
+             options={"maxiter": 200000, "gtol": 1e-12, "ftol": 0, "maxcor": 30})
+    return hist
