@@ -1,7 +1,8 @@
 """A straight band in a laminate: y = x + g(x·n), F = I + v(s)⊗n with v = g' free in the plane
 (issue 31, item 1; docs/fig5). Needs numpy and scipy (not the project's dependencies):
 
-    python3 scripts/fig5_laminate.py EPS W0[,W0...]     # e.g. 0.02 0.5,1.0,2.0
+    python3 scripts/fig5_laminate.py EPS W0[,W0...]            # e.g. 0.02 0.5,1.0,2.0
+    python3 scripts/fig5_laminate.py EPS W0[,W0...] --equal    # a tuned so the wells are equal
 
 
 Energy per unit length: E[v] = ∫ W(I + v⊗n) + (ε²/2)|v'|² ds on [-L, L], v(±L) = 0, the
@@ -56,18 +57,6 @@ def run(eps, w0, L=3.0, N=3000, tol=1e-12, maxiter=200000):
     width = h * np.sum(J < 0.6)
     return r, width, J.min(), h
 
-if __name__ == "__main__":
-    eps = float(sys.argv[1]) if len(sys.argv) > 1 else 0.02
-    for w0 in [float(w) for w in (sys.argv[2].split(",") if len(sys.argv) > 2 else ["0.5", "1.0"])]:
-        s = np.linspace(-3.0, 3.0, 3002)[1:-1]; h0 = s[1] - s[0]
-        prof = 0.5 * (np.tanh((s + w0/2) / (2*eps)) - np.tanh((s - w0/2) / (2*eps)))
-        e0, _ = energy((prof[:, None] * a[None, :]).ravel(), h0, eps)
-        r, width, jmin, h = run(eps, w0)
-        print(f"start E {e0:.6e}; ", end="")
-        print(f"eps {eps} w0 {w0}: E {r.fun:.10e} width(J<0.6) {width:.4f} minJ {jmin:.4f} "
-              f"iters {r.nit} |grad|inf {np.abs(r.jac).max():.2e} msg {r.message}")
-
-
 def path(eps=0.02, w0=1.0):
     """The energy, band width (J < 0.6) and smallest J along the L-BFGS path from a band w0 wide."""
     s = np.linspace(-3.0, 3.0, 3002)[1:-1]
@@ -84,3 +73,51 @@ def path(eps=0.02, w0=1.0):
     minimize(energy, x0, args=(h, eps), jac=True, method="L-BFGS-B", callback=cb,
              options={"maxiter": 200000, "gtol": 1e-12, "ftol": 0, "maxcor": 30})
     return hist
+
+
+def equal_wells():
+    """The fibre parameter a* at which the densified well is as low as the undeformed one, and
+    the laminate's rank-one (a, n) there; sets them as this module's density."""
+    import math
+    from scipy.optimize import brentq
+
+    def w_stretches(l1, l2, ap):
+        i1, j = l1 * l1 + l2 * l2, l1 * l2
+        return ((5 * i1**3 - 12 * i1 * j * j - (1 + ap) * (9 * i1 * i1 - 12 * j * j)
+                 + 24 * ap * i1 + 8) / 96 - ap / 4 + math.exp(A * (B - j)))
+
+    def well(ap):
+        r = minimize(lambda x: w_stretches(x[0], x[1], ap), [0.2058, 1.0443], method="Nelder-Mead",
+                     options={"xatol": 1e-13, "fatol": 1e-20, "maxiter": 20000})
+        return r.x, r.fun
+
+    global A_PAR
+    astar = brentq(lambda ap: well(ap)[1], 0.4696, 0.47, xtol=1e-14)
+    (l1, l2), _ = well(astar)
+    c2 = (l2 * l2 - 1) / (l2 * l2 - l1 * l1)
+    psi = math.acos(math.sqrt(c2))
+    m = np.array([math.cos(psi), math.sin(psi)])
+    um = np.array([l1 * m[0], l2 * m[1]])
+    ang = math.atan2(m[1], m[0]) - math.atan2(um[1], um[0])
+    rot = np.array([[math.cos(ang), -math.sin(ang)], [math.sin(ang), math.cos(ang)]])
+    nv = np.array([-m[1], m[0]])
+    A_PAR = astar
+    a[:] = (rot @ np.diag([l1, l2]) - np.eye(2)) @ nv
+    n[:] = nv
+    return astar, (l1, l2)
+
+
+if __name__ == "__main__":
+    if "--equal" in sys.argv:
+        sys.argv.remove("--equal")
+        astar, (l1, l2) = equal_wells()
+        print(f"equal wells: a* = {astar:.10f}, densified well ({l1:.6f}, {l2:.6f})")
+    eps = float(sys.argv[1]) if len(sys.argv) > 1 else 0.02
+    for w0 in [float(w) for w in (sys.argv[2].split(",") if len(sys.argv) > 2 else ["0.5", "1.0"])]:
+        s = np.linspace(-3.0, 3.0, 3002)[1:-1]; h0 = s[1] - s[0]
+        prof = 0.5 * (np.tanh((s + w0/2) / (2*eps)) - np.tanh((s - w0/2) / (2*eps)))
+        e0, _ = energy((prof[:, None] * a[None, :]).ravel(), h0, eps)
+        r, width, jmin, h = run(eps, w0)
+        print(f"start E {e0:.6e}; ", end="")
+        print(f"eps {eps} w0 {w0}: E {r.fun:.10e} width(J<0.6) {width:.4f} minJ {jmin:.4f} "
+              f"iters {r.nit} |grad|inf {np.abs(r.jac).max():.2e} msg {r.message}")
