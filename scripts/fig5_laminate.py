@@ -3,6 +3,7 @@
 
     python3 scripts/fig5_laminate.py EPS W0[,W0...]            # e.g. 0.02 0.5,1.0,2.0
     python3 scripts/fig5_laminate.py EPS W0[,W0...] --equal    # a tuned so the wells are equal
+    python3 scripts/fig5_laminate.py 0.02 1.0 --path            # also the energy and width on the way
 
 
 Energy per unit length: E[v] = ∫ W(I + v⊗n) + (ε²/2)|v'|² ds on [-L, L], v(±L) = 0, the
@@ -46,32 +47,38 @@ def energy(x, h, eps):
     grad = h * g + eps**2 * (d[:-1] - d[1:])
     return E, grad.ravel()
 
-def run(eps, w0, L=3.0, N=3000, tol=1e-12, maxiter=200000):
-    s = np.linspace(-L, L, N + 2)[1:-1]; h = s[1] - s[0]
-    prof = 0.5 * (np.tanh((s + w0/2) / (2*eps)) - np.tanh((s - w0/2) / (2*eps)))
-    x0 = (prof[:, None] * a[None, :]).ravel()
-    r = minimize(energy, x0, args=(h, eps), jac=True, method="L-BFGS-B",
-                 options={"maxiter": maxiter, "maxfun": 4*maxiter, "gtol": tol, "ftol": 0, "maxcor": 30})
-    v = r.x.reshape(-1, 2)
-    J = 1 + v @ n
-    width = h * np.sum(J < 0.6)
-    return r, width, J.min(), h
-
-def path(eps=0.02, w0=1.0):
-    """The energy, band width (J < 0.6) and smallest J along the L-BFGS path from a band w0 wide."""
-    s = np.linspace(-3.0, 3.0, 3002)[1:-1]
+def start(eps, w0, L=3.0, N=3000):
+    """A band w0 wide of v = a between tanh interfaces, on N interior nodes of [-L, L]."""
+    s = np.linspace(-L, L, N + 2)[1:-1]
     h = s[1] - s[0]
     prof = 0.5 * (np.tanh((s + w0 / 2) / (2 * eps)) - np.tanh((s - w0 / 2) / (2 * eps)))
-    x0 = (prof[:, None] * a[None, :]).ravel()
+    return (prof[:, None] * a[None, :]).ravel(), h
+
+
+def measures(x):
+    """The band's width (where J < 0.6) and the smallest J of the state x."""
+    J = 1 + x.reshape(-1, 2) @ n
+    return np.sum(J < 0.6), J.min()
+
+
+def run(eps, w0, tol=1e-12, maxiter=200000, callback=None):
+    x0, h = start(eps, w0)
+    r = minimize(energy, x0, args=(h, eps), jac=True, method="L-BFGS-B", callback=callback,
+                 options={"maxiter": maxiter, "maxfun": 4*maxiter, "gtol": tol, "ftol": 0, "maxcor": 30})
+    cells, jmin = measures(r.x)
+    return r, h * cells, jmin, h
+
+
+def path(eps=0.02, w0=1.0):
+    """(energy, width, smallest J) after each L-BFGS iteration from a band w0 wide."""
+    h = start(eps, w0)[1]
     hist = []
 
     def cb(x):
-        v = x.reshape(-1, 2)
-        J = 1 + v @ n
-        hist.append((energy(x, h, eps)[0], h * np.sum(J < 0.6), J.min()))
+        cells, jmin = measures(x)
+        hist.append((energy(x, h, eps)[0], h * cells, jmin))
 
-    minimize(energy, x0, args=(h, eps), jac=True, method="L-BFGS-B", callback=cb,
-             options={"maxiter": 200000, "gtol": 1e-12, "ftol": 0, "maxcor": 30})
+    run(eps, w0, callback=cb)
     return hist
 
 
@@ -112,12 +119,18 @@ if __name__ == "__main__":
         sys.argv.remove("--equal")
         astar, (l1, l2) = equal_wells()
         print(f"equal wells: a* = {astar:.10f}, densified well ({l1:.6f}, {l2:.6f})")
+    show_path = "--path" in sys.argv
+    if show_path:
+        sys.argv.remove("--path")
     eps = float(sys.argv[1]) if len(sys.argv) > 1 else 0.02
     for w0 in [float(w) for w in (sys.argv[2].split(",") if len(sys.argv) > 2 else ["0.5", "1.0"])]:
-        s = np.linspace(-3.0, 3.0, 3002)[1:-1]; h0 = s[1] - s[0]
-        prof = 0.5 * (np.tanh((s + w0/2) / (2*eps)) - np.tanh((s - w0/2) / (2*eps)))
-        e0, _ = energy((prof[:, None] * a[None, :]).ravel(), h0, eps)
+        x0, h0 = start(eps, w0)
+        e0 = energy(x0, h0, eps)[0]
         r, width, jmin, h = run(eps, w0)
-        print(f"start E {e0:.6e}; ", end="")
-        print(f"eps {eps} w0 {w0}: E {r.fun:.10e} width(J<0.6) {width:.4f} minJ {jmin:.4f} "
-              f"iters {r.nit} |grad|inf {np.abs(r.jac).max():.2e} msg {r.message}")
+        print(f"start E {e0:.6e}; eps {eps} w0 {w0}: E {r.fun:.10e} width(J<0.6) {width:.4f} "
+              f"minJ {jmin:.4f} iters {r.nit} |grad|inf {np.abs(r.jac).max():.2e} msg {r.message}")
+        if show_path:
+            hist = path(eps, w0)
+            for k in list(range(0, len(hist), max(1, len(hist) // 15))) + [len(hist) - 1]:
+                e, w, jm = hist[k]
+                print(f"  iteration {k:6d}: E {e:.6e} width {w:.4f} minJ {jm:.4f}")

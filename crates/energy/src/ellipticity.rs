@@ -47,16 +47,18 @@ pub fn knowles_sternberg<S: StrainEnergy + ?Sized>(
     l2: f64,
 ) -> Option<KnowlesSternberg> {
     let (w, _, t) = s.energy_stress_tangent(&Matrix2::new(l1, 0.0, 0.0, l2));
-    if !w.is_finite() {
-        return None;
-    }
+    w.is_finite().then(|| knowles_sternberg_of(&t))
+}
+
+/// Knowles–Sternberg conditions from the tangent `t` at F = diag(λ1, λ2).
+pub(crate) fn knowles_sternberg_of(t: &Tangent) -> KnowlesSternberg {
     let w11 = t[(flat(0, 0), flat(0, 0))];
     let w22 = t[(flat(1, 1), flat(1, 1))];
     let w12 = t[(flat(0, 0), flat(1, 1))];
     let alpha = t[(flat(0, 1), flat(0, 1))];
     let beta = t[(flat(0, 1), flat(1, 0))];
     let root = (w11.max(0.0) * w22.max(0.0)).sqrt();
-    Some(KnowlesSternberg {
+    KnowlesSternberg {
         w11,
         w22,
         w12,
@@ -69,7 +71,7 @@ pub fn knowles_sternberg<S: StrainEnergy + ?Sized>(
             root + w12 + alpha + beta,
             root - w12 + alpha - beta,
         ],
-    })
+    }
 }
 
 /// The acoustic tensor Q(n)_ik = A_ijkl n_j n_l of a tangent.

@@ -15,7 +15,7 @@ use nalgebra::{Matrix2, SymmetricEigen};
 use serde::Serialize;
 
 use crate::density::StrainEnergy;
-use crate::ellipticity::knowles_sternberg;
+use crate::ellipticity::knowles_sternberg_of;
 
 /// The second variation of a density at F = diag(λ1, λ2).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -50,10 +50,10 @@ pub fn second_variation<S: StrainEnergy + ?Sized>(
 ) -> Option<SecondVariation> {
     let f0 = Matrix2::new(l1, 0.0, 0.0, l2);
     let (w0, p, t) = s.energy_stress_tangent(&f0);
-    let ks = knowles_sternberg(s, l1, l2)?;
     if !w0.is_finite() {
         return None;
     }
+    let ks = knowles_sternberg_of(&t);
     let symmetric = 0.5 * (t + t.transpose());
     let mut eig: Vec<f64> = SymmetricEigen::new(symmetric)
         .eigenvalues

@@ -8,7 +8,7 @@
 
 use std::path::PathBuf;
 
-use fem::{CellLocator, Mesh};
+use fem::CellLocator;
 use scenarios::{Scenario, radial_band_table, tether_table};
 
 fn main() {
@@ -22,11 +22,7 @@ fn main() {
     let text = std::fs::read_to_string(dir.join("scenario.toml")).expect("scenario.toml");
     let scenario = Scenario::parse_toml(&text).expect("a valid scenario");
     let stored = fem::io::read_fields(&dir.join("fields.h5")).expect("fields.h5");
-    let mesh = Mesh {
-        vertices: stored.vertices,
-        triangles: stored.triangles,
-        boundary: Vec::new(),
-    };
+    let mesh = stored.mesh();
     let holes = &scenario.geometry.holes;
     let bands = radial_band_table(&CellLocator::new(&mesh), holes, &stored.det_f, threshold);
     println!("particle,angle_deg,start,length,joins");

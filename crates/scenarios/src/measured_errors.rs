@@ -69,9 +69,9 @@ pub fn error_estimate(s: &Scenario) -> Option<ErrorEstimate> {
         // 4.5001175 (0.1 R); densified area 10.040 against 10.162, 7.467 against 7.465, 6.511
         // against 6.509; tether width 2.0178 against 1.9801, 1.7984 against 1.7697, 1.5159
         // against 1.5131.
-        "epsilon-pair-0.01R" => Some(fig1d_estimate(6.5e-5, 0.012, 0.038)),
-        "epsilon-pair-0.05R" => Some(fig1d_estimate(8.5e-5, 0.0002, 0.029)),
-        "epsilon-pair-0.1R" => Some(fig1d_estimate(2.6e-4, 0.0003, 0.0028)),
+        "epsilon-pair-0.01R" => Some(band_following(6.5e-5, 0.012, 0.038, FIG1D)),
+        "epsilon-pair-0.05R" => Some(band_following(8.5e-5, 0.0002, 0.029, FIG1D)),
+        "epsilon-pair-0.1R" => Some(band_following(2.6e-4, 0.0003, 0.0028, FIG1D)),
         // The load steps of each band-following run of docs/convergence/gallery-errors (the
         // preset's own mesh and solver) against its last cycle (cycle 5, 6 and 6; 178 617,
         // 182 044 and 145 238 cells), which the cycles estimate within 7.8e-4, 7.3e-4 and
@@ -80,31 +80,26 @@ pub fn error_estimate(s: &Scenario) -> Option<ErrorEstimate> {
         // densified area 20.18 against 23.50, 12.20 against 15.22, 6.447 against 6.587; tether
         // width 2.651 against 1.740, none (crack-pair's tether is split by the cut), 3.559
         // against 1.339.
-        "full-contact-pair" => Some(gallery_estimate(4.9e-3, 0.14, 0.91)),
-        "crack-pair" => Some(gallery_estimate(9.6e-3, 0.20, 0.0)),
-        "epsilon-rectangle" => Some(gallery_estimate(3.0e-4, 0.021, 2.22)),
+        "full-contact-pair" => Some(band_following(4.9e-3, 0.14, 0.91, GALLERY)),
+        "crack-pair" => Some(band_following(9.6e-3, 0.20, 0.0, GALLERY)),
+        "epsilon-rectangle" => Some(band_following(3.0e-4, 0.021, 2.22, GALLERY)),
         _ => None,
     }
 }
 
-/// A figure preset's error, as its band-following run measured it.
-fn gallery_estimate(energy: f64, area: f64, width: f64) -> ErrorEstimate {
-    ErrorEstimate {
-        energy_relative: energy,
-        densified_area_relative: area,
-        tether_width: width,
-        converged: true,
-        basis: "docs/convergence/gallery-errors: this mesh is where the preset refined ahead of its bands starts; the numbers are its distance to the last cycle, which the cycles estimate within 8e-4 in energy and 4 % in densified area",
-    }
-}
+/// How the Fig. 1d presets' errors were measured.
+const FIG1D: &str = "the ε-study (docs/convergence/fig1d-epsilon-study): this mesh is where the preset refined ahead of its bands starts; the numbers are its distance to the last cycle, which the cycles estimate within 5e-5 in energy, 0.3 % in densified area and 2 % in tether width";
+/// How the other figure presets' errors were measured.
+const GALLERY: &str = "docs/convergence/gallery-errors: this mesh is where the preset refined ahead of its bands starts; the numbers are its distance to the last cycle, which the cycles estimate within 8e-4 in energy and 4 % in densified area";
 
-/// A Fig. 1d preset's error, as its band-following run measured it.
-fn fig1d_estimate(energy: f64, area: f64, width: f64) -> ErrorEstimate {
+/// A preset's error as its band-following run measured it: the preset's own mesh (where that
+/// run starts) against its last cycle, which converged by its estimate.
+fn band_following(energy: f64, area: f64, width: f64, basis: &'static str) -> ErrorEstimate {
     ErrorEstimate {
         energy_relative: energy,
         densified_area_relative: area,
         tether_width: width,
         converged: true,
-        basis: "the ε-study (docs/convergence/fig1d-epsilon-study): this mesh is where the preset refined ahead of its bands starts; the numbers are its distance to the last cycle, which the cycles estimate within 5e-5 in energy, 0.3 % in densified area and 2 % in tether width",
+        basis,
     }
 }

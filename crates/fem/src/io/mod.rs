@@ -77,15 +77,21 @@ pub struct StoredFields {
 }
 
 impl StoredFields {
+    /// The file's straight mesh (vertices and cells; no boundary tags), for locating points
+    /// and measuring cell fields.
+    pub fn mesh(&self) -> Mesh {
+        Mesh {
+            vertices: self.vertices.clone(),
+            triangles: self.triangles.clone(),
+            boundary: Vec::new(),
+        }
+    }
+
     /// The space the file's displacement lives on, with the nodes as stored (curved ones
     /// included), and the displacement as two entries per node: what a [`crate::Sampler`]
     /// needs to evaluate a result anywhere.
     pub fn space(&self) -> Result<(Space, Vec<f64>), FemError> {
-        let mesh = Mesh {
-            vertices: self.vertices.clone(),
-            triangles: self.triangles.clone(),
-            boundary: Vec::new(),
-        };
+        let mesh = self.mesh();
         if let Some(bad) = self
             .triangles
             .iter()

@@ -1,25 +1,14 @@
 //! Tests of the radial band paths on constructed fields: lengths and starts that do not depend
 //! on the mesh, bands that lean, and a tether seen as a band that joins the other particle.
 
-use super::tests::{DENSE, THRESHOLD, field};
+use super::tests::{self, DENSE, THRESHOLD, field, meshed, pair_disk};
 use super::*;
-use fem::{Geometry, LocalSize, MeshSizing, mesh_geometry};
+use fem::LocalSize;
 use std::f64::consts::PI;
 
 /// One particle of radius 1 at the centre of a disk of radius 4; cells of `h` out to r = 2.8.
 fn single_at(h: f64) -> (Mesh, Vec<Circle>) {
-    let g = Geometry::disk_with_holes(
-        4.0,
-        vec![Circle {
-            centre: [0.0, 0.0],
-            radius: 1.0,
-        }],
-    );
-    let sizing = MeshSizing {
-        h: 0.5,
-        local: vec![LocalSize::NearHoles { h, distance: 1.8 }],
-    };
-    (mesh_geometry(&g, &sizing).unwrap(), g.holes)
+    tests::single_at(h, 1.8)
 }
 
 /// Whether `p` lies in the straight band of width 0.1 from `from` along the unit `direction`,
@@ -94,15 +83,11 @@ fn a_band_that_leans_is_measured_along_itself() {
 /// Particles of radius 1 at (∓2.5, 0) in a disk of radius 6; cells of 0.05 out to 1.2 from
 /// them and between them.
 fn pair() -> (Mesh, Vec<Circle>) {
-    let g = Geometry::disk_with_pair(6.0, 2.5, [1.0, 1.0]);
-    let sizing = MeshSizing {
-        h: 0.8,
-        local: vec![LocalSize::NearHoles {
-            h: 0.05,
-            distance: 1.2,
-        }],
-    };
-    (mesh_geometry(&g, &sizing).unwrap(), g.holes)
+    let local = vec![LocalSize::NearHoles {
+        h: 0.05,
+        distance: 1.2,
+    }];
+    meshed(pair_disk(), 0.8, local)
 }
 
 #[test]

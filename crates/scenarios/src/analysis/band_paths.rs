@@ -67,7 +67,19 @@ pub fn radial_band_table(
     det_f: &[f64],
     threshold: f64,
 ) -> Vec<RadialBand> {
+    counted_and_followed(locator, holes, det_f, threshold).1
+}
+
+/// The band count of each particle on the counting circle ([`super::radial_bands`]) and every
+/// band followed ([`radial_band_table`]), from one profile per circle.
+pub(super) fn counted_and_followed(
+    locator: &CellLocator,
+    holes: &[Circle],
+    det_f: &[f64],
+    threshold: f64,
+) -> (Vec<usize>, Vec<RadialBand>) {
     let reach = reaches(holes);
+    let mut counts = vec![0; holes.len()];
     let mut table = Vec::new();
     for (i, hole) in holes.iter().enumerate() {
         let others: Vec<(usize, &Circle, f64)> = (0..holes.len())
@@ -76,9 +88,18 @@ pub fn radial_band_table(
             .collect();
         for circle in [BAND_CIRCLE, SHORT_BAND_CIRCLE] {
             let profile = profile_around(locator, hole, det_f, circle);
-            let ProfileBands::Runs(runs) = band_runs(&profile, threshold) else {
-                continue;
+            let runs = match band_runs(&profile, threshold) {
+                ProfileBands::Ring => {
+                    if circle == BAND_CIRCLE {
+                        counts[i] = 1;
+                    }
+                    continue;
+                }
+                ProfileBands::Runs(runs) => runs,
             };
+            if circle == BAND_CIRCLE {
+                counts[i] = runs.len();
+            }
             for (samples, level) in runs {
                 // The run's middle: a band's deepest sample may be any of a flat bottom's.
                 let middle = samples[samples.len() / 2];
@@ -108,7 +129,7 @@ pub fn radial_band_table(
             }
         }
     }
-    table
+    (counts, table)
 }
 
 /// The cell field and the band being followed.

@@ -42,8 +42,8 @@ mod tests;
 mod tether_tests;
 mod tethers;
 
+use band_paths::counted_and_followed;
 pub use band_paths::{BAND_STEP_FRACTION, RadialBand, SHORT_BAND_CIRCLE, radial_band_table};
-use bands::bands_on_circle;
 pub use bands::radial_bands;
 pub use contact::{Contact, ParticleShape};
 use contact::{contact, shape};
@@ -188,11 +188,7 @@ pub fn analyse_state(
     let tethers = present_pairs(&tether_table);
     let tether = tethers.contains(&[0, 1]);
     let locator = CellLocator::new(mesh);
-    let radial_bands = holes
-        .iter()
-        .map(|h| bands_on_circle(&locator, h, det_f, threshold))
-        .collect();
-    let radial_band_table = radial_band_table(&locator, holes, det_f, threshold);
+    let (radial_bands, radial_band_table) = counted_and_followed(&locator, holes, det_f, threshold);
     let ring_coverage = holes
         .iter()
         .map(|h| {

@@ -9,29 +9,39 @@ use std::f64::consts::PI;
 pub(super) const THRESHOLD: f64 = 0.5;
 pub(super) const DENSE: f64 = 0.3;
 
-/// Particles of radius 1 at (∓2.5, 0) in a disk of radius 6; cells of 0.05 between them.
-pub(super) fn pair() -> (Mesh, Vec<Circle>) {
-    let g = Geometry::disk_with_pair(6.0, 2.5, [1.0, 1.0]);
-    let sizing = MeshSizing {
-        h: 0.8,
-        local: vec![
-            LocalSize::BetweenHoles {
-                a: 0,
-                b: 1,
-                h: 0.05,
-                half_width: 1.0,
-            },
-            LocalSize::NearHoles {
-                h: 0.08,
-                distance: 0.5,
-            },
-        ],
-    };
-    (mesh_geometry(&g, &sizing).unwrap(), g.holes)
+/// The mesh of `g` at size `h` with the `local` sizes, and its holes.
+pub(super) fn meshed(g: Geometry, h: f64, local: Vec<LocalSize>) -> (Mesh, Vec<Circle>) {
+    (
+        mesh_geometry(&g, &MeshSizing { h, local }).unwrap(),
+        g.holes,
+    )
 }
 
-/// One particle of radius 1 at the centre of a disk of radius 4; cells of 0.05 out to r = 2.
-fn single() -> (Mesh, Vec<Circle>) {
+/// Particles of radius 1 at (∓2.5, 0) in a disk of radius 6.
+pub(super) fn pair_disk() -> Geometry {
+    Geometry::disk_with_pair(6.0, 2.5, [1.0, 1.0])
+}
+
+/// Particles of radius 1 at (∓2.5, 0) in a disk of radius 6; cells of 0.05 between them.
+pub(super) fn pair() -> (Mesh, Vec<Circle>) {
+    let local = vec![
+        LocalSize::BetweenHoles {
+            a: 0,
+            b: 1,
+            h: 0.05,
+            half_width: 1.0,
+        },
+        LocalSize::NearHoles {
+            h: 0.08,
+            distance: 0.5,
+        },
+    ];
+    meshed(pair_disk(), 0.8, local)
+}
+
+/// One particle of radius 1 at the centre of a disk of radius 4; cells of `h` out to
+/// r = 1 + `distance`.
+pub(super) fn single_at(h: f64, distance: f64) -> (Mesh, Vec<Circle>) {
     let g = Geometry::disk_with_holes(
         4.0,
         vec![Circle {
@@ -39,14 +49,12 @@ fn single() -> (Mesh, Vec<Circle>) {
             radius: 1.0,
         }],
     );
-    let sizing = MeshSizing {
-        h: 0.5,
-        local: vec![LocalSize::NearHoles {
-            h: 0.05,
-            distance: 1.0,
-        }],
-    };
-    (mesh_geometry(&g, &sizing).unwrap(), g.holes)
+    meshed(g, 0.5, vec![LocalSize::NearHoles { h, distance }])
+}
+
+/// One particle of radius 1 at the centre of a disk of radius 4; cells of 0.05 out to r = 2.
+fn single() -> (Mesh, Vec<Circle>) {
+    single_at(0.05, 1.0)
 }
 
 /// J per cell from a function of the centroid and the cell.

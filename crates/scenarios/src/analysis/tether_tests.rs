@@ -1,23 +1,19 @@
 //! Tests of the tether measure on constructed fields: lengths that do not depend on the mesh,
 //! every pair of particles.
 
-use super::tests::{DENSE, THRESHOLD, field, pair};
+use super::tests::{DENSE, THRESHOLD, field, meshed, pair, pair_disk};
 use super::*;
 use fem::{Geometry, LocalSize, MeshSizing, mesh_geometry};
 
 /// Particles of radius 1 at (∓2.5, 0) in a disk of radius 6, cells of `h` between them.
 fn pair_at(h: f64) -> (Mesh, Vec<Circle>) {
-    let g = Geometry::disk_with_pair(6.0, 2.5, [1.0, 1.0]);
-    let sizing = MeshSizing {
-        h: 0.8,
-        local: vec![LocalSize::BetweenHoles {
-            a: 0,
-            b: 1,
-            h,
-            half_width: 1.2,
-        }],
-    };
-    (mesh_geometry(&g, &sizing).unwrap(), g.holes)
+    let local = vec![LocalSize::BetweenHoles {
+        a: 0,
+        b: 1,
+        h,
+        half_width: 1.2,
+    }];
+    meshed(pair_disk(), 0.8, local)
 }
 
 /// Whether the line y = `y` passes through cell t (a chain of cells joined by edges, one
