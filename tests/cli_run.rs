@@ -798,6 +798,20 @@ fn a_cycle_writes_every_load_step_and_the_centres_path() {
         summary["scenario_sha256"].as_str(),
         Some(root("scenario_sha256").as_str())
     );
+    // The way there: two steps up, two back, each with its leg and steps.csv's contraction.
+    let path = summary["loading_path"].as_array().unwrap();
+    let legs: Vec<&str> = path.iter().map(|p| p["leg"].as_str().unwrap()).collect();
+    assert_eq!(
+        legs,
+        ["contraction", "contraction", "re-expansion", "re-expansion"]
+    );
+    for (p, c) in path.iter().zip(&contraction) {
+        assert!(
+            (p["contraction_percent"].as_f64().unwrap() - c).abs() < 1e-5,
+            "{p}"
+        );
+        assert_eq!(p["contraction"].as_array().unwrap().len(), 2);
+    }
     use sha2::Digest;
     let hash: String = sha2::Sha256::digest(toml_text.as_bytes())
         .iter()

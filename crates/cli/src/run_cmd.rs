@@ -58,6 +58,8 @@ struct Summary<'a> {
     ring_coverage: &'a [f64],
     tether_contact: &'a [scenarios::Contact],
     shapes: &'a [scenarios::ParticleShape],
+    /// Every load step's leg and contractions, the way the state was reached.
+    loading_path: Vec<scenarios::LoadPoint>,
     /// The load steps, on the scenario's own mesh.
     steps: &'a [scenarios::StepRecord],
     /// The adaptive cycles after them (`discretisation.adaptive_cycles`); the fields above
@@ -467,6 +469,7 @@ fn summary<'a>(s: &'a Scenario, run: &'a Run, provenance: &'a Provenance) -> Sum
         ring_coverage: &analysis.ring_coverage,
         tether_contact: &analysis.tether_contact,
         shapes: &analysis.shapes,
+        loading_path: scenarios::loading_path(s),
         steps: &sol.steps,
         adaptive_cycles: &run.cycles,
         adaptive_stopped_by: run.adaptive_stopped_by,

@@ -42,6 +42,18 @@ impl DofMap {
         self.renumber();
     }
 
+    /// Holds both components of every node in `nodes` at its displacement in `u` (two entries
+    /// per node): a region frozen in a computed state while the rest relaxes.
+    pub fn hold_nodes(&mut self, nodes: &[usize], u: &[f64]) {
+        for &n in nodes {
+            for c in 0..2 {
+                self.free_index[2 * n + c] = None;
+                self.fixed_values[2 * n + c] = u[2 * n + c];
+            }
+        }
+        self.renumber();
+    }
+
     /// Fixes displacement component `component` (0 = x, 1 = y) of every node in `nodes` to
     /// `value(node position)`, leaving the other component as it was (a roller).
     pub fn fix_component(
@@ -205,5 +217,40 @@ impl CellDofs {
     #[inline]
     pub(crate) fn occurrences(&self, k: usize) -> &[u32] {
         &self.gather[self.gather_start[k]..self.gather_start[k + 1]]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{Degree, Geometry, MeshSizing, mesh_geometry};
+
+    /// Held nodes keep the values they were held at for any unknowns, the other dofs stay
+    /// free and keep their order, and a prescribed boundary stays prescribed.
+    #[test]
+    fn held_nodes_keep_their_displacement_and_the_rest_stay_free() {
+        let mesh = mesh_geometry(
+            &Geometry::rectangle([0.0, 0.0], [1.0, 1.0]),
+            &MeshSizing::uniform(0.25),
+        )
+        .unwrap();
+        let space = Space::new(&mesh, Degree::P2);
+        let n = space.n_dofs();
+        let u: Vec<f64> = (0..n).map(|d| 0.01 * d as f64 + 0.5).collect();
+        let mut dofs = DofMap::all_free(&space);
+        dofs.fix_nodes(&space, &[0], |_| [0.0, 0.0]);
+        let held = [3, 7, 8];
+        dofs.hold_nodes(&held, &u);
+        assert_eq!(dofs.n_free, n - 2 * (1 + held.len()));
+        let x: Vec<f64> = (0..dofs.n_free).map(|k| -(k as f64)).collect();
+        let full = dofs.expand(&x);
+        for &h in &held {
+            assert_eq!(full[2 * h..2 * h + 2], u[2 * h..2 * h + 2]);
+        }
+        assert_eq!(full[..2], [0.0, 0.0]);
+        // The free dofs in their order: expand then restrict gives x back.
+        assert_eq!(dofs.restrict(&full), x);
+        let free: Vec<usize> = dofs.free_index.iter().flatten().copied().collect();
+        assert_eq!(free, (0..dofs.n_free).collect::<Vec<_>>());
     }
 }

@@ -191,6 +191,17 @@ fn every_validation_error_names_its_field() {
                 s.loading.reverse_to = Some(vec![0.1, -0.1])
             }),
         ),
+        (
+            "loading.reverse_steps needs loading.reverse = true",
+            Box::new(|s| s.loading.reverse_steps = Some(4)),
+        ),
+        (
+            "loading.reverse_steps = 0 is out of range: allowed 1 to 1000",
+            Box::new(|s| {
+                s.loading.reverse = true;
+                s.loading.reverse_steps = Some(0)
+            }),
+        ),
     ];
     for (needle, change) in cases {
         let mut s = tether_pair_fixed();
@@ -271,6 +282,27 @@ fn a_reversed_loading_runs_back_to_reverse_to_or_to_zero() {
         scenarios::load_path(&s),
         [[0.4, 0.2], [0.8, 0.4], [0.5, 0.2], [0.2, 0.0]],
     );
+}
+
+/// A re-expansion in more steps than the contraction: the way up is unchanged (the same
+/// contracted state), the way back is finer.
+#[test]
+fn the_reverse_leg_takes_its_own_number_of_steps() {
+    let mut s = coarse_pair();
+    s.particles.contraction = vec![0.8, 0.4];
+    s.loading.steps = 2;
+    s.loading.reverse = true;
+    s.loading.reverse_steps = Some(4);
+    s.validate().unwrap();
+    let path = scenarios::load_path(&s);
+    let expected = [0.4, 0.8, 0.6, 0.4, 0.2, 0.0];
+    assert_eq!(path.len(), expected.len());
+    for (p, e) in path.iter().zip(expected) {
+        assert!(
+            (p[0] - e).abs() < 1e-15 && (p[1] - e / 2.0).abs() < 1e-15,
+            "{path:?}"
+        );
+    }
 }
 
 fn coarse(name: &str) -> Scenario {

@@ -193,3 +193,31 @@ fn every_pair_of_three_particles_is_measured() {
     assert!(table[1].width.is_none(), "{:?}", table[1]);
     assert_eq!(tethers(&mesh, &holes, &j, THRESHOLD), vec![[0, 1], [1, 2]]);
 }
+
+/// A lens-shaped tether (Fig. 5's on re-expansion) whose blunt ends barely reach the
+/// particles: its narrowest section is near an end, where the nearest edge of the densified
+/// set is the end itself. The width is the section across the lens there, not the lens's
+/// length, which a ray from that nearest edge would measure.
+#[test]
+fn a_lens_whose_ends_barely_reach_the_particles_is_as_wide_as_its_section_near_them() {
+    let (mesh, holes) = pair();
+    // The ellipse x²/1.45² + y²/0.45² < 1: the cells within 0.25 of a particle (|x| > 1.25)
+    // meet it.
+    let (a, b) = (1.45, 0.45);
+    let inside = |p: Point| (p[0] / a).powi(2) + (p[1] / b).powi(2) < 1.0;
+    let j = field(&mesh, |p, _| if inside(p) { DENSE } else { 1.0 });
+    let t = only(&tether_table(&mesh, &holes, &j, THRESHOLD)).clone();
+    assert!(t.present, "{t:?}");
+    let at = t.narrowest_at.unwrap();
+    // The section across the lens at the narrowest point's x, within a cell either way.
+    let section = 2.0 * b * (1.0 - (at[0] / a).powi(2)).max(0.0).sqrt();
+    let width = t.width.unwrap();
+    assert!(
+        width < 0.9 * 2.0 * b,
+        "{width} at {at:?}: not the lens's length"
+    );
+    assert!(
+        (width - section).abs() < 0.15,
+        "{width} against {section} at {at:?}"
+    );
+}

@@ -12,7 +12,9 @@
 //! those near particle j. Of all such paths the one whose smallest d is largest (the widest
 //! path) fixes the tether's narrowest section: its cell v of smallest d. The width there is
 //! measured along the line from the nearest point of the edge of D through v's centroid, to
-//! where that line leaves D (J_h back above the threshold, found by bisection): for a band, the
+//! where that line leaves D (J_h back above the threshold, found by bisection), or along the
+//! shortest chord of D through v's centroid where that is shorter (near a band's blunt end the
+//! nearest edge is the end, and the first line would run along the band): for a band, the
 //! section across it. The tether is present when that width is at least
 //! [`TETHER_MIN_WIDTH_FRACTION`] of the smaller radius. With three or more particles a path
 //! from i to j may pass through the cells near a third particle k (a densified ring around k
@@ -247,6 +249,24 @@ impl Recovered<'_> {
     }
 }
 
+impl Recovered<'_> {
+    /// The shortest chord of the densified set through `p`, over 36 directions 5° apart:
+    /// the section across a band at `p` whatever its direction; `None` where J_h at `p` is
+    /// not below the threshold.
+    fn shortest_chord(&self, p: Point, step: f64, limit: f64) -> Option<f64> {
+        if self.inside(p) != Some(true) {
+            return None;
+        }
+        (0..36)
+            .map(|k| {
+                let a = (k as f64 * 5.0).to_radians();
+                let n = [a.cos(), a.sin()];
+                self.across(p, n, step, limit) + self.across(p, [-n[0], -n[1]], step, limit)
+            })
+            .reduce(f64::min)
+    }
+}
+
 /// How far from particle i's boundary a cell still meets it: a quarter of R_i (the paper's
 /// tethers split into thin strands near the particle), but never more than a quarter of the
 /// gap to the nearest other particle, so the zones of two particles never touch.
@@ -343,7 +363,12 @@ pub fn tether_table(
             let normal = [(c[0] - foot[0]) / d, (c[1] - foot[1]) / d];
             let h = mesh.cell_size(v);
             let limit = 20.0 * d + 10.0 * h;
-            field.across(foot, normal, 0.25 * h, limit)
+            let from_edge = field.across(foot, normal, 0.25 * h, limit);
+            // Near a blunt end the nearest edge is the end itself and that ray runs along the
+            // band: the section is the shortest chord through the narrowest point.
+            field
+                .shortest_chord(c, 0.25 * h, limit)
+                .map_or(from_edge, |chord| chord.min(from_edge))
         });
         let smaller = holes[i].radius.min(holes[j].radius);
         row.present = width.is_none_or(|w| w >= TETHER_MIN_WIDTH_FRACTION * smaller);

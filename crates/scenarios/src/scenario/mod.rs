@@ -341,6 +341,11 @@ pub struct Loading {
     /// 36.9 µm); absent, the leg returns to zero contraction.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub reverse_to: Option<Vec<f64>>,
+    /// Steps of the reverse leg, when not as many as the way up (`steps`): a slower or faster
+    /// re-expansion from the same contracted state (Fig. 5; the contraction leg, and so the
+    /// state it reaches, does not change).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reverse_steps: Option<usize>,
     /// Keep every load step's displacement, so that the fields of each step are written
     /// (`steps/NNN/fields.xdmf`), not only the last.
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
@@ -353,6 +358,7 @@ impl Default for Loading {
             steps: 1,
             reverse: false,
             reverse_to: None,
+            reverse_steps: None,
             save_steps: false,
         }
     }

@@ -302,6 +302,20 @@ impl Scenario {
             (1.0..=1000.0).contains(&steps),
             "1 to 1000",
         )?;
+        if let Some(back) = self.loading.reverse_steps {
+            if !self.loading.reverse {
+                return Err(ScenarioError::Invalid(
+                    "loading.reverse_steps needs loading.reverse = true: it is the reverse leg's number of steps".into(),
+                ));
+            }
+            let back = back as f64;
+            range(
+                "loading.reverse_steps",
+                back,
+                (1.0..=1000.0).contains(&back),
+                "1 to 1000",
+            )?;
+        }
         if let Some(r) = &self.loading.reverse_to {
             if !self.loading.reverse {
                 return Err(ScenarioError::Invalid(

@@ -131,7 +131,8 @@ pub fn particle_set(s: &Scenario, model: ParticleModel) -> ParticleSet {
 }
 
 /// The contraction of every particle at each load step: u0·k/n for k = 1..n, then, when
-/// reversing, n steps back to `loading.reverse_to` (zero when absent) along a straight line.
+/// reversing, `loading.reverse_steps` (n when absent) steps back to `loading.reverse_to`
+/// (zero when absent) along a straight line.
 pub fn load_path(s: &Scenario) -> Vec<Vec<f64>> {
     let n = s.loading.steps;
     let full = &s.particles.contraction;
@@ -144,9 +145,48 @@ pub fn load_path(s: &Scenario) -> Vec<Vec<f64>> {
         .collect();
     if s.loading.reverse {
         let end = s.loading.reverse_to.as_deref().unwrap_or(&zero);
-        path.extend((0..n).rev().map(|k| scaled(k as f64 / n as f64, full, end)));
+        let back = s.loading.reverse_steps.unwrap_or(n);
+        path.extend(
+            (0..back)
+                .rev()
+                .map(|k| scaled(k as f64 / back as f64, full, end)),
+        );
     }
     path
+}
+
+/// One load step of [`load_path`] as a run records it (`summary.json`'s `loading_path`):
+/// which leg it is on and every particle's contraction, so that a result can be read with the
+/// history that produced it (the energy has many local minima; Fig. 5's tether depends on
+/// the way there).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct LoadPoint {
+    pub step: usize,
+    /// "contraction" up to the full load, "re-expansion" on the reverse leg.
+    pub leg: String,
+    /// u0 of each particle (reference length).
+    pub contraction: Vec<f64>,
+    /// Their mean in percent of the radii.
+    pub contraction_percent: f64,
+}
+
+/// [`load_path`] with each step's leg and percentage.
+pub fn loading_path(s: &Scenario) -> Vec<LoadPoint> {
+    load_path(s)
+        .into_iter()
+        .enumerate()
+        .map(|(k, contraction)| LoadPoint {
+            step: k + 1,
+            leg: if k < s.loading.steps {
+                "contraction"
+            } else {
+                "re-expansion"
+            }
+            .into(),
+            contraction_percent: s.percent_of(&contraction),
+            contraction,
+        })
+        .collect()
 }
 
 /// The load at factor `t` of the full contraction, centres at rest.
