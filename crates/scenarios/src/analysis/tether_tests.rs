@@ -221,3 +221,15 @@ fn a_lens_whose_ends_barely_reach_the_particles_is_as_wide_as_its_section_near_t
         "{width} against {section} at {at:?}"
     );
 }
+
+/// A tether almost as wide as the particles (Fig. 5's at its peak) measures its own width:
+/// the shortest chord through the narrowest point is the section across the band, and the
+/// chords that end at a particle are not taken.
+#[test]
+fn a_tether_nearly_as_wide_as_the_particles_is_not_cut_short_by_them() {
+    let (mesh, holes) = pair();
+    let j = field(&mesh, |p, _| if p[1].abs() < 0.8 { DENSE } else { 1.0 });
+    let t = only(&tether_table(&mesh, &holes, &j, THRESHOLD)).clone();
+    let width = t.width.unwrap();
+    assert!(t.present && (width - 1.6).abs() < 0.1, "{t:?}");
+}

@@ -226,13 +226,24 @@ impl Recovered<'_> {
     /// direction `n`, walked in steps of `step` up to `limit`: where J_h rises back to the
     /// threshold (bisected), or where the ray leaves the mesh.
     fn across(&self, from: Point, n: Point, step: f64, limit: f64) -> f64 {
+        self.ray(from, n, step, limit).0
+    }
+
+    /// [`Self::across`], with whether the ray ended where J_h rose back to the threshold
+    /// (not at a particle, the domain's boundary or the limit).
+    fn ray(&self, from: Point, n: Point, step: f64, limit: f64) -> (f64, bool) {
         let inside = |s: f64| self.inside([from[0] + s * n[0], from[1] + s * n[1]]);
         let mut s_in = 0.0;
         let mut s = 0.25 * step;
+        let mut at_edge = false;
         while s < limit {
             match inside(s) {
                 Some(true) => s_in = s,
-                Some(false) | None => break,
+                Some(false) => {
+                    at_edge = true;
+                    break;
+                }
+                None => break,
             }
             s += step;
         }
@@ -245,23 +256,24 @@ impl Recovered<'_> {
                 s_out = mid;
             }
         }
-        0.5 * (s_in + s_out)
+        (0.5 * (s_in + s_out), at_edge)
     }
-}
 
-impl Recovered<'_> {
-    /// The shortest chord of the densified set through `p`, over 36 directions 5° apart:
-    /// the section across a band at `p` whatever its direction; `None` where J_h at `p` is
-    /// not below the threshold.
+    /// The shortest chord of the densified set through `p`, over 36 directions 5° apart, of
+    /// those that end on the edge of the set both ways (a chord cut by a particle is not a
+    /// section): the section across a band at `p` whatever its direction; `None` where J_h at
+    /// `p` is not below the threshold or no chord ends on the edge.
     fn shortest_chord(&self, p: Point, step: f64, limit: f64) -> Option<f64> {
         if self.inside(p) != Some(true) {
             return None;
         }
         (0..36)
-            .map(|k| {
+            .filter_map(|k| {
                 let a = (k as f64 * 5.0).to_radians();
                 let n = [a.cos(), a.sin()];
-                self.across(p, n, step, limit) + self.across(p, [-n[0], -n[1]], step, limit)
+                let (ahead, a_edge) = self.ray(p, n, step, limit);
+                let (behind, b_edge) = self.ray(p, [-n[0], -n[1]], step, limit);
+                (a_edge && b_edge).then_some(ahead + behind)
             })
             .reduce(f64::min)
     }
