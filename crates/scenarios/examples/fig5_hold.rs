@@ -1,7 +1,7 @@
 //! Fig. 5 by construction (issue 31, item 2): does a residual band survive re-expansion when
 //! it is given every chance?
 //!
-//!     cargo run --release -p scenarios --example fig5_hold -- CYCLE.toml OUT_DIR [MESH_SCALE]
+//!     cargo run --release -p scenarios --example fig5_hold -- CYCLE.toml OUT_DIR [MESH_SCALE [all|away]]
 //!
 //! CYCLE.toml is a contraction–re-expansion scenario (`loading.reverse = true`). From the same
 //! contracted state (the contraction leg, solved once), three end states at the re-expansion's
@@ -9,7 +9,8 @@
 //!
 //! - **free**: the reverse leg as a run of the scenario does it;
 //! - **held**: the reverse leg with every node of the densified cells of the contracted state
-//!   held where it was, so the band cannot narrow while the rest of the matrix relaxes;
+//!   held where it was, so the band cannot narrow while the rest of the matrix relaxes (`away`:
+//!   only those farther than R/4 from every particle);
 //! - **released**: the held end state, let go at the end load.
 //!
 //! Prints one row per step of each leg and writes it to OUT_DIR/legs.csv, with the three end
@@ -28,11 +29,15 @@ use scenarios::{
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
-    let (toml, out, mesh_scale) = match args.as_slice() {
-        [_, t, o] => (t, o, 1.0),
-        [_, t, o, m] => (t, o, m.parse().expect("MESH_SCALE is a number")),
+    let usage = "usage: fig5_hold CYCLE.toml OUT_DIR [MESH_SCALE [all|away]]";
+    let (toml, out, mesh_scale, region) = match args.as_slice() {
+        [_, t, o] => (t, o, 1.0, "all"),
+        [_, t, o, m] => (t, o, m.parse().expect("MESH_SCALE is a number"), "all"),
+        [_, t, o, m, r] if r == "all" || r == "away" => {
+            (t, o, m.parse().expect("MESH_SCALE is a number"), r.as_str())
+        }
         _ => {
-            eprintln!("usage: fig5_hold CYCLE.toml OUT_DIR [MESH_SCALE]");
+            eprintln!("{usage}");
             std::process::exit(2);
         }
     };
@@ -55,11 +60,20 @@ fn main() {
     let peak_analysis = analyse(&peak);
     let (fields, _) = cell_fields(&peak);
     let threshold = peak_analysis.densified_below_j;
+    // "away": only the densified cells farther than R/4 from every particle, so that the
+    // particles re-expand into free matrix and the band is held only where it lies between
+    // them.
+    let away = |c: usize| {
+        let p = fem::centroid(peak.mesh.corners(c));
+        cycle.geometry.holes.iter().all(|h| {
+            (p[0] - h.centre[0]).hypot(p[1] - h.centre[1]) - h.radius > 0.25 * h.radius
+        })
+    };
     let mut held: Vec<usize> = fields
         .det_f
         .iter()
         .enumerate()
-        .filter(|&(_, &j)| j < threshold)
+        .filter(|&(c, &j)| j < threshold && (region == "all" || away(c)))
         .flat_map(|(c, _)| peak.space.cell_nodes[c].iter().copied())
         .collect();
     held.sort_unstable();
