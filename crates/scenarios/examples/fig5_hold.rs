@@ -63,12 +63,13 @@ fn main() {
     // "away": only the densified cells farther than R/4 from every particle, so that the
     // particles re-expand into free matrix and the band is held only where it lies between
     // them.
-    let away = |c: usize| {
-        let p = fem::centroid(peak.mesh.corners(c));
-        cycle.geometry.holes.iter().all(|h| {
-            (p[0] - h.centre[0]).hypot(p[1] - h.centre[1]) - h.radius > 0.25 * h.radius
-        })
-    };
+    let away =
+        |c: usize| {
+            let p = fem::centroid(peak.mesh.corners(c));
+            cycle.geometry.holes.iter().all(|h| {
+                (p[0] - h.centre[0]).hypot(p[1] - h.centre[1]) - h.radius > 0.25 * h.radius
+            })
+        };
     let mut held: Vec<usize> = fields
         .det_f
         .iter()

@@ -33,7 +33,7 @@ pub const PRESETS: [(&str, &str); 24] = [
     ),
     (
         "cycle-pair",
-        "Fig. 5a-g: two active particles (38.5 and 39.6 µm, 189.3 µm apart) contract to 19 µm in 8 steps, then re-expand to 36.9 and 38.8 µm in 8; bistable, k = 10, free centres: a residual tether; every step's fields and centres written",
+        "Fig. 5a-g: two active particles (38.5 and 39.6 µm, 189.3 µm apart) contract to 19 µm in 8 steps, then re-expand to 36.9 and 38.8 µm in 8; bistable, k = 10, free centres; every step's fields and centres written (the paper's residual tether is not held by the model: docs/fig5)",
     ),
     (
         "cycle-pair-monostable",

@@ -312,6 +312,9 @@ fn expanding_particle() -> Scenario {
 /// tolerance 10⁻⁵ (0.33 %); P2 with ε = 0.01 R, where the tether outlasts re-expansion down
 /// to 21 % contraction (hysteresis) but nothing is left below 9 % (0 %); re-expansion to the
 /// original size, as the text says (0 %: the undeformed state). None left a tether or a ring.
+/// docs/fig5 shows that the model does not hold them: with P2 the tether vanishes whole at a
+/// contraction that falls with ε (about 11 % at ε = 0.01 R), whatever the step count, particle
+/// model or well heights, and a ring needs the particle past its original radius.
 fn cycle_pair(preset: (&str, &str), material: Preset) -> Scenario {
     const STEPS: usize = 8;
     let s = scale(&[38.5, 39.6]);
