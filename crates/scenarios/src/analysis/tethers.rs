@@ -12,10 +12,10 @@
 //! those near particle j. Of all such paths the one whose smallest d is largest (the widest
 //! path) fixes the tether's narrowest section: its cell v of smallest d. The width there is
 //! measured along the line from the nearest point of the edge of D through v's centroid, to
-//! where that line leaves D (J_h back above the threshold, found by bisection), or along the
-//! shortest chord of D through v's centroid where that is shorter (near a band's blunt end the
-//! nearest edge is the end, and the first line would run along the band): for a band, the
-//! section across it. The tether is present when that width is at least
+//! where that line leaves D (J_h back above the threshold, found by bisection): for a band, the
+//! section across it, about twice v's depth. Where that line is longer than four depths it
+//! runs along the band (near a blunt end the nearest edge is the end itself), and the width is
+//! the shortest chord of D through v's centroid instead. The tether is present when that width is at least
 //! [`TETHER_MIN_WIDTH_FRACTION`] of the smaller radius. With three or more particles a path
 //! from i to j may pass through the cells near a third particle k (a densified ring around k
 //! joins the bands that meet it): i and j are then reported joined, through k, and `length`
@@ -279,6 +279,10 @@ impl Recovered<'_> {
     }
 }
 
+/// A section from the edge longer than this many depths of its point runs along the band, not
+/// across it: a band's section through its deepest point is two depths.
+const ALONG_BAND_DEPTHS: f64 = 4.0;
+
 /// How far from particle i's boundary a cell still meets it: a quarter of R_i (the paper's
 /// tethers split into thin strands near the particle), but never more than a quarter of the
 /// gap to the nearest other particle, so the zones of two particles never touch.
@@ -376,11 +380,17 @@ pub fn tether_table(
             let h = mesh.cell_size(v);
             let limit = 20.0 * d + 10.0 * h;
             let from_edge = field.across(foot, normal, 0.25 * h, limit);
-            // Near a blunt end the nearest edge is the end itself and that ray runs along the
-            // band: the section is the shortest chord through the narrowest point.
-            field
-                .shortest_chord(c, 0.25 * h, limit)
-                .map_or(from_edge, |chord| chord.min(from_edge))
+            // Across a band the ray from the nearest edge through v's centroid is about 2d
+            // long. Near a blunt end the nearest edge is the end itself and the ray runs along
+            // the band (Fig. 5's re-expanding tether: 5.3 at d = 0.25): then the section is
+            // the shortest chord through the narrowest point.
+            if from_edge > ALONG_BAND_DEPTHS * d {
+                field
+                    .shortest_chord(c, 0.25 * h, limit)
+                    .map_or(from_edge, |chord| chord.min(from_edge))
+            } else {
+                from_edge
+            }
         });
         let smaller = holes[i].radius.min(holes[j].radius);
         row.present = width.is_none_or(|w| w >= TETHER_MIN_WIDTH_FRACTION * smaller);
