@@ -79,10 +79,14 @@ pub fn error_estimate(s: &Scenario) -> Option<ErrorEstimate> {
         // against 2.0975915, 1.0268477 against 1.0170930, 3.9837468 against 3.9825440;
         // densified area 20.18 against 23.50, 12.20 against 15.22, 6.447 against 6.587; tether
         // width 2.651 against 1.740, none (crack-pair's tether is split by the cut), 3.559
-        // against 1.339.
+        // against 1.339. Those widths of the preset meshes were rays along the band near its
+        // blunt end (the rule before the shortest-chord fix); measured across: 1.369 for
+        // full-contact-pair, and 0.430 for epsilon-rectangle against 0.397 for the same case
+        // rerun until converged by the new rule (102 905 cells, energy 3.9826584,
+        // gallery-errors/epsilon-rectangle-rerun.summary.json).
         "full-contact-pair" => Some(band_following(4.9e-3, 0.14, 0.91, GALLERY)),
         "crack-pair" => Some(band_following(9.6e-3, 0.20, 0.0, GALLERY)),
-        "epsilon-rectangle" => Some(band_following(3.0e-4, 0.021, 2.22, GALLERY)),
+        "epsilon-rectangle" => Some(band_following(3.0e-4, 0.021, 0.033, GALLERY)),
         _ => None,
     }
 }
