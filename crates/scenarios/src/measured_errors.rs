@@ -81,10 +81,12 @@ pub fn error_estimate(s: &Scenario) -> Option<ErrorEstimate> {
         // width 2.651 against 1.740, none (crack-pair's tether is split by the cut), 3.559
         // against 1.339. Those widths of the preset meshes were rays along the band near its
         // blunt end (the rule before the shortest-chord fix); measured across: 1.369 for
-        // full-contact-pair, and 0.430 for epsilon-rectangle against 0.397 for the same case
-        // rerun until converged by the new rule (102 905 cells, energy 3.9826584,
+        // full-contact-pair against the same 1.740 (its converged run, rerun by the new rule,
+        // is the same to the bit: its narrowest section was measured across already), and
+        // 0.430 for epsilon-rectangle against 0.397 for the same case rerun until converged
+        // by the new rule (102 905 cells, energy 3.9826584,
         // gallery-errors/epsilon-rectangle-rerun.summary.json).
-        "full-contact-pair" => Some(band_following(4.9e-3, 0.14, 0.91, GALLERY)),
+        "full-contact-pair" => Some(band_following(4.9e-3, 0.14, 0.37, GALLERY)),
         "crack-pair" => Some(band_following(9.6e-3, 0.20, 0.0, GALLERY)),
         "epsilon-rectangle" => Some(band_following(3.0e-4, 0.021, 0.033, GALLERY)),
         _ => None,
