@@ -120,6 +120,15 @@ def test_the_same_run_gives_the_command_lines_values(tmp_path):
     assert written.summary["scenario_sha256"] == summary["scenario_sha256"]
 
 
+def _default_sigint():
+    """In the child before it starts: SIGINT back to its default. A job started in the
+    background of a non-interactive shell (`.ci/run &`) inherits SIGINT ignored, and Python
+    then installs no KeyboardInterrupt handler, so Ctrl-C would do nothing."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def test_ctrl_c_stops_a_run_with_keyboard_interrupt():
     import signal
     import sys
@@ -133,7 +142,11 @@ def test_ctrl_c_stops_a_run_with_keyboard_interrupt():
         "    print('interrupted:', k)\n"
     )
     child = subprocess.Popen(
-        [sys.executable, "-c", code], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+        [sys.executable, "-c", code],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        preexec_fn=_default_sigint,
     )
     time.sleep(3.0)
     started = time.monotonic()
@@ -226,6 +239,7 @@ def test_ctrl_c_with_out_leaves_a_checkpoint_the_command_line_resumes(tmp_path):
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
+        preexec_fn=_default_sigint,
     )
     staging = tmp_path / ".run.partial"
     # Interrupted once the first load step's checkpoint is there.
