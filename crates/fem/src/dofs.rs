@@ -33,11 +33,7 @@ impl DofMap {
     /// Fixes both components of every node in `nodes` to `value(node position)`.
     pub fn fix_nodes(&mut self, space: &Space, nodes: &[usize], value: impl Fn(Point) -> [f64; 2]) {
         for &n in nodes {
-            let v = value(space.nodes[n]);
-            for c in 0..2 {
-                self.free_index[2 * n + c] = None;
-                self.fixed_values[2 * n + c] = v[c];
-            }
+            self.fix_node(n, value(space.nodes[n]));
         }
         self.renumber();
     }
@@ -46,12 +42,17 @@ impl DofMap {
     /// per node): a region frozen in a computed state while the rest relaxes.
     pub fn hold_nodes(&mut self, nodes: &[usize], u: &[f64]) {
         for &n in nodes {
-            for c in 0..2 {
-                self.free_index[2 * n + c] = None;
-                self.fixed_values[2 * n + c] = u[2 * n + c];
-            }
+            self.fix_node(n, [u[2 * n], u[2 * n + 1]]);
         }
         self.renumber();
+    }
+
+    /// Both components of node `n` prescribed at `v` (the numbering is renewed by the caller).
+    fn fix_node(&mut self, n: usize, v: [f64; 2]) {
+        for c in 0..2 {
+            self.free_index[2 * n + c] = None;
+            self.fixed_values[2 * n + c] = v[c];
+        }
     }
 
     /// Fixes displacement component `component` (0 = x, 1 = y) of every node in `nodes` to

@@ -23,8 +23,8 @@ use std::path::PathBuf;
 use fem::{EnergyFunctional, Parallelism};
 use optim::Preconditioner;
 use scenarios::{
-    Checkpoint, Scenario, StepRecord, analyse, cell_fields, load_path, load_steps_from, outer_dofs,
-    particle_set, preconditioner, solve,
+    Checkpoint, Scenario, StepRecord, analyse_fields, cell_fields, functional_with_dofs, load_path,
+    load_steps_from, outer_dofs, preconditioner, solve,
 };
 
 fn main() {
@@ -57,8 +57,8 @@ fn main() {
     up.loading.reverse_to = None;
     up.loading.reverse_steps = None;
     let peak = solve(&up, par, quiet).expect("the contraction leg solves");
-    let peak_analysis = analyse(&peak);
-    let (fields, _) = cell_fields(&peak);
+    let (fields, wells) = cell_fields(&peak);
+    let peak_analysis = analyse_fields(&peak, &fields, wells);
     let threshold = peak_analysis.densified_below_j;
     // "away": only the densified cells farther than R/4 from every particle, so that the
     // particles re-expand into free matrix and the band is held only where it lies between
@@ -116,16 +116,8 @@ fn main() {
         .expect("the leg solves")
     };
     let functional_with = |dofs: fem::DofMap| {
-        let density = energy::presets::fibre_density(&cycle.material.parameters()).unwrap();
-        EnergyFunctional::builder(&peak.mesh, &peak.space, density)
-            .dofs(dofs)
-            .quadrature_degree(cycle.discretisation.quadrature_degree)
-            .particles(
-                particle_set(&cycle, cycle.particles.model),
-                fem::Load::contraction(path[reverse_from - 1].clone()),
-            )
-            .higher_gradient(cycle.epsilon, cycle.dg_alpha)
-            .build()
+        let load = fem::Load::contraction(path[reverse_from - 1].clone());
+        functional_with_dofs(&cycle, &peak.mesh, &peak.space, load, dofs)
             .expect("the functional builds")
     };
     let free_dofs = || outer_dofs(&cycle, &peak.mesh, &peak.space);

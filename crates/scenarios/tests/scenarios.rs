@@ -255,14 +255,20 @@ fn p2_with_the_higher_gradient_term_runs_and_reports_its_energy() {
     assert!(a.min_j > 0.0);
 }
 
-/// The load path of a cycle: up in equal steps, then back in as many to `reverse_to`
-/// (per particle), or to zero without it.
-#[test]
-fn a_reversed_loading_runs_back_to_reverse_to_or_to_zero() {
+/// The coarse pair contracted by 0.8 and 0.4 in two steps, then back.
+fn coarse_cycle() -> Scenario {
     let mut s = coarse_pair();
     s.particles.contraction = vec![0.8, 0.4];
     s.loading.steps = 2;
     s.loading.reverse = true;
+    s
+}
+
+/// The load path of a cycle: up in equal steps, then back in as many to `reverse_to`
+/// (per particle), or to zero without it.
+#[test]
+fn a_reversed_loading_runs_back_to_reverse_to_or_to_zero() {
+    let mut s = coarse_cycle();
     let close = |path: Vec<Vec<f64>>, expected: [[f64; 2]; 4]| {
         assert_eq!(path.len(), 4);
         for (p, e) in path.iter().zip(expected) {
@@ -288,10 +294,7 @@ fn a_reversed_loading_runs_back_to_reverse_to_or_to_zero() {
 /// contracted state), the way back is finer.
 #[test]
 fn the_reverse_leg_takes_its_own_number_of_steps() {
-    let mut s = coarse_pair();
-    s.particles.contraction = vec![0.8, 0.4];
-    s.loading.steps = 2;
-    s.loading.reverse = true;
+    let mut s = coarse_cycle();
     s.loading.reverse_steps = Some(4);
     s.validate().unwrap();
     let path = scenarios::load_path(&s);

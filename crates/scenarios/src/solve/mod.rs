@@ -162,12 +162,20 @@ pub fn load_path(s: &Scenario) -> Vec<Vec<f64>> {
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct LoadPoint {
     pub step: usize,
-    /// "contraction" up to the full load, "re-expansion" on the reverse leg.
-    pub leg: String,
+    pub leg: Leg,
     /// u0 of each particle (reference length).
     pub contraction: Vec<f64>,
     /// Their mean in percent of the radii.
     pub contraction_percent: f64,
+}
+
+/// Which way a load step goes: `contraction` up to the full load, `re-expansion` on the
+/// reverse leg (the names in `summary.json`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Leg {
+    Contraction,
+    ReExpansion,
 }
 
 /// [`load_path`] with each step's leg and percentage.
@@ -178,11 +186,10 @@ pub fn loading_path(s: &Scenario) -> Vec<LoadPoint> {
         .map(|(k, contraction)| LoadPoint {
             step: k + 1,
             leg: if k < s.loading.steps {
-                "contraction"
+                Leg::Contraction
             } else {
-                "re-expansion"
-            }
-            .into(),
+                Leg::ReExpansion
+            },
             contraction_percent: s.percent_of(&contraction),
             contraction,
         })
@@ -240,10 +247,23 @@ pub fn functional(
     space: &Space,
     load: Load,
 ) -> Result<EnergyFunctional<FibreDensity>, ScenarioError> {
+    functional_with_dofs(s, mesh, space, load, outer_dofs(s, mesh, space))
+}
+
+/// [`functional`] with a dof map of the caller's: the outer boundary's ([`outer_dofs`]) with
+/// more nodes prescribed, for example a region held in a computed state
+/// ([`fem::DofMap::hold_nodes`]).
+pub fn functional_with_dofs(
+    s: &Scenario,
+    mesh: &Mesh,
+    space: &Space,
+    load: Load,
+    dofs: DofMap,
+) -> Result<EnergyFunctional<FibreDensity>, ScenarioError> {
     let density = energy::presets::fibre_density(&s.material.parameters())
         .map_err(ScenarioError::Material)?;
     EnergyFunctional::builder(mesh, space, density)
-        .dofs(outer_dofs(s, mesh, space))
+        .dofs(dofs)
         .quadrature_degree(s.discretisation.quadrature_degree)
         .particles(particle_set(s, s.particles.model), load)
         .higher_gradient(s.epsilon, s.dg_alpha)
