@@ -29,6 +29,8 @@ struct Summary<'a> {
     iterations: usize,
     /// Evaluations of the whole run: initial guess, load steps and adaptive cycles.
     evaluations: usize,
+    /// Hessian–vector products of the load steps (0 for the first-order methods).
+    hessian_products: usize,
     wall_time_s: f64,
     grad_inf_norm: f64,
     #[serde(serialize_with = "scenarios::termination_name::serialize")]
@@ -438,6 +440,7 @@ fn summary<'a>(s: &'a Scenario, run: &'a Run, provenance: &'a Provenance) -> Sum
         energy_parts: analysis.energy,
         iterations: sol.iterations(),
         evaluations: run.evaluations(),
+        hessian_products: sol.steps.iter().map(|s| s.hessian_products).sum(),
         wall_time_s: sol.wall_time_s,
         grad_inf_norm: run
             .cycles

@@ -135,7 +135,7 @@ fn saved_mesh(sol: &Solution) -> (&Mesh, &Space) {
 
 fn steps_csv(steps: &[StepRecord]) -> String {
     let mut t = String::from(
-        "step,contraction_percent,energy,iterations,evaluations,grad_inf_norm,converged,min_j,densified_area_fraction,tether,tether_width,tethers,centre_distance,radial_bands,ring_coverage\n",
+        "step,contraction_percent,energy,iterations,evaluations,hessian_products,grad_inf_norm,converged,min_j,densified_area_fraction,tether,tether_width,tethers,centre_distance,radial_bands,ring_coverage\n",
     );
     for r in steps {
         let m = &r.measures;
@@ -146,12 +146,13 @@ fn steps_csv(steps: &[StepRecord]) -> String {
         let join = |v: Vec<String>| v.join(";");
         let _ = writeln!(
             t,
-            "{},{:.6},{:.16e},{},{},{:.6e},{},{:.6},{:.6e},{},{},{},{},{},{}",
+            "{},{:.6},{:.16e},{},{},{},{:.6e},{},{:.6},{:.6e},{},{},{},{},{},{}",
             r.step,
             r.contraction_percent,
             r.energy,
             r.iterations,
             r.evaluations,
+            r.hessian_products,
             r.grad_inf_norm,
             r.converged,
             m.min_j,

@@ -32,6 +32,7 @@ mod objective;
 mod parallelism;
 mod precond;
 mod stepper;
+mod symmetric;
 mod tree_solve;
 mod trust_region;
 mod vecops;
@@ -47,8 +48,10 @@ pub use ncg::{BetaRule, NonlinearCg};
 pub use objective::{IdentityPreconditioner, LinearOperator, Objective, Preconditioner};
 pub use parallelism::Parallelism;
 pub use precond::{
-    DiagonalPreconditioner, FactorPrecision, FillOrdering, SolveSplit, SparseCholeskyPreconditioner,
+    ComponentBlockPreconditioner, DiagonalPreconditioner, FactorPrecision, FillOrdering,
+    SolveSplit, SparseCholeskyPreconditioner,
 };
+pub use symmetric::SymmetricMatrix;
 pub use trust_region::TrustRegionNewtonCg;
 
 /// Any of the methods, for callers that pick one at run time.

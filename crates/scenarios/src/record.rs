@@ -51,6 +51,10 @@ pub struct StepRecord {
     pub energy: f64,
     pub iterations: usize,
     pub evaluations: usize,
+    /// Hessian–vector products of the step's minimisation (0 for the first-order methods;
+    /// a resumed step counts those since its checkpoint).
+    #[serde(default)]
+    pub hessian_products: usize,
     pub grad_inf_norm: f64,
     /// Why the step's minimisation stopped (written by [`TerminationReason::name`]).
     #[serde(with = "termination_name")]

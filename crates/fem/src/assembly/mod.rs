@@ -264,6 +264,28 @@ impl<S: StrainEnergy> EnergyFunctional<S> {
         self.dofs.n_free + self.n_centre_unknowns()
     }
 
+    /// The unknowns by displacement component: `blocks[c][i]` is point i's component c, the
+    /// points being the nodes with every component free (in node order), then the free
+    /// centres. Unknowns of a node with some components prescribed are in no block. What
+    /// [`optim::ComponentBlockPreconditioner`] takes.
+    pub fn component_blocks(&self) -> Vec<Vec<usize>> {
+        const COMPONENTS: usize = 2;
+        let mut blocks = vec![Vec::new(); COMPONENTS];
+        for node in self.dofs.free_index.chunks(COMPONENTS) {
+            if let Some(free) = node.iter().copied().collect::<Option<Vec<usize>>>() {
+                for (b, k) in blocks.iter_mut().zip(free) {
+                    b.push(k);
+                }
+            }
+        }
+        for centre in 0..self.n_centre_unknowns() / COMPONENTS {
+            for (c, b) in blocks.iter_mut().enumerate() {
+                b.push(self.dofs.n_free + COMPONENTS * centre + c);
+            }
+        }
+        blocks
+    }
+
     fn n_centre_unknowns(&self) -> usize {
         self.particles
             .as_ref()

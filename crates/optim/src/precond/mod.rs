@@ -10,8 +10,10 @@
 //! | `jacobi` | [`DiagonalPreconditioner`] |
 //! | `ordering` | [`FillOrdering`]: METIS's nested dissection (postordered) or minimum degree |
 //! | `factor` | the numeric factor and its shift search, [`FactorPrecision`], faer's solve |
+//! | `blocks` | [`ComponentBlockPreconditioner`]: one scalar factor for every displacement component |
 //! | `cholesky` | [`SparseCholeskyPreconditioner`]: builds the factor, applies it from preallocated scratch |
 
+mod blocks;
 mod cholesky;
 mod factor;
 mod jacobi;
@@ -20,6 +22,7 @@ mod ordering;
 mod tests;
 
 pub use crate::tree_solve::SolveSplit;
+pub use blocks::ComponentBlockPreconditioner;
 pub use cholesky::SparseCholeskyPreconditioner;
 pub use factor::FactorPrecision;
 pub use jacobi::DiagonalPreconditioner;

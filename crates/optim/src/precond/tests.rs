@@ -63,3 +63,140 @@ fn a_rounded_factor_holds_each_value_as_f32_in_half_the_slots() {
         }
     }
 }
+
+/// The lower triangle of a 2-component system on an m × m five-point grid, unknowns
+/// interleaved (point p's components at 2p, 2p + 1), with blocks a·L and b·L (L the grid
+/// Laplacian plus the identity), a coupling of c between a point's two components, and one
+/// unknown more at the end (diagonal 5, coupled to unknown 0 by −1).
+fn two_component_lower(m: usize, a: f64, b: f64, c: f64) -> SparseColMat<usize, f64> {
+    let mut t = Vec::new();
+    for p in 0..m * m {
+        for (comp, s) in [(0, a), (1, b)] {
+            let k = 2 * p + comp;
+            t.push(Triplet::new(k, k, 5.0 * s));
+            if p % m + 1 < m {
+                t.push(Triplet::new(k + 2, k, -s));
+            }
+            if p + m < m * m {
+                t.push(Triplet::new(k + 2 * m, k, -s));
+            }
+        }
+        if c != 0.0 {
+            t.push(Triplet::new(2 * p + 1, 2 * p, c));
+        }
+    }
+    let extra = 2 * m * m;
+    t.push(Triplet::new(extra, extra, 5.0));
+    t.push(Triplet::new(extra, 0, -1.0));
+    SparseColMat::try_new_from_triplets(extra + 1, extra + 1, &t).unwrap()
+}
+
+/// L v on the grid of [`two_component_lower`] (L = 5 on the diagonal, −1 to each neighbour).
+fn grid_laplacian(m: usize, v: &[f64]) -> Vec<f64> {
+    (0..m * m)
+        .map(|p| {
+            let (i, j) = (p % m, p / m);
+            let mut s = 5.0 * v[p];
+            if i > 0 {
+                s -= v[p - 1];
+            }
+            if i + 1 < m {
+                s -= v[p + 1];
+            }
+            if j > 0 {
+                s -= v[p - m];
+            }
+            if j + 1 < m {
+                s -= v[p + m];
+            }
+            s
+        })
+        .collect()
+}
+
+#[test]
+fn component_blocks_average_the_diagonal_blocks_and_drop_the_coupling() {
+    use super::{ComponentBlockPreconditioner, FactorPrecision, FillOrdering};
+    use crate::Preconditioner;
+    let m = 20;
+    let points = m * m;
+    let blocks: Vec<Vec<usize>> = (0..2)
+        .map(|c| (0..points).map(|p| 2 * p + c).collect())
+        .collect();
+    // Blocks 2L and 4L, coupled: M is blockdiag(3L, 3L), the extra unknown by its diagonal.
+    let a = two_component_lower(m, 2.0, 4.0, 0.7);
+    let pre = ComponentBlockPreconditioner::new(
+        &a,
+        blocks.clone(),
+        FactorPrecision::Double,
+        FillOrdering::NestedDissection,
+    )
+    .unwrap();
+    assert_eq!(pre.diagonal_unknowns(), 1);
+    let n = 2 * points + 1;
+    let r: Vec<f64> = (0..n).map(|i| (i as f64 * 0.37).sin()).collect();
+    let mut z = vec![0.0; n];
+    pre.apply(&r, &mut z);
+    for b in &blocks {
+        let zc: Vec<f64> = b.iter().map(|&k| z[k]).collect();
+        let back = grid_laplacian(m, &zc);
+        for (i, &k) in b.iter().enumerate() {
+            assert!((3.0 * back[i] - r[k]).abs() < 1e-12, "point {i}");
+        }
+    }
+    assert!((z[n - 1] - r[n - 1] / 5.0).abs() < 1e-15);
+    // The scalar factor has the entries of one component's.
+    let one = super::SparseCholeskyPreconditioner::new(
+        points,
+        &(0..points)
+            .flat_map(|p| {
+                let mut row = vec![(p, p, 5.0)];
+                if p % m + 1 < m {
+                    row.push((p + 1, p, -1.0));
+                }
+                if p + m < points {
+                    row.push((p + m, p, -1.0));
+                }
+                row
+            })
+            .collect::<Vec<_>>(),
+    )
+    .unwrap();
+    assert!(pre.factor_entries() <= one.factor_entries() + points);
+}
+
+#[test]
+fn component_blocks_refuse_blocks_of_unequal_length_or_order() {
+    use super::{ComponentBlockPreconditioner, FactorPrecision, FillOrdering};
+    let a = two_component_lower(4, 1.0, 1.0, 0.0);
+    let make = |blocks: Vec<Vec<usize>>| {
+        ComponentBlockPreconditioner::new(
+            &a,
+            blocks,
+            FactorPrecision::Double,
+            FillOrdering::MinimumDegree,
+        )
+        .err()
+        .map(|e| e.to_string())
+    };
+    let even: Vec<usize> = (0..16).map(|p| 2 * p).collect();
+    let odd: Vec<usize> = (0..16).map(|p| 2 * p + 1).collect();
+    assert!(
+        make(vec![even.clone(), odd[..15].to_vec()])
+            .unwrap()
+            .contains("15 points")
+    );
+    let mut shuffled = odd.clone();
+    shuffled.swap(3, 4);
+    assert!(
+        make(vec![even.clone(), shuffled])
+            .unwrap()
+            .contains("out of order")
+    );
+    assert!(
+        make(vec![even.clone(), even.clone()])
+            .unwrap()
+            .contains("repeated")
+    );
+    assert!(make(vec![even, odd]).is_none());
+}

@@ -401,6 +401,10 @@ pub enum PreconditionerName {
     None,
     /// Sparse Cholesky of the Hessian at the undeformed state, shifted to be positive definite.
     ReferenceStiffness,
+    /// The reference stiffness with the coupling between displacement components dropped and
+    /// the components' blocks averaged: one scalar factor, a quarter of the entries, applied
+    /// to each component ([`optim::ComponentBlockPreconditioner`]).
+    ScalarReferenceStiffness,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

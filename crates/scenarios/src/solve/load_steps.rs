@@ -148,6 +148,7 @@ pub fn load_steps_from(
             energy: r.value,
             iterations,
             evaluations,
+            hessian_products: r.hessian_products,
             grad_inf_norm: r.grad_inf_norm,
             termination: r.termination,
             converged: r.termination.converged(),

@@ -18,8 +18,8 @@ use fem::{
     Space, mesh_geometry, starting_displacement,
 };
 use optim::{
-    Lbfgs, Method, Minimizer, NonlinearCg, Preconditioner, SparseCholeskyPreconditioner, Stopping,
-    TrustRegionNewtonCg,
+    ComponentBlockPreconditioner, FillOrdering, Lbfgs, Method, Minimizer, NonlinearCg,
+    Preconditioner, SparseCholeskyPreconditioner, Stopping, TrustRegionNewtonCg,
 };
 
 use crate::analysis::{Analysis, analyse_state, state_fields, wells_of};
@@ -279,6 +279,17 @@ fn stiffness_at_rest<S: energy::StrainEnergy>(
     precision: FactorPrecisionName,
     parallelism: Parallelism,
 ) -> Result<SparseCholeskyPreconditioner, ScenarioError> {
+    let a = lower_stiffness_at_rest(f, parallelism)?;
+    SparseCholeskyPreconditioner::from_lower_with(a, precision.precision())
+        .map(|m| m.with_parallelism(parallelism))
+        .map_err(ScenarioError::Preconditioner)
+}
+
+/// The lower triangle of the Hessian of `f` at rest (see [`stiffness_at_rest`]).
+fn lower_stiffness_at_rest<S: energy::StrainEnergy>(
+    f: &mut EnergyFunctional<S>,
+    parallelism: Parallelism,
+) -> Result<faer::sparse::SparseColMat<usize, f64>, ScenarioError> {
     let load = f.load().cloned();
     let n_particles = f.particles().map_or(0, |p| p.particles.len());
     if n_particles > 0 {
@@ -292,9 +303,7 @@ fn stiffness_at_rest<S: energy::StrainEnergy>(
     if let Some(load) = load {
         f.set_load(&load).map_err(ScenarioError::Discretisation)?;
     }
-    SparseCholeskyPreconditioner::from_lower_with(a, precision.precision())
-        .map(|m| m.with_parallelism(parallelism))
-        .map_err(ScenarioError::Preconditioner)
+    Ok(a)
 }
 
 /// The start of the first load step, with the evaluations it took.
@@ -349,7 +358,14 @@ pub fn initial_guess(
         .particles(prescribed.clone(), load.clone())
         .build()
         .map_err(ScenarioError::Discretisation)?;
-    let m = stiffness_at_rest(&mut guess, s.solver.factor_precision, parallelism)?;
+    // The scenario's kind of rest-stiffness factor (the full one when it asks for none).
+    let precision = s.solver.factor_precision;
+    let m = match s.solver.preconditioner {
+        PreconditionerName::ScalarReferenceStiffness => ScenePreconditioner::Blocks(
+            scalar_stiffness_at_rest(&mut guess, precision, parallelism)?,
+        ),
+        _ => ScenePreconditioner::Full(stiffness_at_rest(&mut guess, precision, parallelism)?),
+    };
     let stop = Stopping {
         gradient_tolerance: 1e-6,
         max_iterations: 5_000,
@@ -420,11 +436,60 @@ pub fn preconditioner(
     s: &Scenario,
     f: &mut EnergyFunctional<FibreDensity>,
     parallelism: Parallelism,
-) -> Result<Option<SparseCholeskyPreconditioner>, ScenarioError> {
+) -> Result<Option<ScenePreconditioner>, ScenarioError> {
     match s.solver.preconditioner {
         PreconditionerName::None => Ok(None),
         PreconditionerName::ReferenceStiffness => {
-            stiffness_at_rest(f, s.solver.factor_precision, parallelism).map(Some)
+            stiffness_at_rest(f, s.solver.factor_precision, parallelism)
+                .map(|m| Some(ScenePreconditioner::Full(m)))
+        }
+        PreconditionerName::ScalarReferenceStiffness => {
+            scalar_stiffness_at_rest(f, s.solver.factor_precision, parallelism)
+                .map(|m| Some(ScenePreconditioner::Blocks(m)))
+        }
+    }
+}
+
+/// [`stiffness_at_rest`] as one scalar factor for both displacement components.
+fn scalar_stiffness_at_rest<S: energy::StrainEnergy>(
+    f: &mut EnergyFunctional<S>,
+    precision: FactorPrecisionName,
+    parallelism: Parallelism,
+) -> Result<ComponentBlockPreconditioner, ScenarioError> {
+    let a = lower_stiffness_at_rest(f, parallelism)?;
+    ComponentBlockPreconditioner::new(
+        &a,
+        f.component_blocks(),
+        precision.precision(),
+        FillOrdering::default(),
+    )
+    .map(|m| m.with_parallelism(parallelism))
+    .map_err(ScenarioError::Preconditioner)
+}
+
+/// The preconditioner a scenario names.
+pub enum ScenePreconditioner {
+    /// `reference-stiffness`.
+    Full(SparseCholeskyPreconditioner),
+    /// `scalar-reference-stiffness`.
+    Blocks(ComponentBlockPreconditioner),
+}
+
+impl ScenePreconditioner {
+    /// Entries of its Cholesky factor.
+    pub fn factor_entries(&self) -> usize {
+        match self {
+            Self::Full(m) => m.factor_entries(),
+            Self::Blocks(m) => m.factor_entries(),
+        }
+    }
+}
+
+impl Preconditioner for ScenePreconditioner {
+    fn apply(&self, r: &[f64], z: &mut [f64]) {
+        match self {
+            Self::Full(m) => m.apply(r, z),
+            Self::Blocks(m) => m.apply(r, z),
         }
     }
 }
