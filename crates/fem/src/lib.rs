@@ -30,8 +30,8 @@ mod space;
 pub mod transfer;
 
 pub use assembly::{
-    EnergyFunctional, EnergyParts, FunctionalBuilder, HessianPattern, Parallelism, Workspace,
-    check_higher_gradient,
+    ComponentBlocks, EnergyFunctional, EnergyParts, FunctionalBuilder, HessianPattern, Parallelism,
+    Workspace, check_higher_gradient,
 };
 pub use dofs::DofMap;
 pub use error::FemError;

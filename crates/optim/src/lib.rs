@@ -18,6 +18,11 @@
 //! of `--example compare_methods` and on the finite-element tether pair, so pass that
 //! preconditioner whenever the problem can supply it. The comparison tables are in
 //! docs/perf/from-source.md.
+//!
+//! For large meshes, [`ComponentBlockPreconditioner`] factors one scalar matrix for every
+//! displacement component (a quarter of the entries) or preconditions it by [`Multigrid`]
+//! (memory linear in the unknowns); the measurements and where each fails are in
+//! docs/solver.
 
 // `!(x < 0.0)` is deliberate throughout: it is also true for NaN, which must take the safe branch.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
@@ -48,8 +53,8 @@ pub use ncg::{BetaRule, NonlinearCg};
 pub use objective::{IdentityPreconditioner, LinearOperator, Objective, Preconditioner};
 pub use parallelism::Parallelism;
 pub use precond::{
-    ComponentBlockPreconditioner, DiagonalPreconditioner, FactorPrecision, FillOrdering,
-    SolveSplit, SparseCholeskyPreconditioner,
+    ComponentBlockPreconditioner, DiagonalPreconditioner, FactorPrecision, FillOrdering, Multigrid,
+    MultigridParameters, ScalarSolve, Smoother, SolveSplit, SparseCholeskyPreconditioner,
 };
 pub use symmetric::SymmetricMatrix;
 pub use trust_region::TrustRegionNewtonCg;

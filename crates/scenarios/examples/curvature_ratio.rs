@@ -15,9 +15,7 @@ use std::ops::ControlFlow;
 use optim::{
     IterationState, Minimizer, NonlinearCg, Objective, Observer, Stopping, SymmetricMatrix,
 };
-use scenarios::{
-    FeObjective, functional, initial_guess, load_path, mesh, preconditioner, space,
-};
+use scenarios::{FeObjective, functional, initial_guess, load_path, mesh, preconditioner, space};
 
 /// Records ρ of every step from the iterate before it.
 struct Curvature<'a, S: energy::StrainEnergy> {
@@ -65,7 +63,9 @@ fn main() {
         eprintln!("usage: curvature_ratio OUT.csv [MESH_SCALE]");
         std::process::exit(2)
     };
-    let scale: f64 = args.get(2).map_or(1.0, |a| a.parse().expect("a mesh scale"));
+    let scale: f64 = args
+        .get(2)
+        .map_or(1.0, |a| a.parse().expect("a mesh scale"));
     let mut s = scenarios::tether_pair_fixed();
     s.mesh.scale(scale);
     let par = fem::Parallelism::Rayon;
@@ -73,7 +73,7 @@ fn main() {
     let space = space(&s, &mesh);
     let path = load_path(&s);
     let mut f = functional(&s, &mesh, &space, fem::Load::contraction(path[0].clone())).unwrap();
-    let m = preconditioner(&s, &mut f, par).unwrap().unwrap();
+    let m = preconditioner(&s, &space, &mut f, par).unwrap().unwrap();
     // K₀ itself, as the preconditioner factors it: no load, every displacement zero.
     let rest = {
         let at_rest = functional(&s, &mesh, &space, fem::Load::none(path[0].len())).unwrap();

@@ -102,7 +102,8 @@ fn main() {
     let leg = |f: &mut EnergyFunctional<energy::FibreDensity>,
                at_rest: &mut EnergyFunctional<energy::FibreDensity>,
                start: Checkpoint| {
-        let m = preconditioner(&cycle, at_rest, par).expect("the preconditioner factors");
+        let m =
+            preconditioner(&cycle, &peak.space, at_rest, par).expect("the preconditioner factors");
         load_steps_from(
             &cycle,
             &peak.mesh,

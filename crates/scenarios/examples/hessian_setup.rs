@@ -37,7 +37,7 @@ fn main() {
     }
     // And what the run does with it: the run's own preconditioner set-up, Hessian and factor.
     let t = std::time::Instant::now();
-    let m = preconditioner(&s, &mut f, fem::Parallelism::Rayon)
+    let m = preconditioner(&s, &space, &mut f, fem::Parallelism::Rayon)
         .unwrap()
         .expect("the preset uses the reference stiffness");
     println!(

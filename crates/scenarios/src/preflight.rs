@@ -4,7 +4,7 @@
 use fem::Degree;
 
 use crate::error::ScenarioError;
-use crate::scenario::{FactorPrecisionName, Scenario};
+use crate::scenario::{FactorPrecisionName, PreconditionerName, Scenario};
 
 /// The estimated size of a run.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -35,6 +35,12 @@ fn run_bytes(degree: Degree, epsilon: f64, cells: f64) -> f64 {
 /// measured on the P2 tether pair (docs/perf/from-source.md).
 const SINGLE_THROUGHOUT_PEAK: f64 = 0.64;
 
+/// The peak with a scalar preconditioner (`scalar-reference-stiffness`, `scalar-multigrid`)
+/// against the full factor's, besides [`BASE_BYTES`]: measured 0.48 at 21 757 cells and 0.43
+/// at 172 337 with the scalar factor on the P2 tether pair (docs/solver). Multigrid's is
+/// lower still at large sizes (its memory is linear); the factor's ratio bounds it.
+const SCALAR_PEAK: f64 = 0.5;
+
 /// What the process holds besides the mesh: the binary, thread stacks, the allocator.
 const BASE_BYTES: f64 = 30e6;
 
@@ -53,11 +59,19 @@ pub fn estimate(s: &Scenario) -> Result<RunEstimate, ScenarioError> {
         FactorPrecisionName::SingleThroughout => SINGLE_THROUGHOUT_PEAK,
         FactorPrecisionName::Single | FactorPrecisionName::Double => 1.0,
     };
+    let preconditioner = match s.solver.preconditioner {
+        PreconditionerName::ScalarReferenceStiffness | PreconditionerName::ScalarMultigrid => {
+            SCALAR_PEAK
+        }
+        PreconditionerName::ReferenceStiffness | PreconditionerName::None => 1.0,
+    };
     Ok(RunEstimate {
         cells,
         unknowns: (2.0 * nodes_per_cell * cells as f64).round() as usize,
         memory_bytes: (BASE_BYTES
-            + precision * run_bytes(s.discretisation.degree, s.epsilon, cells as f64))
+            + preconditioner
+                * precision
+                * run_bytes(s.discretisation.degree, s.epsilon, cells as f64))
             as u64,
     })
 }
@@ -106,5 +120,10 @@ mod tests {
         let ratio =
             (single.memory_bytes as f64 - BASE_BYTES) / (double.memory_bytes as f64 - BASE_BYTES);
         assert!((ratio - SINGLE_THROUGHOUT_PEAK).abs() < 1e-6, "{ratio}");
+        s.solver.preconditioner = PreconditionerName::ScalarReferenceStiffness;
+        let scalar = by(&s);
+        let ratio =
+            (scalar.memory_bytes as f64 - BASE_BYTES) / (single.memory_bytes as f64 - BASE_BYTES);
+        assert!((ratio - SCALAR_PEAK).abs() < 1e-6, "{ratio}");
     }
 }

@@ -76,6 +76,14 @@ impl Loaded {
     }
 }
 
+/// The unknowns grouped by displacement component ([`EnergyFunctional::component_blocks`]).
+pub struct ComponentBlocks {
+    /// `unknowns[c][i]`: point i's component c.
+    pub unknowns: Vec<Vec<usize>>,
+    /// Each point's reference position.
+    pub positions: Vec<Point>,
+}
+
 /// The assembled discrete energy over a fixed mesh, space and free set.
 pub struct EnergyFunctional<S> {
     density: S,
@@ -264,26 +272,34 @@ impl<S: StrainEnergy> EnergyFunctional<S> {
         self.dofs.n_free + self.n_centre_unknowns()
     }
 
-    /// The unknowns by displacement component: `blocks[c][i]` is point i's component c, the
-    /// points being the nodes with every component free (in node order), then the free
-    /// centres. Unknowns of a node with some components prescribed are in no block. What
-    /// [`optim::ComponentBlockPreconditioner`] takes.
-    pub fn component_blocks(&self) -> Vec<Vec<usize>> {
+    /// The unknowns by displacement component: `unknowns[c][i]` is point i's component c,
+    /// the points being the nodes with every component free (in node order), then the free
+    /// centres, with their reference positions. Unknowns of a node with some components
+    /// prescribed are in no block. What [`optim::ComponentBlockPreconditioner`] takes.
+    pub fn component_blocks(&self, space: &Space) -> ComponentBlocks {
         const COMPONENTS: usize = 2;
-        let mut blocks = vec![Vec::new(); COMPONENTS];
-        for node in self.dofs.free_index.chunks(COMPONENTS) {
-            if let Some(free) = node.iter().copied().collect::<Option<Vec<usize>>>() {
-                for (b, k) in blocks.iter_mut().zip(free) {
+        let mut unknowns = vec![Vec::new(); COMPONENTS];
+        let mut positions = Vec::new();
+        for (node, dofs) in self.dofs.free_index.chunks(COMPONENTS).enumerate() {
+            if let Some(free) = dofs.iter().copied().collect::<Option<Vec<usize>>>() {
+                for (b, k) in unknowns.iter_mut().zip(free) {
                     b.push(k);
                 }
+                positions.push(space.nodes[node]);
             }
         }
-        for centre in 0..self.n_centre_unknowns() / COMPONENTS {
-            for (c, b) in blocks.iter_mut().enumerate() {
-                b.push(self.dofs.n_free + COMPONENTS * centre + c);
+        if let Some(p) = self.particles.as_ref().filter(|p| p.set.free_centres) {
+            for (centre, particle) in p.set.particles.iter().enumerate() {
+                for (c, b) in unknowns.iter_mut().enumerate() {
+                    b.push(self.dofs.n_free + COMPONENTS * centre + c);
+                }
+                positions.push(particle.centre);
             }
         }
-        blocks
+        ComponentBlocks {
+            unknowns,
+            positions,
+        }
     }
 
     fn n_centre_unknowns(&self) -> usize {

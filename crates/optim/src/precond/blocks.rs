@@ -12,12 +12,39 @@ use std::sync::Mutex;
 
 use faer::sparse::{SparseColMat, SymbolicSparseColMat};
 
+use super::amg::{Multigrid, MultigridParameters};
 use super::cholesky::SparseCholeskyPreconditioner;
 use super::factor::FactorPrecision;
 use super::ordering::FillOrdering;
 use crate::error::OptimError;
 use crate::objective::Preconditioner;
 use crate::parallelism::Parallelism;
+
+/// How [`ComponentBlockPreconditioner`] solves with the scalar matrix S.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ScalarSolve {
+    /// A sparse Cholesky factor of S.
+    Cholesky {
+        precision: FactorPrecision,
+        ordering: FillOrdering,
+    },
+    /// One smoothed-aggregation V-cycle ([`Multigrid`]): memory linear in the unknowns.
+    Multigrid(MultigridParameters),
+}
+
+enum ScalarOperator {
+    Cholesky(SparseCholeskyPreconditioner),
+    Multigrid(Multigrid),
+}
+
+impl ScalarOperator {
+    fn apply(&self, r: &[f64], z: &mut [f64]) {
+        match self {
+            Self::Cholesky(m) => m.apply(r, z),
+            Self::Multigrid(m) => m.apply(r, z),
+        }
+    }
+}
 
 /// M = blockdiag(S, S, …) (one S per component), reordered to the unknowns, with S the mean of
 /// A's diagonal blocks over the components; unknowns in no block are preconditioned by A's
@@ -27,7 +54,7 @@ pub struct ComponentBlockPreconditioner {
     blocks: Vec<Vec<usize>>,
     /// Unknowns in no block, with 1 / A_kk.
     others: Vec<(usize, f64)>,
-    factor: SparseCholeskyPreconditioner,
+    scalar: ScalarOperator,
     n: usize,
     scratch: Mutex<(Vec<f64>, Vec<f64>)>,
 }
@@ -36,12 +63,13 @@ impl ComponentBlockPreconditioner {
     /// From A's lower triangle in compressed columns (every diagonal in its pattern, entries
     /// above it not read) and the blocks: `blocks[c][i]` is the unknown of point i's
     /// component c. Every block has the same length and is strictly ascending, and no unknown
-    /// is in two blocks.
+    /// is in two blocks. `positions` (one per point, when given) let multigrid use the linear
+    /// functions as near-null space besides the constants.
     pub fn new(
         lower: &SparseColMat<usize, f64>,
         blocks: Vec<Vec<usize>>,
-        precision: FactorPrecision,
-        ordering: FillOrdering,
+        positions: Option<&[[f64; 2]]>,
+        solve: ScalarSolve,
     ) -> Result<Self, OptimError> {
         let n = lower.nrows();
         let bad = |why: String| Err(OptimError::Factorisation(why));
@@ -117,7 +145,17 @@ impl ComponentBlockPreconditioner {
         drop(column);
         let symbolic = SymbolicSparseColMat::new_checked(points, points, s_ptr, None, s_rows);
         let s = SparseColMat::new(symbolic, s_vals);
-        let factor = SparseCholeskyPreconditioner::from_lower_ordered(s, precision, ordering)?;
+        let scalar = match solve {
+            ScalarSolve::Cholesky {
+                precision,
+                ordering,
+            } => ScalarOperator::Cholesky(SparseCholeskyPreconditioner::from_lower_ordered(
+                s, precision, ordering,
+            )?),
+            ScalarSolve::Multigrid(parameters) => {
+                ScalarOperator::Multigrid(Multigrid::new(&s, positions, parameters)?)
+            }
+        };
         let others = (0..n)
             .filter(|&k| owner[k].is_none())
             .map(|k| {
@@ -128,7 +166,7 @@ impl ComponentBlockPreconditioner {
         Ok(Self {
             blocks,
             others,
-            factor,
+            scalar,
             n,
             scratch: Mutex::new((vec![0.0; points], vec![0.0; points])),
         })
@@ -136,13 +174,32 @@ impl ComponentBlockPreconditioner {
 
     /// The same preconditioner with its solves run as `parallelism` says.
     pub fn with_parallelism(mut self, parallelism: Parallelism) -> Self {
-        self.factor = self.factor.with_parallelism(parallelism);
+        self.scalar = match self.scalar {
+            ScalarOperator::Cholesky(m) => {
+                ScalarOperator::Cholesky(m.with_parallelism(parallelism))
+            }
+            ScalarOperator::Multigrid(m) => {
+                ScalarOperator::Multigrid(m.with_parallelism(parallelism))
+            }
+        };
         self
     }
 
-    /// Entries of the scalar factor.
+    /// Entries the scalar solve stores: the factor's, or every multigrid level's matrices,
+    /// prolongators and coarse factor.
     pub fn factor_entries(&self) -> usize {
-        self.factor.factor_entries()
+        match &self.scalar {
+            ScalarOperator::Cholesky(m) => m.factor_entries(),
+            ScalarOperator::Multigrid(m) => m.stored_entries(),
+        }
+    }
+
+    /// The multigrid hierarchy's unknowns per level, when S is solved by multigrid.
+    pub fn multigrid_levels(&self) -> Option<Vec<usize>> {
+        match &self.scalar {
+            ScalarOperator::Multigrid(m) => Some(m.level_sizes()),
+            ScalarOperator::Cholesky(_) => None,
+        }
     }
 
     /// Unknowns preconditioned by their diagonal only (in no block).
@@ -161,7 +218,7 @@ impl Preconditioner for ComponentBlockPreconditioner {
             for (v, &k) in rc.iter_mut().zip(b) {
                 *v = r[k];
             }
-            self.factor.apply(rc, zc);
+            self.scalar.apply(rc, zc);
             for (v, &k) in zc.iter().zip(b) {
                 z[k] = *v;
             }

@@ -10,11 +10,15 @@
 //! | `jacobi` | [`DiagonalPreconditioner`] |
 //! | `ordering` | [`FillOrdering`]: METIS's nested dissection (postordered) or minimum degree |
 //! | `factor` | the numeric factor and its shift search, [`FactorPrecision`], faer's solve |
+//! | `amg` | [`Multigrid`]: smoothed-aggregation algebraic multigrid for a scalar stiffness (memory linear in the unknowns) |
 //! | `blocks` | [`ComponentBlockPreconditioner`]: one scalar factor for every displacement component |
+//! | `csr` | compressed sparse rows and their products, for `amg` |
 //! | `cholesky` | [`SparseCholeskyPreconditioner`]: builds the factor, applies it from preallocated scratch |
 
+mod amg;
 mod blocks;
 mod cholesky;
+mod csr;
 mod factor;
 mod jacobi;
 mod ordering;
@@ -22,7 +26,8 @@ mod ordering;
 mod tests;
 
 pub use crate::tree_solve::SolveSplit;
-pub use blocks::ComponentBlockPreconditioner;
+pub use amg::{Multigrid, MultigridParameters, Smoother};
+pub use blocks::{ComponentBlockPreconditioner, ScalarSolve};
 pub use cholesky::SparseCholeskyPreconditioner;
 pub use factor::FactorPrecision;
 pub use jacobi::DiagonalPreconditioner;

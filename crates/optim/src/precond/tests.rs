@@ -128,8 +128,11 @@ fn component_blocks_average_the_diagonal_blocks_and_drop_the_coupling() {
     let pre = ComponentBlockPreconditioner::new(
         &a,
         blocks.clone(),
-        FactorPrecision::Double,
-        FillOrdering::NestedDissection,
+        None,
+        super::ScalarSolve::Cholesky {
+            precision: FactorPrecision::Double,
+            ordering: FillOrdering::NestedDissection,
+        },
     )
     .unwrap();
     assert_eq!(pre.diagonal_unknowns(), 1);
@@ -173,8 +176,11 @@ fn component_blocks_refuse_blocks_of_unequal_length_or_order() {
         ComponentBlockPreconditioner::new(
             &a,
             blocks,
-            FactorPrecision::Double,
-            FillOrdering::MinimumDegree,
+            None,
+            super::ScalarSolve::Cholesky {
+                precision: FactorPrecision::Double,
+                ordering: FillOrdering::MinimumDegree,
+            },
         )
         .err()
         .map(|e| e.to_string())
@@ -199,4 +205,132 @@ fn component_blocks_refuse_blocks_of_unequal_length_or_order() {
             .contains("repeated")
     );
     assert!(make(vec![even, odd]).is_none());
+}
+
+/// The lower triangle of the five-point Laplacian on an m × m grid with Dirichlet sides.
+fn poisson_lower(m: usize) -> SparseColMat<usize, f64> {
+    let mut t = Vec::new();
+    for j in 0..m * m {
+        t.push(Triplet::new(j, j, 4.0));
+        if j % m + 1 < m {
+            t.push(Triplet::new(j + 1, j, -1.0));
+        }
+        if j + m < m * m {
+            t.push(Triplet::new(j + m, j, -1.0));
+        }
+    }
+    SparseColMat::try_new_from_triplets(m * m, m * m, &t).unwrap()
+}
+
+/// Preconditioned CG on A x = b from 0 to ‖r‖ ≤ 10⁻⁸ ‖b‖: the iterations.
+fn pcg_iterations(a: &SparseColMat<usize, f64>, m: &dyn crate::Preconditioner) -> usize {
+    let full = crate::SymmetricMatrix::from_lower(a);
+    let n = a.nrows();
+    let b: Vec<f64> = (0..n).map(|i| ((i as f64) * 0.37).sin()).collect();
+    let dot = |x: &[f64], y: &[f64]| x.iter().zip(y).map(|(p, q)| p * q).sum::<f64>();
+    let mut x = vec![0.0; n];
+    let mut r = b.clone();
+    let mut z = vec![0.0; n];
+    m.apply(&r, &mut z);
+    let mut d = z.clone();
+    let mut rz = dot(&r, &z);
+    let mut ad = vec![0.0; n];
+    let target = 1e-8 * dot(&b, &b).sqrt();
+    for it in 1..=500 {
+        full.apply_to(&d, &mut ad);
+        let alpha = rz / dot(&d, &ad);
+        for i in 0..n {
+            x[i] += alpha * d[i];
+            r[i] -= alpha * ad[i];
+        }
+        if dot(&r, &r).sqrt() <= target {
+            return it;
+        }
+        m.apply(&r, &mut z);
+        let rz_next = dot(&r, &z);
+        let beta = rz_next / rz;
+        rz = rz_next;
+        for i in 0..n {
+            d[i] = z[i] + beta * d[i];
+        }
+    }
+    usize::MAX
+}
+
+#[test]
+fn multigrid_preconditions_cg_in_iterations_that_do_not_grow_with_the_grid() {
+    use super::{Multigrid, MultigridParameters};
+    let mut counts = Vec::new();
+    for m in [32, 64, 128, 256] {
+        let a = poisson_lower(m);
+        let mg = Multigrid::new(&a, None, MultigridParameters::default()).unwrap();
+        assert!(mg.level_sizes().len() >= 2, "{:?}", mg.level_sizes());
+        assert!(
+            mg.operator_complexity() < 2.0,
+            "{}",
+            mg.operator_complexity()
+        );
+        counts.push(pcg_iterations(&a, &mg));
+    }
+    // Unpreconditioned CG needs O(m) iterations (about 3m here); the V-cycle a bounded number.
+    assert!(counts.iter().all(|&c| c <= 25), "{counts:?}");
+    assert!(counts[3] <= counts[0] + 6, "{counts:?}");
+}
+
+#[test]
+fn multigrid_is_a_symmetric_positive_definite_operator_with_the_same_bits_on_any_pool() {
+    use super::{Multigrid, MultigridParameters};
+    use crate::Preconditioner;
+    let a = poisson_lower(90);
+    let mg = Multigrid::new(&a, None, MultigridParameters::default()).unwrap();
+    let n = a.nrows();
+    let u: Vec<f64> = (0..n).map(|i| ((i as f64) * 0.71).cos()).collect();
+    let v: Vec<f64> = (0..n).map(|i| ((i as f64) * 0.13).sin() + 0.2).collect();
+    let (mut mu, mut mv) = (vec![0.0; n], vec![0.0; n]);
+    mg.apply(&u, &mut mu);
+    mg.apply(&v, &mut mv);
+    let dot = |x: &[f64], y: &[f64]| x.iter().zip(y).map(|(p, q)| p * q).sum::<f64>();
+    let (vmu, umv) = (dot(&v, &mu), dot(&u, &mv));
+    assert!(
+        (vmu - umv).abs() <= 1e-12 * vmu.abs().max(umv.abs()),
+        "{vmu} {umv}"
+    );
+    assert!(dot(&u, &mu) > 0.0 && dot(&v, &mv) > 0.0);
+    for threads in [1, 3] {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        let mut other = vec![0.0; n];
+        pool.install(|| mg.apply(&u, &mut other));
+        assert!(
+            other
+                .iter()
+                .zip(&mu)
+                .all(|(p, q)| p.to_bits() == q.to_bits())
+        );
+    }
+}
+
+#[test]
+fn multigrid_with_linear_functions_in_the_near_null_space_still_preconditions_the_laplacian() {
+    use super::{Multigrid, MultigridParameters};
+    let m = 64;
+    let a = poisson_lower(m);
+    let points: Vec<[f64; 2]> = (0..m * m)
+        .map(|p| [(p % m) as f64, (p / m) as f64])
+        .collect();
+    let parameters = MultigridParameters {
+        linear_near_null: true,
+        ..Default::default()
+    };
+    let mg = Multigrid::new(&a, Some(&points), parameters).unwrap();
+    // Three coarse unknowns per aggregate (fewer where the points are collinear).
+    let sizes = mg.level_sizes();
+    let constants = Multigrid::new(&a, Some(&points), MultigridParameters::default()).unwrap();
+    assert!(sizes[1] > 2 * constants.level_sizes()[1], "{sizes:?}");
+    let iterations = pcg_iterations(&a, &mg);
+    assert!(iterations <= 12, "{iterations}");
+    // A wrong number of points is refused.
+    assert!(Multigrid::new(&a, Some(&points[1..]), parameters).is_err());
 }

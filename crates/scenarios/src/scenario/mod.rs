@@ -405,6 +405,9 @@ pub enum PreconditionerName {
     /// the components' blocks averaged: one scalar factor, a quarter of the entries, applied
     /// to each component ([`optim::ComponentBlockPreconditioner`]).
     ScalarReferenceStiffness,
+    /// The same scalar stiffness preconditioned by one smoothed-aggregation multigrid V-cycle
+    /// per component ([`optim::Multigrid`]) instead of factored: memory linear in the unknowns.
+    ScalarMultigrid,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

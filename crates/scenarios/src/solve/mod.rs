@@ -6,8 +6,12 @@
 //! [`crate::analyse`]. [`solve`] runs them in order.
 
 mod load_steps;
+mod preconditioner;
 
 pub use load_steps::{LoadSteps, first_step, load_steps, load_steps_from};
+pub use preconditioner::{ScenePreconditioner, preconditioner};
+
+use preconditioner::guess_preconditioner;
 
 use std::time::Instant;
 
@@ -17,10 +21,7 @@ use fem::{
     BoundaryTag, DofMap, EnergyFunctional, Load, Mesh, Parallelism, ParticleModel, ParticleSet,
     Space, mesh_geometry, starting_displacement,
 };
-use optim::{
-    ComponentBlockPreconditioner, FillOrdering, Lbfgs, Method, Minimizer, NonlinearCg,
-    Preconditioner, SparseCholeskyPreconditioner, Stopping, TrustRegionNewtonCg,
-};
+use optim::{Lbfgs, Method, Minimizer, NonlinearCg, Preconditioner, Stopping, TrustRegionNewtonCg};
 
 use crate::analysis::{Analysis, analyse_state, state_fields, wells_of};
 use crate::checkpoint::{
@@ -29,9 +30,7 @@ use crate::checkpoint::{
 use crate::error::ScenarioError;
 use crate::objective::FeObjective;
 use crate::record::{Event, HistoryRow, SavedCycle, SavedStep, StepMeasures, StepRecord};
-use crate::scenario::{
-    FactorPrecisionName, MethodName, OuterBoundary, PreconditionerName, Scenario,
-};
+use crate::scenario::{MethodName, OuterBoundary, Scenario};
 
 /// The state after the last load step, with what produced it.
 pub struct Solution {
@@ -271,41 +270,6 @@ pub fn functional_with_dofs(
         .map_err(ScenarioError::Discretisation)
 }
 
-/// The sparse Cholesky factor of the Hessian of `f` in the undeformed state (no load, every
-/// displacement zero, centres at rest): positive definite for the polyconvex density, and the
-/// reference stiffness of the scene's density. The load of `f` is restored.
-fn stiffness_at_rest<S: energy::StrainEnergy>(
-    f: &mut EnergyFunctional<S>,
-    precision: FactorPrecisionName,
-    parallelism: Parallelism,
-) -> Result<SparseCholeskyPreconditioner, ScenarioError> {
-    let a = lower_stiffness_at_rest(f, parallelism)?;
-    SparseCholeskyPreconditioner::from_lower_with(a, precision.precision())
-        .map(|m| m.with_parallelism(parallelism))
-        .map_err(ScenarioError::Preconditioner)
-}
-
-/// The lower triangle of the Hessian of `f` at rest (see [`stiffness_at_rest`]).
-fn lower_stiffness_at_rest<S: energy::StrainEnergy>(
-    f: &mut EnergyFunctional<S>,
-    parallelism: Parallelism,
-) -> Result<faer::sparse::SparseColMat<usize, f64>, ScenarioError> {
-    let load = f.load().cloned();
-    let n_particles = f.particles().map_or(0, |p| p.particles.len());
-    if n_particles > 0 {
-        f.set_load(&Load::none(n_particles))
-            .map_err(ScenarioError::Discretisation)?;
-    }
-    let rest = f.unknowns(&vec![0.0; f.dofs().free_index.len()]);
-    let a = f
-        .hessian_lower_matrix(&rest, parallelism)
-        .map_err(ScenarioError::Discretisation)?;
-    if let Some(load) = load {
-        f.set_load(&load).map_err(ScenarioError::Discretisation)?;
-    }
-    Ok(a)
-}
-
 /// The start of the first load step, with the evaluations it took.
 pub struct InitialGuess {
     pub x: Vec<f64>,
@@ -358,14 +322,7 @@ pub fn initial_guess(
         .particles(prescribed.clone(), load.clone())
         .build()
         .map_err(ScenarioError::Discretisation)?;
-    // The scenario's kind of rest-stiffness factor (the full one when it asks for none).
-    let precision = s.solver.factor_precision;
-    let m = match s.solver.preconditioner {
-        PreconditionerName::ScalarReferenceStiffness => ScenePreconditioner::Blocks(
-            scalar_stiffness_at_rest(&mut guess, precision, parallelism)?,
-        ),
-        _ => ScenePreconditioner::Full(stiffness_at_rest(&mut guess, precision, parallelism)?),
-    };
+    let m = guess_preconditioner(s, space, &mut guess, parallelism)?;
     let stop = Stopping {
         gradient_tolerance: 1e-6,
         max_iterations: 5_000,
@@ -428,69 +385,6 @@ fn scaled_load(load: &Load, t: f64) -> Load {
     Load {
         contraction: load.contraction.iter().map(|u| t * u).collect(),
         centres: load.centres.clone(),
-    }
-}
-
-/// Stage 4: the preconditioner the scenario asks for (the reference stiffness, factored once).
-pub fn preconditioner(
-    s: &Scenario,
-    f: &mut EnergyFunctional<FibreDensity>,
-    parallelism: Parallelism,
-) -> Result<Option<ScenePreconditioner>, ScenarioError> {
-    match s.solver.preconditioner {
-        PreconditionerName::None => Ok(None),
-        PreconditionerName::ReferenceStiffness => {
-            stiffness_at_rest(f, s.solver.factor_precision, parallelism)
-                .map(|m| Some(ScenePreconditioner::Full(m)))
-        }
-        PreconditionerName::ScalarReferenceStiffness => {
-            scalar_stiffness_at_rest(f, s.solver.factor_precision, parallelism)
-                .map(|m| Some(ScenePreconditioner::Blocks(m)))
-        }
-    }
-}
-
-/// [`stiffness_at_rest`] as one scalar factor for both displacement components.
-fn scalar_stiffness_at_rest<S: energy::StrainEnergy>(
-    f: &mut EnergyFunctional<S>,
-    precision: FactorPrecisionName,
-    parallelism: Parallelism,
-) -> Result<ComponentBlockPreconditioner, ScenarioError> {
-    let a = lower_stiffness_at_rest(f, parallelism)?;
-    ComponentBlockPreconditioner::new(
-        &a,
-        f.component_blocks(),
-        precision.precision(),
-        FillOrdering::default(),
-    )
-    .map(|m| m.with_parallelism(parallelism))
-    .map_err(ScenarioError::Preconditioner)
-}
-
-/// The preconditioner a scenario names.
-pub enum ScenePreconditioner {
-    /// `reference-stiffness`.
-    Full(SparseCholeskyPreconditioner),
-    /// `scalar-reference-stiffness`.
-    Blocks(ComponentBlockPreconditioner),
-}
-
-impl ScenePreconditioner {
-    /// Entries of its Cholesky factor.
-    pub fn factor_entries(&self) -> usize {
-        match self {
-            Self::Full(m) => m.factor_entries(),
-            Self::Blocks(m) => m.factor_entries(),
-        }
-    }
-}
-
-impl Preconditioner for ScenePreconditioner {
-    fn apply(&self, r: &[f64], z: &mut [f64]) {
-        match self {
-            Self::Full(m) => m.apply(r, z),
-            Self::Blocks(m) => m.apply(r, z),
-        }
     }
 }
 
@@ -627,7 +521,7 @@ fn solve_from(
     interrupted(&checkpointing, first)?;
     let initial_guess_evaluations = from.initial_guess_evaluations;
     let wall_time_before = from.wall_time_s;
-    let m = preconditioner(s, &mut functional, parallelism)?;
+    let m = preconditioner(s, &space, &mut functional, parallelism)?;
     interrupted(&checkpointing, first)?;
     let done = load_steps_from(
         s,
