@@ -225,3 +225,30 @@ fn applies_from_two_threads_at_once_give_the_bits_of_one_at_a_time() {
         }
     });
 }
+
+/// `apply_two` (both solves at once, each serial on a thread of its own) gives the bits of
+/// two applies, in either precision and on any pool.
+#[test]
+fn two_solves_at_once_have_the_bits_of_two_applies() {
+    let a = grid_lower(70);
+    let n = a.nrows();
+    for precision in [FactorPrecision::Double, FactorPrecision::Single] {
+        let m = SparseCholeskyPreconditioner::from_lower_with(a.clone(), precision).unwrap();
+        assert!(m.solve_split().is_some(), "a supernodal factor");
+        let r0: Vec<f64> = (0..n).map(|i| ((i as f64) * 0.37).sin()).collect();
+        let r1: Vec<f64> = (0..n).map(|i| ((i as f64) * 0.11).cos()).collect();
+        let (mut a0, mut a1) = (vec![0.0; n], vec![0.0; n]);
+        m.apply(&r0, &mut a0);
+        m.apply(&r1, &mut a1);
+        for threads in [1, 2, 3] {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            let (mut b0, mut b1) = (vec![0.0; n], vec![0.0; n]);
+            pool.install(|| m.apply_two([&r0, &r1], [&mut b0, &mut b1]));
+            assert_eq!(a0, b0, "{precision:?}, {threads} threads");
+            assert_eq!(a1, b1, "{precision:?}, {threads} threads");
+        }
+    }
+}

@@ -41,5 +41,5 @@ fn multigrid_forms_the_tether_of_the_bistable_p1_pair() {
     // Another metastable arrangement of the bands may be reached, within the spread of the
     // methods' minima on this pair (docs/peer: 1.3·10⁻³).
     let relative = (a.energy - b.energy).abs() / a.energy;
-    assert!(relative < 1e-2, "energies {} and {}", a.energy, b.energy);
+    assert!(relative < 2e-3, "energies {} and {}", a.energy, b.energy);
 }

@@ -214,6 +214,34 @@ impl Preconditioner for ComponentBlockPreconditioner {
         assert_eq!(z.len(), self.n);
         let mut guard = self.scratch.lock().unwrap_or_else(|p| p.into_inner());
         let (rc, zc) = &mut *guard;
+        if let (ScalarOperator::Cholesky(m), [b0, b1]) = (&self.scalar, &self.blocks[..]) {
+            // Two components: both solves at once (docs/solver).
+            let points = b0.len();
+            rc.resize(2 * points, 0.0);
+            zc.resize(2 * points, 0.0);
+            for (v, &k) in rc.iter_mut().zip(b0.iter().chain(b1)) {
+                *v = r[k];
+            }
+            let (r0, r1) = rc.split_at(points);
+            let (z0, z1) = zc.split_at_mut(points);
+            m.apply_two([r0, r1], [z0, z1]);
+            for (v, &k) in zc.iter().zip(b0.iter().chain(b1)) {
+                z[k] = *v;
+            }
+        } else {
+            self.apply_each(rc, zc, r, z);
+        }
+        for &(k, inv) in &self.others {
+            z[k] = inv * r[k];
+        }
+    }
+}
+
+impl ComponentBlockPreconditioner {
+    /// The scalar solve on each component in turn.
+    fn apply_each(&self, rc: &mut [f64], zc: &mut [f64], r: &[f64], z: &mut [f64]) {
+        let points = self.blocks[0].len();
+        let (rc, zc) = (&mut rc[..points], &mut zc[..points]);
         for b in &self.blocks {
             for (v, &k) in rc.iter_mut().zip(b) {
                 *v = r[k];
@@ -222,9 +250,6 @@ impl Preconditioner for ComponentBlockPreconditioner {
             for (v, &k) in zc.iter().zip(b) {
                 z[k] = *v;
             }
-        }
-        for &(k, inv) in &self.others {
-            z[k] = inv * r[k];
         }
     }
 }

@@ -39,6 +39,8 @@ pub struct SparseCholeskyPreconditioner {
     tree: Option<TreeSolve>,
     parallelism: Parallelism,
     scratch: Mutex<Scratch>,
+    /// The second solve's scratch of [`Self::apply_two`], made on its first call.
+    second_scratch: Mutex<Option<Scratch>>,
 }
 
 /// What an apply writes, in the factor's type.
@@ -197,6 +199,7 @@ impl SparseCholeskyPreconditioner {
             tree,
             parallelism: Parallelism::default(),
             scratch,
+            second_scratch: Mutex::new(None),
         })
     }
 
@@ -244,12 +247,45 @@ impl SparseCholeskyPreconditioner {
         }
     }
 
+    /// Two solves at once, z_k = M⁻¹ r_k: on the pool, each serial on a thread of its own,
+    /// both reading the factor at the same time (which pays where it fits the cache: one
+    /// scalar factor applied to two displacement components). The bits are those of two
+    /// [`Preconditioner::apply`]s, the tree solve's being the same on any thread count.
+    pub fn apply_two(&self, r: [&[f64]; 2], z: [&mut [f64]; 2]) {
+        let [r0, r1] = r;
+        let [z0, z1] = z;
+        if self.parallelism == Parallelism::Serial {
+            self.apply(r0, z0);
+            self.apply(r1, z1);
+            return;
+        }
+        let mut first = self.scratch.lock().unwrap_or_else(|p| p.into_inner());
+        let mut second = self.second_scratch.lock().unwrap_or_else(|p| p.into_inner());
+        let second = second.get_or_insert_with(|| self.new_scratch());
+        let first: &mut Scratch = &mut first;
+        rayon::join(
+            || self.apply_with_on(first, r0, z0, Parallelism::Serial),
+            || self.apply_with_on(second, r1, z1, Parallelism::Serial),
+        );
+    }
+
     /// z = M⁻¹ r in `scratch`, made for this factor.
     fn apply_with(&self, scratch: &mut Scratch, r: &[f64], z: &mut [f64]) {
+        self.apply_with_on(scratch, r, z, self.parallelism);
+    }
+
+    /// [`Self::apply_with`] with the tree solve run as `parallelism` says.
+    fn apply_with_on(
+        &self,
+        scratch: &mut Scratch,
+        r: &[f64],
+        z: &mut [f64],
+        parallelism: Parallelism,
+    ) {
         match (&self.factor, scratch) {
-            (Factor::Double(l), Scratch::Double(s)) => self.apply_in(l, s, r, z),
+            (Factor::Double(l), Scratch::Double(s)) => self.apply_in(l, s, r, z, parallelism),
             (Factor::Rounded(_) | Factor::Single(_), Scratch::Single(s)) => {
-                self.apply_in(self.single_values(), s, r, z)
+                self.apply_in(self.single_values(), s, r, z, parallelism)
             }
             _ => unreachable!("a preconditioner's scratch is made in its factor's type"),
         }
@@ -257,7 +293,14 @@ impl SparseCholeskyPreconditioner {
 
     /// z = M⁻¹ r in the factor's type T: by the tree solve in the factor's order, or by
     /// faer's solve (which permutes itself).
-    fn apply_in<T: Real>(&self, l: &[T], scratch: &mut ApplyScratch<T>, r: &[f64], z: &mut [f64]) {
+    fn apply_in<T: Real>(
+        &self,
+        l: &[T],
+        scratch: &mut ApplyScratch<T>,
+        r: &[f64],
+        z: &mut [f64],
+        parallelism: Parallelism,
+    ) {
         let x = &mut scratch.x;
         let (Some(tree), Some(work)) = (&self.tree, &mut scratch.tree) else {
             for (xi, &v) in x.iter_mut().zip(r) {
@@ -285,7 +328,7 @@ impl SparseCholeskyPreconditioner {
                 }
             }
         }
-        tree.solve(l, x, work, self.parallelism);
+        tree.solve(l, x, work, parallelism);
         match self.symbolic.perm() {
             Some(perm) => {
                 for (zi, &k) in z.iter_mut().zip(perm.arrays().1) {
