@@ -260,7 +260,10 @@ impl SparseCholeskyPreconditioner {
             return;
         }
         let mut first = self.scratch.lock().unwrap_or_else(|p| p.into_inner());
-        let mut second = self.second_scratch.lock().unwrap_or_else(|p| p.into_inner());
+        let mut second = self
+            .second_scratch
+            .lock()
+            .unwrap_or_else(|p| p.into_inner());
         let second = second.get_or_insert_with(|| self.new_scratch());
         let first: &mut Scratch = &mut first;
         rayon::join(
