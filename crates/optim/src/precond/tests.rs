@@ -131,7 +131,7 @@ fn component_blocks_average_the_diagonal_blocks_and_drop_the_coupling() {
         None,
         super::ScalarSolve::Cholesky {
             precision: FactorPrecision::Double,
-            ordering: FillOrdering::NestedDissection,
+            ordering: FillOrdering::MinimumDegree,
         },
     )
     .unwrap();
@@ -148,24 +148,32 @@ fn component_blocks_average_the_diagonal_blocks_and_drop_the_coupling() {
         }
     }
     assert!((z[n - 1] - r[n - 1] / 5.0).abs() < 1e-15);
-    // The scalar factor has the entries of one component's.
-    let one = super::SparseCholeskyPreconditioner::new(
+    // The scalar factor has the entries of one component's. (Minimum degree throughout: a
+    // METIS call here would race the signal-handler test, which changes the process's.)
+    let one_lower = SparseColMat::<usize, f64>::try_new_from_triplets(
+        points,
         points,
         &(0..points)
             .flat_map(|p| {
-                let mut row = vec![(p, p, 5.0)];
+                let mut row = vec![Triplet::new(p, p, 5.0)];
                 if p % m + 1 < m {
-                    row.push((p + 1, p, -1.0));
+                    row.push(Triplet::new(p + 1, p, -1.0));
                 }
                 if p + m < points {
-                    row.push((p + m, p, -1.0));
+                    row.push(Triplet::new(p + m, p, -1.0));
                 }
                 row
             })
             .collect::<Vec<_>>(),
     )
     .unwrap();
-    assert!(pre.factor_entries() <= one.factor_entries() + points);
+    let one = super::SparseCholeskyPreconditioner::from_lower_ordered(
+        one_lower,
+        FactorPrecision::Double,
+        FillOrdering::MinimumDegree,
+    )
+    .unwrap();
+    assert_eq!(pre.factor_entries(), one.factor_entries());
 }
 
 #[test]
