@@ -1,12 +1,14 @@
-//! One scalar factor for every displacement component: the stiffness with the couplings
+//! One scalar matrix for every displacement component: the stiffness with the couplings
 //! between components dropped and the components' diagonal blocks averaged into one matrix
-//! over the points (nodes), factored once and applied to each component in turn.
+//! over the points (nodes), factored once (or preconditioned by multigrid) and applied to
+//! each component.
 //!
 //! For an isotropic material at rest the diagonal blocks of a vector Laplacian-like stiffness
 //! are alike, so their mean is a scalar stiffness whose factor has a quarter of the entries of
 //! the whole matrix's (half the unknowns, a quarter of the coupling). Dropping the coupling
-//! between components is a spectrally equivalent approximation (Korn's inequality), so the
-//! iterations grow by a bounded factor that the measurements in docs/preconditioner give.
+//! between components is a spectrally equivalent approximation (Korn's inequality): on the
+//! tether pair's rest stiffness CG needs 15 iterations with it against 2 with the whole
+//! factor, and the nonlinear CG 7 % more evaluations (docs/solver).
 
 use std::sync::Mutex;
 
