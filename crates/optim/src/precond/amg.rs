@@ -2,18 +2,23 @@
 //! 1996): memory and work per apply grow linearly with the unknowns, where a Cholesky
 //! factor's grow as n log n (2D) or n^{4/3} (3D).
 //!
-//! - **Aggregates** of strongly coupled unknowns (|a_ij| ≥ θ √(a_ii a_jj)), in three passes
-//!   over the unknowns in index order: whole neighbourhoods first, then the leftovers join an
-//!   adjacent aggregate, then what remains forms aggregates of its own.
-//! - **Prolongator** P = (I − ω D⁻¹A) T, T the aggregates' indicator (the near-null space of a
-//!   scalar stiffness is the constants), ω = 4 / (3 λ_max(D⁻¹A)).
-//! - **Coarse operator** Pᵀ A P, recursively, down to a few hundred unknowns factored by
-//!   Cholesky.
-//! - **The V-cycle** with damped Jacobi, the same sweeps before and after: a symmetric,
-//!   positive definite operator, so it can precondition CG and nonlinear CG.
+//! - **Aggregates** of strongly coupled nodes (the largest |a_ij| between two nodes' unknowns
+//!   ≥ θ √(d_I d_J)), in three passes over the nodes in index order: whole neighbourhoods
+//!   first, then the leftovers join an adjacent aggregate, then what remains forms aggregates
+//!   of its own. At the finest level a node is an unknown; below, an aggregate.
+//! - **Prolongator** P = (I − ω D⁻¹A)ᵏ T, T the near-null space (the constants, optionally
+//!   also the linear functions) restricted to each aggregate and orthonormalised, ω = 4 /
+//!   (3 λ_max(D⁻¹A)), k = 1 by default.
+//! - **Coarse operator** Pᵀ A P, recursively, down to 500 unknowns, factored by Cholesky.
+//! - **The V-cycle** with damped Jacobi (or Gauss–Seidel, forward before and backward
+//!   after): a symmetric, positive definite operator, so it can precondition CG and
+//!   nonlinear CG.
+//!
+//! It does well on second-order stiffnesses and poorly on the tether pair's G_ε term (a
+//! fourth-order interior penalty): docs/solver.
 //!
 //! Every sum has a fixed order (rows in parallel, each row serial; the set-up serial), so an
-//! apply has the same bits on any thread count.
+//! apply has the same bits on any thread count (Gauss–Seidel is serial).
 
 use faer::sparse::SparseColMat;
 use std::sync::Mutex;
