@@ -3,16 +3,14 @@
 //! so the product has the same bits on any thread count.
 
 use faer::sparse::SparseColMat;
-use rayon::prelude::*;
 
 use crate::objective::LinearOperator;
 use crate::parallelism::Parallelism;
+use crate::precond::csr::Csr;
 
 /// A = L + Lᵀ − diag(L) from the lower triangle L, in compressed rows.
 pub struct SymmetricMatrix {
-    row_ptr: Vec<usize>,
-    col_idx: Vec<u32>,
-    values: Vec<f64>,
+    a: Csr,
     parallelism: Parallelism,
 }
 
@@ -29,55 +27,8 @@ impl SymmetricMatrix {
             n < u32::MAX as usize,
             "too many rows for 32-bit column indices"
         );
-        let (col_ptr, row_idx) = (lower.symbolic().col_ptr(), lower.symbolic().row_idx());
-        let val = lower.val();
-        // Row i holds column j < i from L's column j (row i) and j ≥ i from L's column i.
-        let mut count = vec![0usize; n + 1];
-        for j in 0..n {
-            for &i in &row_idx[col_ptr[j]..col_ptr[j + 1]] {
-                if i > j {
-                    count[i + 1] += 1;
-                    count[j + 1] += 1;
-                } else if i == j {
-                    count[i + 1] += 1;
-                }
-            }
-        }
-        for i in 0..n {
-            count[i + 1] += count[i];
-        }
-        let row_ptr = count.clone();
-        let mut next = count;
-        let nnz = row_ptr[n];
-        let mut col_idx = vec![0u32; nnz];
-        let mut values = vec![0.0; nnz];
-        // Columns in ascending order: the entries left of the diagonal of row i arrive
-        // from columns j < i first, in ascending j; then column i's own, ascending.
-        for j in 0..n {
-            for k in col_ptr[j]..col_ptr[j + 1] {
-                let i = row_idx[k];
-                if i < j {
-                    continue;
-                }
-                if i > j {
-                    col_idx[next[i]] = j as u32;
-                    values[next[i]] = val[k];
-                    next[i] += 1;
-                }
-            }
-            for k in col_ptr[j]..col_ptr[j + 1] {
-                let i = row_idx[k];
-                if i >= j {
-                    col_idx[next[j]] = i as u32;
-                    values[next[j]] = val[k];
-                    next[j] += 1;
-                }
-            }
-        }
         Self {
-            row_ptr,
-            col_idx,
-            values,
+            a: Csr::from_lower(lower),
             parallelism: Parallelism::default(),
         }
     }
@@ -90,32 +41,17 @@ impl SymmetricMatrix {
     }
 
     pub fn nrows(&self) -> usize {
-        self.row_ptr.len() - 1
+        self.a.nrows()
     }
 
     /// Stored entries (both triangles).
     pub fn entries(&self) -> usize {
-        self.values.len()
+        self.a.val.len()
     }
 
     /// out = A v.
     pub fn apply_to(&self, v: &[f64], out: &mut [f64]) {
-        let row = |(i, o): (usize, &mut f64)| {
-            let (a, b) = (self.row_ptr[i], self.row_ptr[i + 1]);
-            *o = self.col_idx[a..b]
-                .iter()
-                .zip(&self.values[a..b])
-                .map(|(&j, &x)| x * v[j as usize])
-                .sum();
-        };
-        match self.parallelism {
-            Parallelism::Rayon => out
-                .par_iter_mut()
-                .enumerate()
-                .with_min_len(4096)
-                .for_each(row),
-            Parallelism::Serial => out.iter_mut().enumerate().for_each(row),
-        }
+        self.a.apply(v, out, self.parallelism);
     }
 }
 

@@ -165,12 +165,17 @@ impl ComponentBlockPreconditioner {
                 (k, if d > 0.0 { 1.0 / d } else { 1.0 })
             })
             .collect();
+        let blocks_len = blocks.len();
         Ok(Self {
             blocks,
             others,
             scalar,
             n,
-            scratch: Mutex::new((vec![0.0; points], vec![0.0; points])),
+            // Every component's gathered right-hand side side by side (two solves at once).
+            scratch: Mutex::new((
+                vec![0.0; blocks_len * points],
+                vec![0.0; blocks_len * points],
+            )),
         })
     }
 
@@ -219,8 +224,6 @@ impl Preconditioner for ComponentBlockPreconditioner {
         if let (ScalarOperator::Cholesky(m), [b0, b1]) = (&self.scalar, &self.blocks[..]) {
             // Two components: both solves at once (docs/solver).
             let points = b0.len();
-            rc.resize(2 * points, 0.0);
-            zc.resize(2 * points, 0.0);
             for (v, &k) in rc.iter_mut().zip(b0.iter().chain(b1)) {
                 *v = r[k];
             }

@@ -1,4 +1,4 @@
-//! Compressed sparse rows for the multigrid hierarchy: built from a lower triangle or from
+//! Compressed sparse rows for the multigrid hierarchy and `SymmetricMatrix`: built from a lower triangle or from
 //! rows, transposed, multiplied (Gustavson), applied by rows in parallel.
 
 use faer::sparse::{SparseColMat, SymbolicSparseColMat};
@@ -8,26 +8,26 @@ use crate::parallelism::Parallelism;
 
 /// Compressed sparse rows.
 #[derive(Clone)]
-pub(super) struct Csr {
-    pub(super) ncols: usize,
+pub(crate) struct Csr {
+    pub(crate) ncols: usize,
     ptr: Vec<usize>,
     col: Vec<u32>,
-    pub(super) val: Vec<f64>,
+    pub(crate) val: Vec<f64>,
 }
 
 impl Csr {
-    pub(super) fn nrows(&self) -> usize {
+    pub(crate) fn nrows(&self) -> usize {
         self.ptr.len() - 1
     }
 
-    pub(super) fn row(&self, i: usize) -> (&[u32], &[f64]) {
+    pub(crate) fn row(&self, i: usize) -> (&[u32], &[f64]) {
         let (a, b) = (self.ptr[i], self.ptr[i + 1]);
         (&self.col[a..b], &self.val[a..b])
     }
 
     /// The symmetric matrix whose lower triangle is `lower` (compressed columns), both
     /// triangles stored, columns ascending in each row.
-    pub(super) fn from_lower(lower: &SparseColMat<usize, f64>) -> Self {
+    pub(crate) fn from_lower(lower: &SparseColMat<usize, f64>) -> Self {
         let n = lower.nrows();
         let (cp, ri) = (lower.symbolic().col_ptr(), lower.symbolic().row_idx());
         let v = lower.val();
@@ -47,7 +47,7 @@ impl Csr {
     }
 
     /// From unsorted rows; duplicates are summed in the order given.
-    pub(super) fn from_rows(ncols: usize, mut rows: Vec<Vec<(u32, f64)>>) -> Self {
+    pub(crate) fn from_rows(ncols: usize, mut rows: Vec<Vec<(u32, f64)>>) -> Self {
         let mut ptr = Vec::with_capacity(rows.len() + 1);
         ptr.push(0);
         let mut col = Vec::new();
@@ -73,7 +73,7 @@ impl Csr {
         }
     }
 
-    pub(super) fn transpose(&self) -> Self {
+    pub(crate) fn transpose(&self) -> Self {
         let mut rows: Vec<Vec<(u32, f64)>> = vec![Vec::new(); self.ncols];
         for i in 0..self.nrows() {
             let (c, v) = self.row(i);
@@ -85,7 +85,7 @@ impl Csr {
     }
 
     /// self · b (Gustavson's row-by-row product with a dense accumulator).
-    pub(super) fn times(&self, b: &Csr) -> Self {
+    pub(crate) fn times(&self, b: &Csr) -> Self {
         let mut acc = vec![0.0; b.ncols];
         let mut seen = vec![false; b.ncols];
         let mut ptr = vec![0];
@@ -122,7 +122,7 @@ impl Csr {
     }
 
     /// out = self · v, rows in parallel.
-    pub(super) fn apply(&self, v: &[f64], out: &mut [f64], par: Parallelism) {
+    pub(crate) fn apply(&self, v: &[f64], out: &mut [f64], par: Parallelism) {
         let row = |(i, o): (usize, &mut f64)| {
             let (c, x) = self.row(i);
             *o = c.iter().zip(x).map(|(&j, &a)| a * v[j as usize]).sum();
@@ -137,7 +137,7 @@ impl Csr {
         }
     }
 
-    pub(super) fn diagonal(&self) -> Vec<f64> {
+    pub(crate) fn diagonal(&self) -> Vec<f64> {
         (0..self.nrows())
             .map(|i| {
                 let (c, v) = self.row(i);
@@ -150,7 +150,7 @@ impl Csr {
 
     /// The lower triangle in compressed columns (of a symmetric matrix: row i's entries at
     /// columns ≤ i are column entries of the lower triangle, read as its transpose).
-    pub(super) fn lower(&self) -> SparseColMat<usize, f64> {
+    pub(crate) fn lower(&self) -> SparseColMat<usize, f64> {
         // The upper triangle by rows is the lower triangle by columns.
         let n = self.nrows();
         let mut ptr = vec![0usize];

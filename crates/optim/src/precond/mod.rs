@@ -18,7 +18,7 @@
 mod amg;
 mod blocks;
 mod cholesky;
-mod csr;
+pub(crate) mod csr;
 mod factor;
 mod jacobi;
 mod ordering;
