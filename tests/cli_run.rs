@@ -80,6 +80,31 @@ fn coarse_tether_pair_writes_every_output_and_they_hold_what_they_claim() {
         assert!(summary.get(key).is_some(), "summary lacks {key}");
     }
     assert_eq!(summary["tether"], true);
+    // The phases account for the run's time: none negative, none missing, together no more
+    // than the wall time, and the load steps and the preconditioner's set-up take some.
+    let phases = summary["phases"].as_object().unwrap();
+    let mut sum = 0.0;
+    for key in [
+        "mesh_s",
+        "functional_s",
+        "initial_guess_s",
+        "preconditioner_s",
+        "load_steps_s",
+    ] {
+        let t = phases[key]
+            .as_f64()
+            .unwrap_or_else(|| panic!("phases lacks {key}"));
+        assert!(t >= 0.0, "{key} = {t}");
+        sum += t;
+    }
+    assert_eq!(phases.len(), 5, "{phases:?}");
+    let wall = summary["wall_time_s"].as_f64().unwrap();
+    assert!(
+        sum <= wall + 1e-6,
+        "phases {sum} s against the wall time {wall} s"
+    );
+    assert!(phases["load_steps_s"].as_f64().unwrap() > 0.0);
+    assert!(phases["preconditioner_s"].as_f64().unwrap() > 0.0);
     // Every pair's tether, in summary.json and per step in tethers.csv and steps.csv; the
     // one pair's width is tether_width, a length.
     let table = summary["tether_table"].as_array().unwrap();

@@ -55,6 +55,10 @@ except ImportError as e:  # pragma: no cover
         "python3-scipy and python3-h5py, or run this script with /usr/bin/python3"
     )
 
+# The API changed between Debian's DOLFINx 0.5 and the PyPI wheel's 0.11 in the mesh, element
+# and function-space constructors and in Expression.eval; the functional is built the same.
+NEW_API = hasattr(dolfinx.fem, "functionspace")
+
 MATERIALS = {
     "monostable": dict(a=0.0, penalty_a=80.0, penalty_b=0.22),
     "bistable": dict(a=0.4696, penalty_a=80.0, penalty_b=0.11),
@@ -62,12 +66,14 @@ MATERIALS = {
 
 SCIPY_METHODS = ["scipy-cg", "scipy-lbfgsb", "scipy-trust-krylov"]
 TAO_METHODS = ["tao-blmvm", "tao-bncg", "tao-bntr", "tao-blmvm-steplimit", "tao-bncg-steplimit"]
+# Newton's method as a DOLFINx user would set it up: PETSc SNES, CG + GAMG (snes.py).
+SNES_METHODS = ["snes-newton-gamg"]
 # The authors' own stack (legacy FEniCS 2019 + SciPy CG, plain penalty), run by legacy.py.
 LEGACY = "fenics2019-scipy-cg:plain"
-ALL_METHODS = SCIPY_METHODS + TAO_METHODS
+ALL_METHODS = SCIPY_METHODS + TAO_METHODS + SNES_METHODS
 # A method name may end in ":plain": the same method on the plain exponential penalty (no +∞
 # barrier), the functional the authors' scripts minimise.
-DEFAULT_METHODS = [LEGACY] + ALL_METHODS + [
+DEFAULT_METHODS = [LEGACY] + SCIPY_METHODS + TAO_METHODS + [
     "scipy-lbfgsb:plain",
     "tao-blmvm:plain",
     "tao-bncg:plain",
@@ -145,11 +151,18 @@ class Problem:
         degree = 1 if cells.shape[1] == 3 else 2
         self.degree = degree
         perm = dolfinx.cpp.io.perm_vtk(dolfinx.mesh.CellType.triangle, cells.shape[1])
-        domain = ufl.Mesh(ufl.VectorElement("Lagrange", ufl.triangle, degree))
-        self.mesh = dolfinx.mesh.create_mesh(
-            MPI.COMM_SELF, cells[:, perm].astype(np.int64), nodes, domain
-        )
-        V = dolfinx.fem.VectorFunctionSpace(self.mesh, ("Lagrange", degree))
+        topology = cells[:, perm].astype(np.int64)
+        if NEW_API:  # DOLFINx 0.7 and later: basix elements, functionspace, (cells, e, x)
+            from basix import ufl as basix_ufl
+
+            domain = ufl.Mesh(basix_ufl.element("Lagrange", "triangle", degree, shape=(2,)))
+            self.mesh = dolfinx.mesh.create_mesh(MPI.COMM_SELF, topology, domain, nodes)
+            V = dolfinx.fem.functionspace(self.mesh, ("Lagrange", degree, (2,)))
+        else:  # Debian's 0.5
+            domain = ufl.Mesh(ufl.VectorElement("Lagrange", ufl.triangle, degree))
+            self.mesh = dolfinx.mesh.create_mesh(MPI.COMM_SELF, topology, nodes, domain)
+            V = dolfinx.fem.VectorFunctionSpace(self.mesh, ("Lagrange", degree))
+        self.mesh.topology.create_connectivity(1, 2)
         self.V = V
         self.u = dolfinx.fem.Function(V)
         coords = V.tabulate_dof_coordinates()[:, :2]
@@ -217,6 +230,10 @@ class Problem:
         on_outer = np.abs(np.hypot(coords[:, 0] - oc[0], coords[:, 1] - oc[1]) - orad) < 1e-7 * orad
         free_blocks = np.flatnonzero(~on_outer)
         self.free = np.sort(np.concatenate([2 * free_blocks, 2 * free_blocks + 1]))
+        # The same constraint as DOLFINx states it, for the methods that work on every dof
+        # (snes.py): the fixed blocks, and the dof blocks' coordinates (the rigid modes).
+        self.fixed_blocks = np.flatnonzero(on_outer).astype(np.int32)
+        self.block_coordinates = coords
         self.n = self.free.size
         self.full = np.zeros(self.u.x.array.size)
         self.evaluations = 0
@@ -234,6 +251,8 @@ class Problem:
         return self.full[self.free].copy()
 
     def min_det(self):
+        if NEW_API:
+            return float(self.det_expr.eval(self.mesh, self.cells).min())
         return float(self.det_expr.eval(self.cells).min())
 
     def value_and_grad(self, xf):
@@ -393,6 +412,14 @@ def run_tao(p, method, x0, tol, max_evals, max_seconds):
     return finish(p, method, xs, reason, wall)
 
 
+def run_snes(p, method, x0, tol, max_evals, max_seconds):
+    from snes import solve_snes
+
+    p.evaluations = p.hessians = p.hessian_products = 0
+    x, reason, wall = solve_snes(p, x0, tol, max_evals, max_seconds)
+    return finish(p, method, x, reason, wall)
+
+
 def run_legacy(start, ours, max_evals, max_seconds, fixed):
     """legacy.py in its own process; None where it does not apply (P2). A failure, or another
     problem than peer.py's (fixed dofs, energy at our state), is a row that says so."""
@@ -543,7 +570,7 @@ def main():
                 print(f"  {r['time_s']:.1f} s, {r['evaluations']} evaluations, {r['stopped']}", file=sys.stderr)
                 rows.append(r)
             continue
-        runner = run_scipy if m.startswith("scipy") else run_tao
+        runner = {"scipy": run_scipy, "tao": run_tao, "snes": run_snes}[m.split("-")[0]]
         p.barrier = "none" if m.endswith(":plain") else a.barrier
         r = runner(p, m.removesuffix(":plain"), x0, tol, a.max_evaluations, a.max_seconds)
         r["method"], p.barrier = m, a.barrier
@@ -581,6 +608,7 @@ def main():
         ("the authors' stack (FEniCS 2019 + SciPy CG)", "fenics2019"),
         ("DOLFINx + SciPy", "scipy"),
         ("DOLFINx + PETSc TAO", "tao"),
+        ("DOLFINx + PETSc SNES", "snes"),
     ]
     for label, prefix in families:
         fam = [r for r in peers if r["method"].startswith(prefix)]

@@ -10,7 +10,8 @@
 # $OUT/<case>/table.md, rows to $OUT/<case>/peer.json (OUT defaults to out/peer).
 #
 # Environment: OUT, METHODS (a comma list for peer.py --methods), MAX_SECONDS (per method,
-# default 600). Installs Debian's python3-dolfinx, python3-dolfin, python3-scipy, python3-h5py
+# default 600), PRECONDITIONER (the project's solver.preconditioner for every case, results
+# under $OUT/<case>-<preconditioner>; default: each case's own). Installs Debian's python3-dolfinx, python3-dolfin, python3-scipy, python3-h5py
 # when missing;
 # not part of CI.
 set -euo pipefail
@@ -45,9 +46,14 @@ fi
 for c in "${cases[@]}"; do
     toml=benches/peer/cases/$c.toml
     [ -f "$toml" ] || { echo "run.sh: no case $toml" >&2; exit 2; }
-    dir=$OUT/$c
+    dir=$OUT/$c${PRECONDITIONER:+-$PRECONDITIONER}
     rm -rf "$dir"
     mkdir -p "$dir"
+    if [ -n "${PRECONDITIONER:-}" ]; then
+        grep -q '^preconditioner = ' "$toml" || { echo "run.sh: $toml has no preconditioner line" >&2; exit 2; }
+        sed "s/^preconditioner = .*/preconditioner = \"$PRECONDITIONER\"/" "$toml" > "$dir/case.toml"
+        toml=$dir/case.toml
+    fi
     sed 's/^max_iterations = .*/max_iterations = 0/' "$toml" > "$dir/start.toml"
     echo "== $c: the project's start state and runs" >&2
     # The start state: 0 iterations, so not converged by design (its warning is expected).

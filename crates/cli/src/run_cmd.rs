@@ -32,6 +32,9 @@ struct Summary<'a> {
     /// Hessian–vector products of the load steps (0 for the first-order methods).
     hessian_products: usize,
     wall_time_s: f64,
+    /// Where this process's wall time went: mesh, functional, initial guess, preconditioner,
+    /// load steps.
+    phases: scenarios::Phases,
     grad_inf_norm: f64,
     #[serde(serialize_with = "scenarios::termination_name::serialize")]
     termination: scenarios::TerminationReason,
@@ -442,6 +445,7 @@ fn summary<'a>(s: &'a Scenario, run: &'a Run, provenance: &'a Provenance) -> Sum
         evaluations: run.evaluations(),
         hessian_products: sol.steps.iter().map(|s| s.hessian_products).sum(),
         wall_time_s: sol.wall_time_s,
+        phases: sol.phases,
         grad_inf_norm: run
             .cycles
             .last()

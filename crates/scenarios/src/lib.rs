@@ -68,8 +68,8 @@ pub use scenario::{
     SideCondition, Solver,
 };
 pub use solve::{
-    InitialGuess, Leg, LoadPoint, LoadSteps, ScenePreconditioner, Solution, StartState, analyse,
-    analyse_fields, cell_fields, first_step, functional, functional_with_dofs, initial_guess,
-    load_at, load_path, load_steps, load_steps_from, loading_path, mesh, outer_dofs, particle_set,
-    preconditioner, solve, solve_on_mesh, solve_with, space,
+    InitialGuess, Leg, LoadPoint, LoadSteps, Phases, ScenePreconditioner, Solution, StartState,
+    analyse, analyse_fields, cell_fields, first_step, functional, functional_with_dofs,
+    initial_guess, load_at, load_path, load_steps, load_steps_from, loading_path, mesh, outer_dofs,
+    particle_set, preconditioner, solve, solve_on_mesh, solve_with, space,
 };

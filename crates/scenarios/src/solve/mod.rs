@@ -57,6 +57,26 @@ pub struct Solution {
     pub saved_cycles: Vec<SavedCycle>,
     pub initial_guess_evaluations: usize,
     pub wall_time_s: f64,
+    /// Where this process's part of `wall_time_s` went.
+    pub phases: Phases,
+}
+
+/// Where a solve's wall time went, in seconds, in the process that ran it (a resumed run's
+/// count starts at its resume; adaptive cycles are in `wall_time_s` only). Peers such as
+/// DOLFINx time their minimisation without the mesh and the compiled forms: the last two
+/// phases are the like-for-like part.
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
+pub struct Phases {
+    /// Generating the mesh (0 where the mesh was given).
+    pub mesh_s: f64,
+    /// The finite-element space and the energy functional (quadrature, curved geometry).
+    pub functional_s: f64,
+    /// The initial guess: the polyconvex pre-solve where it is on, else the blended field.
+    pub initial_guess_s: f64,
+    /// The preconditioner's set-up: assembly and factorisation, or the multigrid hierarchy.
+    pub preconditioner_s: f64,
+    /// The load steps' minimisation.
+    pub load_steps_s: f64,
 }
 
 impl Solution {
@@ -473,6 +493,9 @@ fn solve_from(
             Ok(())
         }
     };
+    // `start` was taken before the mesh was generated (now, where it was given).
+    let mesh_s = start.elapsed().as_secs_f64();
+    let lap = Instant::now();
     let space = space(s, &mesh);
     let path = load_path(s);
     if let Start::Resume(c) = &from {
@@ -483,6 +506,8 @@ fn solve_from(
         _ => 1,
     };
     let mut functional = functional(s, &mesh, &space, Load::contraction(path[first - 1].clone()))?;
+    let functional_s = lap.elapsed().as_secs_f64();
+    let lap = Instant::now();
     progress(Event::Meshed {
         cells: mesh.triangles.len(),
         vertices: mesh.vertices.len(),
@@ -519,10 +544,14 @@ fn solve_from(
         }
     };
     interrupted(&checkpointing, first)?;
+    let initial_guess_s = lap.elapsed().as_secs_f64();
+    let lap = Instant::now();
     let initial_guess_evaluations = from.initial_guess_evaluations;
     let wall_time_before = from.wall_time_s;
     let m = preconditioner(s, &space, &mut functional, parallelism)?;
     interrupted(&checkpointing, first)?;
+    let preconditioner_s = lap.elapsed().as_secs_f64();
+    let lap = Instant::now();
     let done = load_steps_from(
         s,
         &mesh,
@@ -533,6 +562,13 @@ fn solve_from(
         progress,
         checkpointing,
     )?;
+    let phases = Phases {
+        mesh_s,
+        functional_s,
+        initial_guess_s,
+        preconditioner_s,
+        load_steps_s: lap.elapsed().as_secs_f64(),
+    };
     let u = functional.dofs().expand(&done.x);
     let centres = functional.centres(&done.x);
     Ok(Solution {
@@ -550,5 +586,6 @@ fn solve_from(
         saved_cycles: Vec::new(),
         initial_guess_evaluations,
         wall_time_s: wall_time_before + start.elapsed().as_secs_f64(),
+        phases,
     })
 }
