@@ -55,8 +55,9 @@ except ImportError as e:  # pragma: no cover
         "python3-scipy and python3-h5py, or run this script with /usr/bin/python3"
     )
 
-# The API changed between Debian's DOLFINx 0.5 and the PyPI wheel's 0.11 in the mesh, element
-# and function-space constructors and in Expression.eval; the functional is built the same.
+# The API changed between Debian's DOLFINx 0.5 and the PyPI wheel's 0.11 (the two run here) in
+# the mesh, element and function-space constructors and in Expression.eval; the functional is
+# built the same on both.
 NEW_API = hasattr(dolfinx.fem, "functionspace")
 
 MATERIALS = {
@@ -152,11 +153,12 @@ class Problem:
         self.degree = degree
         perm = dolfinx.cpp.io.perm_vtk(dolfinx.mesh.CellType.triangle, cells.shape[1])
         topology = cells[:, perm].astype(np.int64)
-        if NEW_API:  # DOLFINx 0.7 and later: basix elements, functionspace, (cells, e, x)
+        if NEW_API:  # basix elements and functionspace (run here on 0.11)
             from basix import ufl as basix_ufl
 
             domain = ufl.Mesh(basix_ufl.element("Lagrange", "triangle", degree, shape=(2,)))
-            self.mesh = dolfinx.mesh.create_mesh(MPI.COMM_SELF, topology, domain, nodes)
+            # By keyword: the order of x and e changed between versions.
+            self.mesh = dolfinx.mesh.create_mesh(MPI.COMM_SELF, topology, x=nodes, e=domain)
             V = dolfinx.fem.functionspace(self.mesh, ("Lagrange", degree, (2,)))
         else:  # Debian's 0.5
             domain = ufl.Mesh(ufl.VectorElement("Lagrange", ufl.triangle, degree))

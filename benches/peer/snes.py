@@ -9,8 +9,8 @@ stopping rule is the benchmark's: max |∂Π/∂x| over the free unknowns below 
 
 PETSc options under the prefix `peer_snes_` tune it (`-peer_snes_ksp_rtol`, GAMG's
 `-peer_snes_pc_gamg_threshold`, ...). The defaults are the best measured on the smooth case at
-2.2·10⁵ unknowns (docs/peer): a relative KSP tolerance of 10⁻³ (10⁻⁶ took 1.6× as long, 10⁻²
-as long) and GAMG's own settings (a threshold of 0.02, no prolongator smoothing, Jacobi
+2.2·10⁵ unknowns (docs/peer): a relative KSP tolerance of 10⁻³ (with 10⁻⁶ a solve took 1.6×
+as long; with 10⁻² no less) and GAMG's own settings (a threshold of 0.02, no prolongator smoothing, Jacobi
 smoothers, a lagged preconditioner, Eisenstat–Walker tolerances and no line search were each
 no faster).
 """
@@ -72,8 +72,6 @@ def solve_snes(p, x0, tol, max_evals, max_seconds):
         # so an update moves them slightly; this residual pulls them back.
         fv.array[fixed] = xv.array_r[fixed]
         last["gmax"] = float(np.abs(fv.array_r).max())
-        if time.perf_counter() - t0 > max_seconds or p.evaluations >= max_evals:
-            snes.setConvergedReason(PETSc.SNES.ConvergedReason.DIVERGED_FUNCTION_COUNT)
 
     J = dolfinx.fem.petsc.create_matrix(p.hess_form)
     J.setNearNullSpace(rigid_modes(p))
@@ -118,6 +116,6 @@ def solve_snes(p, x0, tol, max_evals, max_seconds):
     except PETSc.Error as e:
         reason = f"snes: PETSc error: {str(e).strip().splitlines()[-1].strip()}"
     wall = time.perf_counter() - t0
-    xs = x.array_r[p.free].copy()  # the fixed dofs at exactly zero
+    xs = x.array_r[p.free].copy()  # finish() puts the fixed dofs at exactly zero
     snes.destroy()
     return xs, reason, wall

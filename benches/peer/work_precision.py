@@ -26,7 +26,8 @@ forms excluded; every Hessian and GAMG set-up included). The solver against a pe
 minimisation is like for like; the whole run against it leans against the project.
 
 Writes DIR/work_precision.csv, DIR/work_precision.json and DIR/table.md; work_precision_plot.py
-draws the figure. Not part of CI: it needs Debian's python3-dolfinx and an idle machine.
+draws the figure. Not part of CI: it needs DOLFINx (Debian's python3-dolfinx, or the PyPI
+wheel's 0.11 as benches/peer/README.md shows) and an idle machine.
 """
 
 import argparse
@@ -74,13 +75,19 @@ def case_toml(cli, out):
         lines.append(ln)
     base = "\n".join(lines) + "\n"
     base = base.replace("[solver]\n", "[solver]\nconfirm_iterations = 0\n", 1)
+    def edited(old, new):
+        # A preset whose text changed would otherwise be run unedited, silently.
+        if base.count(old) != 1:
+            peer.fail(f"the smooth-pair preset has no single line {old!r} to edit")
+        return base.replace(old, new)
+
     files = {}
     for pc in OURS_PRECONDITIONERS:
         f = out / f"case-{pc}.toml"
-        f.write_text(base.replace('preconditioner = "reference-stiffness"', f'preconditioner = "{pc}"'))
+        f.write_text(edited('preconditioner = "reference-stiffness"', f'preconditioner = "{pc}"'))
         files[pc] = f
     start = out / "start.toml"
-    start.write_text(base.replace("max_iterations = 200000", "max_iterations = 0"))
+    start.write_text(edited("max_iterations = 200000", "max_iterations = 0"))
     return start, files
 
 
@@ -130,7 +137,7 @@ def main():
     threads = "" if a.threads == 2 else f", {a.threads} thread{'s' if a.threads > 1 else ''}"
     rows = []
     over_budget = {}
-    for scale in [float(x) for x in a.scales.split(",")]:
+    for scale in sorted((float(x) for x in a.scales.split(",")), reverse=True):
         d = out / f"scale-{scale:g}"
         start = run_ours(a.cli, start_toml, scale, d / "start")
         s, nodes, cells, u_start, _ = peer.read_case(d / "start")
@@ -164,12 +171,13 @@ def main():
             solver = ph["preconditioner_s"] + ph["load_steps_s"]
             for label, t in [("whole run", summ["wall_time_s"]), ("solver", solver)]:
                 row(f"ours {pc}{threads} ({label})", t, summ["energy"], summ["grad_inf_norm"],
-                    summ["min_j"], summ["evaluations"], 0, summ["termination"])
+                    summ["min_j"], summ["evaluations"], 0, summ["termination"],
+                    **{f"phase_{k}": v for k, v in ph.items()})
         if max(checks) > 1e-10:
             peer.fail(f"scale {scale}: the functionals differ by {max(checks):.1e}")
         for m in methods:
             if m in over_budget:
-                print(f"  scale {scale:g}, {m}: skipped (over its budget at scale "
+                print(f"  scale {scale:g}, {m}: skipped (it missed the rule at scale "
                       f"{over_budget[m]:g})", file=sys.stderr)
                 continue
             runner = {"tao": peer.run_tao, "snes": peer.run_snes}[m.split("-")[0]]
@@ -179,7 +187,9 @@ def main():
                 r["grad_inf_norm"], r["min_det_f"], r["evaluations"], r["hessians"], r["stopped"],
                 peer_setup_s=setup)
             if not rows[-1]["met_rule"]:
-                over_budget[m] = scale  # a finer mesh would take longer still
+                # Out of budget (or failed): a finer mesh would take longer still. The scales
+                # run coarse to fine (sorted below).
+                over_budget[m] = scale
 
     fields = list(dict.fromkeys(k for r in rows for k in r))
     with open(out / "work_precision.csv", "w", newline="") as fh:

@@ -319,6 +319,8 @@ pub(crate) fn refine_solution(
     let steps = first.steps.clone();
     let history = first.history.clone();
     let initial_guess_evaluations = first.initial_guess_evaluations;
+    // The phases are the first mesh's solve; the cycles are in the wall time only.
+    let phases = first.phases;
     let saved_steps = std::mem::take(&mut first.saved_steps);
     let saved_steps_mesh =
         (!saved_steps.is_empty()).then(|| Box::new((first.mesh.clone(), first.space.clone())));
@@ -386,6 +388,7 @@ pub(crate) fn refine_solution(
     saved_cycles.pop();
     last.saved_cycles = saved_cycles;
     last.initial_guess_evaluations = initial_guess_evaluations;
+    last.phases = phases;
     last.wall_time_s = before + began.elapsed().as_secs_f64();
     Ok((last, cycles, stopped_by))
 }

@@ -152,6 +152,17 @@ fn a_scenario_with_adaptive_cycles_solves_then_refines_as_run_adaptive_does() {
     assert_eq!(out.adaptive_stopped_by, Some(AdaptiveStop::Cycles));
     assert_eq!(sol.scenario, s, "the solution names the scenario asked for");
     assert_eq!(sol.steps.len(), s.loading.steps, "the load steps are kept");
+    // The phases are the first mesh's solve (the mesh was generated, the load steps ran);
+    // the cycles' time is in the wall time only.
+    let p = sol.phases;
+    assert!(p.mesh_s > 0.0 && p.load_steps_s > 0.0, "{p:?}");
+    let phases =
+        p.mesh_s + p.functional_s + p.initial_guess_s + p.preconditioner_s + p.load_steps_s;
+    assert!(
+        phases < sol.wall_time_s,
+        "{p:?} against {} s",
+        sol.wall_time_s
+    );
     let cells: Vec<usize> = out.cycles.iter().map(|c| c.cells).collect();
     assert_eq!(
         refined,

@@ -461,7 +461,9 @@ pub fn solve_on_mesh(
         Some(state) => Start::From(state),
         None => Start::Fresh,
     };
-    solve_from(s, mesh, from, Instant::now(), parallelism, progress, None)
+    let mut sol = solve_from(s, mesh, from, Instant::now(), parallelism, progress, None)?;
+    sol.phases.mesh_s = 0.0; // given, not generated
+    Ok(sol)
 }
 
 /// Where the load steps of a solve begin.
