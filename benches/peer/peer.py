@@ -60,6 +60,8 @@ except ImportError as e:  # pragma: no cover
 # built the same on both.
 NEW_API = hasattr(dolfinx.fem, "functionspace")
 
+from snes import petsc_stop, solve_snes  # noqa: E402  (beside this file; needs DOLFINx)
+
 MATERIALS = {
     "monostable": dict(a=0.0, penalty_a=80.0, penalty_b=0.22),
     "bistable": dict(a=0.4696, penalty_a=80.0, penalty_b=0.11),
@@ -400,14 +402,7 @@ def run_tao(p, method, x0, tol, max_evals, max_seconds):
 
     tao.setConvergenceTest(converged)
     tao.setSolution(x)
-    try:
-        tao.solve()
-        reason = tao.getConvergedReason()
-        names = {v: k for k, v in vars(PETSc.TAO.Reason).items() if isinstance(v, int)}
-        reason = f"tao: {names.get(reason, reason)}"
-    except PETSc.Error as e:
-        # The message's last line says why ("generated Inf or NaN").
-        reason = f"tao: PETSc error: {str(e).strip().splitlines()[-1].strip()}"
+    reason = petsc_stop("tao", tao.solve, tao.getConvergedReason, PETSc.TAO.Reason)
     wall = time.perf_counter() - t0
     xs = tao.getSolution().array_r.copy()
     tao.destroy()
@@ -415,8 +410,6 @@ def run_tao(p, method, x0, tol, max_evals, max_seconds):
 
 
 def run_snes(p, method, x0, tol, max_evals, max_seconds):
-    from snes import solve_snes
-
     p.evaluations = p.hessians = p.hessian_products = 0
     x, reason, wall = solve_snes(p, x0, tol, max_evals, max_seconds)
     return finish(p, method, x, reason, wall)

@@ -15,7 +15,6 @@ smoothers, a lagged preconditioner, Eisenstat–Walker tolerances and no line se
 no faster).
 """
 
-import math
 import time
 
 import numpy as np
@@ -41,11 +40,22 @@ def rigid_modes(p):
     return PETSc.NullSpace().create(vectors=vecs)
 
 
+def petsc_stop(label, solve, code, reasons):
+    """Runs a PETSc `solve()` and says why it stopped: `label`, then the name in `reasons` of
+    `code()`, or the last line of the PETSc error it raised ("generated Inf or NaN")."""
+    try:
+        solve()
+    except PETSc.Error as e:
+        return f"{label}: PETSc error: {str(e).strip().splitlines()[-1].strip()}"
+    names = {v: k for k, v in vars(reasons).items() if isinstance(v, int)}
+    c = code()
+    return f"{label}: {names.get(c, c)}"
+
+
 def solve_snes(p, x0, tol, max_evals, max_seconds):
     """Newton from x0 (the free unknowns) on the Problem `p` of peer.py. Returns the free
     unknowns reached, why it stopped, and the seconds it took."""
     t0 = time.perf_counter()
-    p.evaluations = p.hessians = p.hessian_products = 0
     V = p.V
     zero = np.zeros(2, dtype=PETSc.ScalarType)
     bc = dolfinx.fem.dirichletbc(zero, p.fixed_blocks, V)
@@ -55,15 +65,17 @@ def solve_snes(p, x0, tol, max_evals, max_seconds):
     x = PETSc.Vec().createSeq(p.full.size)
     x.array[:] = p.full
     F = x.duplicate()
-    last = {"gmax": math.inf}
+    # Whether the last residual was refused (a cell inverted): F then holds no residual.
+    refused = {"last": False}
 
     def residual(snes, xv, fv):
         p.evaluations += 1
         p.u.x.array[:] = xv.array_r
         if p.barrier == "inf" and p.min_det() <= 0.0:
             snes.setFunctionDomainError()
-            last["gmax"] = math.inf
+            refused["last"] = True
             return
+        refused["last"] = False
         with fv.localForm() as loc:
             loc.set(0.0)
         dolfinx.fem.petsc.assemble_vector(fv, p.grad_form)
@@ -71,7 +83,6 @@ def solve_snes(p, x0, tol, max_evals, max_seconds):
         # Newton system only to its tolerance, and GAMG's aggregates mix fixed and free dofs,
         # so an update moves them slightly; this residual pulls them back.
         fv.array[fixed] = xv.array_r[fixed]
-        last["gmax"] = float(np.abs(fv.array_r).max())
 
     J = dolfinx.fem.petsc.create_matrix(p.hess_form)
     J.setNearNullSpace(rigid_modes(p))
@@ -99,8 +110,11 @@ def solve_snes(p, x0, tol, max_evals, max_seconds):
         # fixed dofs must be at zero to well below the rule, so that setting them to zero
         # exactly (below) leaves the state as converged.
         r = F.array_r
-        ok = math.isfinite(last["gmax"])
-        if ok and np.abs(r[p.free]).max() < tol and np.abs(r[fixed]).max() < 1e-3 * tol:
+        if (
+            not refused["last"]
+            and np.abs(r[p.free]).max() < tol
+            and np.abs(r[fixed]).max() < 1e-3 * tol
+        ):
             return PETSc.SNES.ConvergedReason.CONVERGED_FNORM_ABS
         if p.evaluations >= max_evals or time.perf_counter() - t0 > max_seconds:
             return PETSc.SNES.ConvergedReason.DIVERGED_FUNCTION_COUNT
@@ -108,13 +122,10 @@ def solve_snes(p, x0, tol, max_evals, max_seconds):
 
     snes.setConvergenceTest(converged)
     snes.setFromOptions()
-    try:
-        snes.solve(None, x)
-        reason = snes.getConvergedReason()
-        names = {v: k for k, v in vars(PETSc.SNES.ConvergedReason).items() if isinstance(v, int)}
-        reason = f"snes: {names.get(reason, reason)}, {snes.getLinearSolveIterations()} CG iterations"
-    except PETSc.Error as e:
-        reason = f"snes: PETSc error: {str(e).strip().splitlines()[-1].strip()}"
+    reason = petsc_stop(
+        "snes", lambda: snes.solve(None, x), snes.getConvergedReason, PETSc.SNES.ConvergedReason
+    )
+    reason += f", {snes.getLinearSolveIterations()} CG iterations"
     wall = time.perf_counter() - t0
     xs = x.array_r[p.free].copy()  # finish() puts the fixed dofs at exactly zero
     snes.destroy()

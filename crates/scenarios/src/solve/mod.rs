@@ -432,11 +432,14 @@ pub fn solve_with(
     s.validate()?;
     let start = Instant::now();
     let mesh = mesh(s)?;
+    let mesh_s = start.elapsed().as_secs_f64();
     let from = match resume {
         Some(c) => Start::Resume(c),
         None => Start::Fresh,
     };
-    solve_from(s, mesh, from, start, parallelism, progress, checkpointing)
+    let mut sol = solve_from(s, mesh, from, start, parallelism, progress, checkpointing)?;
+    sol.phases.mesh_s = mesh_s;
+    Ok(sol)
 }
 
 /// A state to start from on another mesh: the full displacement (two entries per node of the
@@ -461,9 +464,15 @@ pub fn solve_on_mesh(
         Some(state) => Start::From(state),
         None => Start::Fresh,
     };
-    let mut sol = solve_from(s, mesh, from, Instant::now(), parallelism, progress, None)?;
-    sol.phases.mesh_s = 0.0; // given, not generated
-    Ok(sol)
+    solve_from(s, mesh, from, Instant::now(), parallelism, progress, None)
+}
+
+/// The seconds since `lap`, which restarts.
+fn split(lap: &mut Instant) -> f64 {
+    let now = Instant::now();
+    let t = now.duration_since(*lap).as_secs_f64();
+    *lap = now;
+    t
 }
 
 /// Where the load steps of a solve begin.
@@ -495,9 +504,7 @@ fn solve_from(
             Ok(())
         }
     };
-    // `start` was taken before the mesh was generated (now, where it was given).
-    let mesh_s = start.elapsed().as_secs_f64();
-    let lap = Instant::now();
+    let mut lap = Instant::now();
     let space = space(s, &mesh);
     let path = load_path(s);
     if let Start::Resume(c) = &from {
@@ -508,8 +515,7 @@ fn solve_from(
         _ => 1,
     };
     let mut functional = functional(s, &mesh, &space, Load::contraction(path[first - 1].clone()))?;
-    let functional_s = lap.elapsed().as_secs_f64();
-    let lap = Instant::now();
+    let functional_s = split(&mut lap);
     progress(Event::Meshed {
         cells: mesh.triangles.len(),
         vertices: mesh.vertices.len(),
@@ -546,14 +552,12 @@ fn solve_from(
         }
     };
     interrupted(&checkpointing, first)?;
-    let initial_guess_s = lap.elapsed().as_secs_f64();
-    let lap = Instant::now();
+    let initial_guess_s = split(&mut lap);
     let initial_guess_evaluations = from.initial_guess_evaluations;
     let wall_time_before = from.wall_time_s;
     let m = preconditioner(s, &space, &mut functional, parallelism)?;
     interrupted(&checkpointing, first)?;
-    let preconditioner_s = lap.elapsed().as_secs_f64();
-    let lap = Instant::now();
+    let preconditioner_s = split(&mut lap);
     let done = load_steps_from(
         s,
         &mesh,
@@ -565,11 +569,11 @@ fn solve_from(
         checkpointing,
     )?;
     let phases = Phases {
-        mesh_s,
+        mesh_s: 0.0, // solve_with's, where it generates the mesh
         functional_s,
         initial_guess_s,
         preconditioner_s,
-        load_steps_s: lap.elapsed().as_secs_f64(),
+        load_steps_s: split(&mut lap),
     };
     let u = functional.dofs().expand(&done.x);
     let centres = functional.centres(&done.x);
